@@ -1,0 +1,103 @@
+//! Graph files (design.md §3.1): RON text → a validated [`Graph`], or every problem at once.
+//!
+//! Loading validates *everything* before any node runs: RON syntax, duplicate ids, unknown
+//! node types (with the nearest name), unknown ports, missing required inputs, type mismatches
+//! between ports, cycles (naming the nodes on them), unknown or mistyped params (pointing inside
+//! the params). Each [`Diagnostic`] names the node id and the line:column in the file.
+
+use std::ops::Range;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use crate::grid::SpectralGrid;
+use crate::node::{NodeInstance, NodeType};
+
+/// A loaded, validated graph. `nodes` is in file order; edges refer to indices into it and the
+/// graph is acyclic.
+pub struct Graph {
+    /// The graph file (or a label such as `<stdin>`).
+    pub path: PathBuf,
+    /// Folder that relative paths in params resolve against.
+    pub base_dir: PathBuf,
+    pub source: String,
+    pub grid: SpectralGrid,
+    pub nodes: Vec<GraphNode>,
+}
+
+pub struct GraphNode {
+    pub id: String,
+    pub node_type: Arc<dyn NodeType>,
+    pub instance: Arc<dyn NodeInstance>,
+    /// Sorted by input port name.
+    pub inputs: Vec<Edge>,
+    /// Byte span of the node's entry in the file.
+    pub span: Range<usize>,
+}
+
+impl GraphNode {
+    pub fn type_name(&self) -> &str {
+        &self.node_type.descriptor().type_name
+    }
+}
+
+/// `inputs: {"port": "from.from_port"}`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Edge {
+    pub port: String,
+    pub from: usize,
+    pub from_port: String,
+}
+
+/// `--set id.param[.field…]=value`: value is RON text.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Override {
+    pub node: String,
+    pub path: Vec<String>,
+    pub value: String,
+}
+
+impl Override {
+    /// Parse `id.param.sub=value`.
+    pub fn parse(s: &str) -> Result<Override, String> {
+        let (lhs, value) = s
+            .split_once('=')
+            .ok_or_else(|| format!("`--set {s}`: expected id.param=value"))?;
+        let mut parts = lhs.trim().split('.').map(|p| p.trim().to_string());
+        let node = parts.next().unwrap_or_default();
+        let path: Vec<String> = parts.collect();
+        if node.is_empty() || path.is_empty() || path.iter().any(|p| p.is_empty()) {
+            return Err(format!("`--set {s}`: expected id.param=value"));
+        }
+        Ok(Override {
+            node,
+            path,
+            value: value.to_string(),
+        })
+    }
+}
+
+/// One problem found while loading a graph.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Diagnostic {
+    /// A stable short code: `syntax`, `duplicate-id`, `unknown-type`, `unknown-port`,
+    /// `missing-input`, `type-mismatch`, `cycle`, `bad-param`, `unknown-node`, `bad-override`, `io`.
+    pub code: &'static str,
+    pub message: String,
+    /// The node the problem belongs to, when there is one.
+    pub node: Option<String>,
+    /// Byte span in the source (None for problems with no place, e.g. an unreadable file).
+    pub span: Option<Range<usize>>,
+    /// 1-based line and column of `span.start` (0 when there is no span).
+    pub line: usize,
+    pub col: usize,
+    pub help: Option<String>,
+}
+
+/// All the problems of one graph file.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{} problem(s) in {}", diagnostics.len(), path.display())]
+pub struct LoadError {
+    pub path: PathBuf,
+    pub source: String,
+    pub diagnostics: Vec<Diagnostic>,
+}

@@ -1,0 +1,20 @@
+//! specgraph-core: the engine. Values, the node trait, the registry, graph files, the
+//! scheduler and its caches, and the plugin host. See ARCHITECTURE.md.
+//!
+//! **Architecture Invariant:** core knows shapes and names (a wavelength grid, a channel
+//! layout), never colour science: no CIE table, no illuminant, no camera lives here.
+
+pub mod grid;
+pub mod node;
+pub mod raw;
+pub mod registry;
+pub mod value;
+
+pub use grid::SpectralGrid;
+pub use node::{
+    EvalContext, Inputs, Node, NodeDescriptor, NodeError, NodeInstance, NodeType, Outputs,
+    ParamError, PortSpec,
+};
+pub use registry::Registry;
+pub use value::*;
+pub mod graph;

@@ -1,0 +1,403 @@
+//! The node interface: what a node declares (descriptor, ports, params) and how it is evaluated.
+//!
+//! Two levels, as in pbrt-v4's split between an interface and its implementations:
+//! - [`NodeType`] / [`NodeInstance`] are object-safe and are what the engine (and the plugin
+//!   host) works with.
+//! - [`Node`] is the typed convenience trait built-in nodes implement: the implementing struct
+//!   *is* the node's param struct (`#[serde(default, deny_unknown_fields)]`), so a node file
+//!   reads top to bottom: doc, params, ports, the maths, the evaluation, its tests.
+//!
+//! **Architecture Invariant:** nodes are pure functions of (params, inputs, the files they
+//! declare, the run's wavelength grid). They never read the CLI's arguments or the environment;
+//! the scheduler relies on this for its cache keys.
+
+use std::collections::BTreeMap;
+use std::marker::PhantomData;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+
+use crate::grid::SpectralGrid;
+use crate::value::*;
+
+/// One input or output port.
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
+pub struct PortSpec {
+    pub name: String,
+    pub ty: PortType,
+    pub required: bool,
+    pub doc: String,
+}
+
+impl PortSpec {
+    /// A required input.
+    pub fn input(name: &str, ty: PortType, doc: &str) -> Self {
+        PortSpec {
+            name: name.into(),
+            ty,
+            required: true,
+            doc: doc.into(),
+        }
+    }
+    /// An optional input.
+    pub fn optional(name: &str, ty: PortType, doc: &str) -> Self {
+        PortSpec {
+            required: false,
+            ..PortSpec::input(name, ty, doc)
+        }
+    }
+    /// An output.
+    pub fn output(name: &str, ty: PortType, doc: &str) -> Self {
+        PortSpec::input(name, ty, doc)
+    }
+}
+
+/// Where a node type comes from. Plugin provenance is part of every cache key of its nodes.
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
+pub enum NodeOrigin {
+    Builtin,
+    Plugin {
+        plugin: String,
+        version: String,
+        path: PathBuf,
+    },
+}
+
+/// Everything `specgraph nodes` prints about a node type and validation checks against.
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
+pub struct NodeDescriptor {
+    pub type_name: String,
+    pub version: u32,
+    /// The node's user doc (its file's top comment): a paragraph and a param table.
+    pub doc: String,
+    pub inputs: Vec<PortSpec>,
+    /// The first output is the default port (`"node"` in a graph means `"node.<first>"`).
+    pub outputs: Vec<PortSpec>,
+    /// The default params as RON: the param schema a user reads.
+    pub default_params: String,
+    /// A sink writes files; its result is checked against the disk on every cache hit.
+    pub sink: bool,
+    pub origin: NodeOrigin,
+}
+
+impl NodeDescriptor {
+    pub fn input(&self, name: &str) -> Option<&PortSpec> {
+        self.inputs.iter().find(|p| p.name == name)
+    }
+    pub fn output(&self, name: &str) -> Option<&PortSpec> {
+        self.outputs.iter().find(|p| p.name == name)
+    }
+}
+
+/// A param struct that did not deserialize; `line`/`col` are 1-based within the params text
+/// (0 when unknown), so the loader can point into the graph file.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{message}")]
+pub struct ParamError {
+    pub message: String,
+    pub line: usize,
+    pub col: usize,
+}
+
+impl ParamError {
+    pub fn unlocated(message: impl Into<String>) -> Self {
+        ParamError {
+            message: message.into(),
+            line: 0,
+            col: 0,
+        }
+    }
+}
+
+/// An error raised while evaluating a node. The scheduler attaches the node id.
+#[derive(Debug, thiserror::Error)]
+pub enum NodeError {
+    #[error("input `{port}` is missing")]
+    MissingInput { port: String },
+    #[error("input `{port}`: expected {expected}, got {found}")]
+    InputType {
+        port: String,
+        expected: String,
+        found: String,
+    },
+    /// A problem with a file the node read or wrote; the message names what is wrong.
+    #[error("{}: {message}", path.display())]
+    File { path: PathBuf, message: String },
+    #[error("{0}")]
+    Invalid(String),
+    #[error("cancelled")]
+    Cancelled,
+}
+
+impl NodeError {
+    pub fn file(path: impl Into<PathBuf>, message: impl std::fmt::Display) -> Self {
+        NodeError::File {
+            path: path.into(),
+            message: message.to_string(),
+        }
+    }
+    pub fn invalid(message: impl std::fmt::Display) -> Self {
+        NodeError::Invalid(message.to_string())
+    }
+}
+
+/// What a node may know about the run it is part of.
+pub struct EvalContext {
+    pub node_id: String,
+    pub grid: SpectralGrid,
+    /// The graph file's folder: relative paths in params resolve against it.
+    pub base_dir: PathBuf,
+    cancel: Arc<AtomicBool>,
+    warnings: Mutex<Vec<String>>,
+}
+
+impl EvalContext {
+    pub fn new(node_id: &str, grid: SpectralGrid, base_dir: &Path, cancel: Arc<AtomicBool>) -> Self {
+        EvalContext {
+            node_id: node_id.to_string(),
+            grid,
+            base_dir: base_dir.to_path_buf(),
+            cancel,
+            warnings: Mutex::new(Vec::new()),
+        }
+    }
+
+    /// A context for calling a node directly (tests, benchmarks, the `relight` command).
+    pub fn standalone(grid: SpectralGrid, base_dir: &Path) -> Self {
+        EvalContext::new("standalone", grid, base_dir, Arc::new(AtomicBool::new(false)))
+    }
+
+    /// Resolve a path from the params against the graph's folder.
+    pub fn resolve(&self, p: impl AsRef<Path>) -> PathBuf {
+        resolve_path(&self.base_dir, p.as_ref())
+    }
+
+    /// A warning the CLI prints after the run (e.g. "12 pixels saturated in every exposure").
+    pub fn warn(&self, msg: impl Into<String>) {
+        if let Ok(mut w) = self.warnings.lock() {
+            w.push(msg.into());
+        }
+    }
+
+    pub fn take_warnings(&self) -> Vec<String> {
+        self.warnings
+            .lock()
+            .map(|mut w| std::mem::take(&mut *w))
+            .unwrap_or_default()
+    }
+
+    /// Long loops poll this and return [`NodeError::Cancelled`].
+    pub fn cancelled(&self) -> bool {
+        self.cancel.load(Ordering::Relaxed)
+    }
+
+    pub fn check_cancel(&self) -> Result<(), NodeError> {
+        if self.cancelled() {
+            Err(NodeError::Cancelled)
+        } else {
+            Ok(())
+        }
+    }
+}
+
+/// `base/p` unless `p` is absolute.
+pub fn resolve_path(base: &Path, p: &Path) -> PathBuf {
+    if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        base.join(p)
+    }
+}
+
+/// The values on a node's input ports.
+#[derive(Default, Clone)]
+pub struct Inputs {
+    map: BTreeMap<String, Arc<Value>>,
+}
+
+macro_rules! typed_input {
+    ($fn:ident, $opt:ident, $variant:ident, $ty:ty) => {
+        pub fn $fn(&self, port: &str) -> Result<&$ty, NodeError> {
+            match self.get(port) {
+                Some(Value::$variant(v)) => Ok(v),
+                Some(other) => Err(NodeError::InputType {
+                    port: port.into(),
+                    expected: stringify!($variant).into(),
+                    found: other.port_type().name().into(),
+                }),
+                None => Err(NodeError::MissingInput { port: port.into() }),
+            }
+        }
+        pub fn $opt(&self, port: &str) -> Result<Option<&$ty>, NodeError> {
+            match self.get(port) {
+                None => Ok(None),
+                Some(_) => self.$fn(port).map(Some),
+            }
+        }
+    };
+}
+
+impl Inputs {
+    pub fn new() -> Self {
+        Inputs::default()
+    }
+    pub fn insert(&mut self, port: impl Into<String>, v: Arc<Value>) {
+        self.map.insert(port.into(), v);
+    }
+    pub fn with(mut self, port: &str, v: Value) -> Self {
+        self.insert(port, Arc::new(v));
+        self
+    }
+    pub fn get(&self, port: &str) -> Option<&Value> {
+        self.map.get(port).map(|v| v.as_ref())
+    }
+    pub fn iter(&self) -> impl Iterator<Item = (&String, &Arc<Value>)> {
+        self.map.iter()
+    }
+    typed_input!(samples, samples_opt, Samples, SampleSet);
+    typed_input!(illuminant, illuminant_opt, Illuminant, Illuminant);
+    typed_input!(sensitivity, sensitivity_opt, Sensitivity, Sensitivity);
+    typed_input!(linear_map, linear_map_opt, LinearMap, LinearMap);
+    typed_input!(image, image_opt, Image, Image);
+    typed_input!(exposures, exposures_opt, Exposures, ExposureStack);
+    typed_input!(table, table_opt, Table, Table);
+}
+
+/// The values a node produced, by output port.
+#[derive(Default, Debug)]
+pub struct Outputs {
+    pub map: BTreeMap<String, Value>,
+}
+
+impl Outputs {
+    pub fn one(port: &str, v: Value) -> Self {
+        let mut o = Outputs::default();
+        o.map.insert(port.into(), v);
+        o
+    }
+    pub fn with(mut self, port: &str, v: Value) -> Self {
+        self.map.insert(port.into(), v);
+        self
+    }
+    pub fn take(&mut self, port: &str) -> Option<Value> {
+        self.map.remove(port)
+    }
+}
+
+/// A node type as the engine sees it: object-safe, implemented by [`Builtin`] for typed nodes
+/// and by the plugin host for plugin nodes.
+pub trait NodeType: Send + Sync {
+    fn descriptor(&self) -> &NodeDescriptor;
+    /// Parse params (RON text; `None` = all defaults) into a configured instance.
+    fn configure(&self, params: Option<&str>) -> Result<Arc<dyn NodeInstance>, ParamError>;
+}
+
+/// A node with its params fixed: ready to evaluate.
+pub trait NodeInstance: Send + Sync {
+    /// The params re-serialized with every default filled in: the cache key's view of them.
+    fn canonical_params(&self) -> String;
+    /// Files (relative to the graph folder, or absolute) whose *content* the result depends on;
+    /// the scheduler hashes them into the cache key.
+    fn file_dependencies(&self) -> Vec<PathBuf> {
+        Vec::new()
+    }
+    fn evaluate(&self, ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError>;
+}
+
+/// The typed node trait built-in nodes implement. See the module doc.
+pub trait Node: Serialize + DeserializeOwned + Default + Send + Sync + 'static {
+    const TYPE: &'static str;
+    /// Bump when the node's output for the same params and inputs changes (invalidates caches).
+    const VERSION: u32;
+    const DOC: &'static str;
+    const SINK: bool = false;
+    fn inputs() -> Vec<PortSpec>;
+    fn outputs() -> Vec<PortSpec>;
+    /// Checks that need no inputs (spec grammar, ranges). They run when the graph is loaded, so a
+    /// bad param is reported before any node runs.
+    fn check(&self) -> Result<(), String> {
+        Ok(())
+    }
+    /// See [`NodeInstance::file_dependencies`].
+    fn files(&self) -> Vec<PathBuf> {
+        Vec::new()
+    }
+    fn evaluate(&self, ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError>;
+}
+
+/// Adapts a typed [`Node`] to [`NodeType`].
+pub struct Builtin<N: Node> {
+    descriptor: NodeDescriptor,
+    _n: PhantomData<fn() -> N>,
+}
+
+impl<N: Node> Default for Builtin<N> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<N: Node> Builtin<N> {
+    pub fn new() -> Self {
+        Builtin {
+            descriptor: NodeDescriptor {
+                type_name: N::TYPE.into(),
+                version: N::VERSION,
+                doc: N::DOC.trim().into(),
+                inputs: N::inputs(),
+                outputs: N::outputs(),
+                default_params: to_ron(&N::default()),
+                sink: N::SINK,
+                origin: NodeOrigin::Builtin,
+            },
+            _n: PhantomData,
+        }
+    }
+}
+
+/// Canonical RON of a param struct: fixed formatting, every field present.
+pub fn to_ron<T: Serialize>(v: &T) -> String {
+    ron::ser::to_string(v).unwrap_or_else(|e| format!("<unserializable params: {e}>"))
+}
+
+/// Deserialize typed params from RON text, mapping ron's error position.
+pub fn params_from_ron<T: DeserializeOwned>(text: &str) -> Result<T, ParamError> {
+    ron::Options::default()
+        .from_str::<T>(text)
+        .map_err(|e| ParamError {
+            message: e.code.to_string(),
+            line: e.position.line,
+            col: e.position.col,
+        })
+}
+
+struct TypedInstance<N: Node>(N);
+
+impl<N: Node> NodeInstance for TypedInstance<N> {
+    fn canonical_params(&self) -> String {
+        to_ron(&self.0)
+    }
+    fn file_dependencies(&self) -> Vec<PathBuf> {
+        self.0.files()
+    }
+    fn evaluate(&self, ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError> {
+        self.0.evaluate(ctx, inputs)
+    }
+}
+
+impl<N: Node> NodeType for Builtin<N> {
+    fn descriptor(&self) -> &NodeDescriptor {
+        &self.descriptor
+    }
+    fn configure(&self, params: Option<&str>) -> Result<Arc<dyn NodeInstance>, ParamError> {
+        let n: N = match params {
+            None => N::default(),
+            Some(text) => params_from_ron(text)?,
+        };
+        n.check().map_err(ParamError::unlocated)?;
+        Ok(Arc::new(TypedInstance(n)))
+    }
+}

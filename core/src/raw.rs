@@ -1,0 +1,57 @@
+//! Serde helpers that store pixel buffers as one raw little-endian byte string instead of a
+//! sequence of numbers, so that a cache entry of an image is read at close to memory speed.
+
+/// `Arc<Vec<f32>>` as raw little-endian bytes.
+pub mod arc_f32 {
+    use std::sync::Arc;
+
+    use serde::de::{self, Visitor};
+    use serde::{Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(data: &Arc<Vec<f32>>, s: S) -> Result<S::Ok, S::Error> {
+        if cfg!(target_endian = "little") {
+            s.serialize_bytes(bytemuck::cast_slice(data.as_slice()))
+        } else {
+            let bytes: Vec<u8> = data.iter().flat_map(|v| v.to_le_bytes()).collect();
+            s.serialize_bytes(&bytes)
+        }
+    }
+
+    struct BytesVisitor;
+
+    impl<'de> Visitor<'de> for BytesVisitor {
+        type Value = Vec<f32>;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("a byte string of little-endian f32 values")
+        }
+        fn visit_bytes<E: de::Error>(self, v: &[u8]) -> Result<Vec<f32>, E> {
+            if v.len() % 4 != 0 {
+                return Err(E::custom(format!(
+                    "pixel buffer of {} bytes is not a whole number of f32 values",
+                    v.len()
+                )));
+            }
+            Ok(v.chunks_exact(4)
+                .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+                .collect())
+        }
+        fn visit_borrowed_bytes<E: de::Error>(self, v: &'de [u8]) -> Result<Vec<f32>, E> {
+            self.visit_bytes(v)
+        }
+        fn visit_byte_buf<E: de::Error>(self, v: Vec<u8>) -> Result<Vec<f32>, E> {
+            self.visit_bytes(&v)
+        }
+        fn visit_seq<A: de::SeqAccess<'de>>(self, mut seq: A) -> Result<Vec<f32>, A::Error> {
+            // Self-describing formats (RON, JSON) hand bytes over as a sequence.
+            let mut bytes = Vec::new();
+            while let Some(b) = seq.next_element::<u8>()? {
+                bytes.push(b);
+            }
+            self.visit_bytes(&bytes)
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Arc<Vec<f32>>, D::Error> {
+        d.deserialize_bytes(BytesVisitor).map(Arc::new)
+    }
+}
