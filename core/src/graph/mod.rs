@@ -98,6 +98,6 @@ pub struct Diagnostic {
 #[error("{} problem(s) in {}", diagnostics.len(), path.display())]
 pub struct LoadError {
     pub path: PathBuf,
-    pub source: String,
+    pub text: String,
     pub diagnostics: Vec<Diagnostic>,
 }
