@@ -1,1 +1,42 @@
+//! specgraph-nodes: the built-in nodes, one module per pipeline stage, and their data tables.
+//!
+//! | module | stage |
+//! |---|---|
+//! | [`spectral`] | shipped tables, CSV spectra, resampling; `spectra`, `illuminant` |
+//! | [`colour`] | observers, XYZ, CIELAB; `to_xyz` |
+//! | [`io`] | atomic file writing; `write_table` |
 
+pub mod colour;
+pub mod io;
+pub mod spectral;
+
+use specgraph_core::registry::DuplicateNodeType;
+use specgraph_core::Registry;
+
+/// Add every built-in node type to `reg`.
+pub fn register_builtins(reg: &mut Registry) -> Result<(), DuplicateNodeType> {
+    reg.register::<spectral::spectra::Spectra>()?;
+    reg.register::<spectral::illuminant::Illuminant>()?;
+    reg.register::<colour::to_xyz::ToXyz>()?;
+    reg.register::<io::write_table::WriteTable>()?;
+    Ok(())
+}
+
+/// A registry holding just the built-ins.
+pub fn builtin_registry() -> Registry {
+    let mut reg = Registry::new();
+    // Built-in names are unique by construction; a duplicate is a programming error caught by
+    // the test below, so an empty registry is never silently returned in practice.
+    let _ = register_builtins(&mut reg);
+    reg
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn builtins_register_without_duplicates() {
+        let mut reg = specgraph_core::Registry::new();
+        super::register_builtins(&mut reg).unwrap();
+        assert!(reg.get("to_xyz").is_some());
+    }
+}

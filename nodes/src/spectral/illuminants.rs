@@ -1,0 +1,307 @@
+//! Illuminant spectra E(λ): the CIE tables, the CIE daylight series, Planck's law, users' CSVs.
+//!
+//! The `spec` grammar (shared by the `illuminant` node, `--sweep` and `specgraph relight`):
+//! - a CIE table name: `A`, `C`, `D50`, `D55`, `D65`, `D75`, `ID50`, `ID65`, `F1`…`F12` (also
+//!   `FL1`…`FL12`), `FL3.1`…`FL3.15`, `HP1`…`HP5`, `LED-B1`…`LED-B5`, `LED-BH1`, `LED-RGB1`,
+//!   `LED-V1`, `LED-V2` (case-insensitive);
+//! - `daylight:<K>`: CIE D-series of correlated colour temperature K (4000–25000 K);
+//! - `blackbody:<K>`: Planckian radiator;
+//! - `csv:<path>[#column]`: a user's table, first column unless one is named.
+//!
+//! All spectra are relative, normalised to 100 at 560 nm (the CIE tables' convention).
+
+use std::path::{Path, PathBuf};
+
+use specgraph_core::SpectralGrid;
+
+use super::data;
+use super::resample::{resample, Interpolation};
+use super::table::{SpectralTable, TableError};
+
+/// A parsed illuminant spec.
+#[derive(Clone, Debug, PartialEq)]
+pub enum IlluminantSpec {
+    /// A column of a shipped CIE table.
+    Table {
+        file: &'static str,
+        column: String,
+    },
+    Daylight {
+        cct: f64,
+    },
+    Blackbody {
+        cct: f64,
+    },
+    Csv {
+        path: PathBuf,
+        column: Option<String>,
+    },
+}
+
+/// Why an illuminant could not be made.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum IlluminantError {
+    #[error("unknown illuminant `{spec}`{}", suggestion.as_ref().map(|s| format!(" (did you mean `{s}`?)")).unwrap_or_default())]
+    Unknown {
+        spec: String,
+        suggestion: Option<String>,
+    },
+    #[error("illuminant `{spec}`: {message}")]
+    Bad { spec: String, message: String },
+    #[error(transparent)]
+    Table(#[from] TableError),
+}
+
+/// The shipped illuminant tables, searched in this order.
+const TABLE_FILES: &[&str] = &[
+    "illuminants_cie_A_C_D_ID_300_780_5nm.csv",
+    "illuminants_cie_FL_380_780_5nm.csv",
+    "illuminants_cie_HP_380_780_5nm.csv",
+    "illuminants_cie_LED_380_780_5nm.csv",
+];
+
+/// Every CIE table name the grammar accepts (for `specgraph nodes` and suggestions).
+pub fn table_names() -> Vec<String> {
+    let mut out = Vec::new();
+    for f in TABLE_FILES {
+        if let Ok(t) = data::table(f) {
+            out.extend(t.names.iter().cloned());
+        }
+    }
+    out
+}
+
+fn find_table_column(name: &str) -> Option<(&'static str, String)> {
+    // `F1`…`F12` are the traditional spellings of the CIE's `FL1`…`FL12`.
+    let upper = name.to_ascii_uppercase();
+    let wanted = match upper.strip_prefix('F') {
+        Some(rest) if !rest.starts_with('L') && rest.parse::<u32>().is_ok() => format!("FL{rest}"),
+        _ => upper,
+    };
+    for f in TABLE_FILES {
+        if let Ok(t) = data::table(f) {
+            if let Some(n) = t.names.iter().find(|n| n.to_ascii_uppercase() == wanted) {
+                return Some((f, n.clone()));
+            }
+        }
+    }
+    None
+}
+
+fn parse_kelvin(spec: &str, text: &str, lo: f64, hi: f64) -> Result<f64, IlluminantError> {
+    let k: f64 = text
+        .trim()
+        .trim_end_matches('K')
+        .parse()
+        .map_err(|_| IlluminantError::Bad {
+            spec: spec.into(),
+            message: format!("`{text}` is not a temperature in kelvin"),
+        })?;
+    if !(lo..=hi).contains(&k) {
+        return Err(IlluminantError::Bad {
+            spec: spec.into(),
+            message: format!("{k} K is outside {lo}–{hi} K"),
+        });
+    }
+    Ok(k)
+}
+
+impl IlluminantSpec {
+    /// Parse the grammar in the module doc. Does not touch the file system.
+    pub fn parse(spec: &str) -> Result<IlluminantSpec, IlluminantError> {
+        let s = spec.trim();
+        if let Some(k) = s.strip_prefix("daylight:") {
+            return Ok(IlluminantSpec::Daylight {
+                cct: parse_kelvin(spec, k, 4000.0, 25000.0)?,
+            });
+        }
+        if let Some(k) = s.strip_prefix("blackbody:") {
+            return Ok(IlluminantSpec::Blackbody {
+                cct: parse_kelvin(spec, k, 100.0, 100000.0)?,
+            });
+        }
+        if let Some(rest) = s.strip_prefix("csv:") {
+            let (path, column) = match rest.rsplit_once('#') {
+                Some((p, c)) => (p, Some(c.to_string())),
+                None => (rest, None),
+            };
+            if path.is_empty() {
+                return Err(IlluminantError::Bad {
+                    spec: spec.into(),
+                    message: "no path after `csv:`".into(),
+                });
+            }
+            return Ok(IlluminantSpec::Csv {
+                path: PathBuf::from(path),
+                column,
+            });
+        }
+        match find_table_column(s) {
+            Some((file, column)) => Ok(IlluminantSpec::Table { file, column }),
+            None => {
+                let names = table_names();
+                let mut cands: Vec<&str> = names.iter().map(|n| n.as_str()).collect();
+                cands.extend(["daylight:6504", "blackbody:2856"]);
+                let suggestion =
+                    specgraph_core::registry::nearest(s, cands.into_iter()).map(str::to_string);
+                Err(IlluminantError::Unknown {
+                    spec: spec.into(),
+                    suggestion,
+                })
+            }
+        }
+    }
+
+    /// The file a CSV spec reads, resolved against `base`.
+    pub fn file(&self, base: &Path) -> Option<PathBuf> {
+        match self {
+            IlluminantSpec::Csv { path, .. } => {
+                Some(specgraph_core::node::resolve_path(base, path))
+            }
+            _ => None,
+        }
+    }
+
+    /// E(λ) on `grid`, normalised to 100 at 560 nm.
+    pub fn spd(&self, grid: &SpectralGrid, base: &Path) -> Result<Vec<f64>, IlluminantError> {
+        match self {
+            IlluminantSpec::Table { file, column } => {
+                let t = data::table(file)?;
+                let col = t.column(column)?;
+                Ok(resample(&t.wavelengths, col, grid, Interpolation::Linear))
+            }
+            IlluminantSpec::Daylight { cct } => Ok(daylight_spd(*cct, grid, true)),
+            IlluminantSpec::Blackbody { cct } => Ok(blackbody_spd(*cct, grid)),
+            IlluminantSpec::Csv { path, column } => {
+                let path = specgraph_core::node::resolve_path(base, path);
+                let t = SpectralTable::read(&path)?;
+                t.check_overlap(grid)?;
+                let col = match column {
+                    Some(c) => t.column(c)?,
+                    None => &t.columns[0],
+                };
+                Ok(resample(&t.wavelengths, col, grid, Interpolation::Linear))
+            }
+        }
+    }
+}
+
+/// Chromaticity of the CIE daylight locus at correlated colour temperature `t` (CIE 015:2018
+/// eq. 4.7–4.9; valid 4000–25000 K).
+pub fn daylight_xy(t: f64) -> (f64, f64) {
+    let x = if t <= 7000.0 {
+        -4.6070e9 / t.powi(3) + 2.9678e6 / t.powi(2) + 0.09911e3 / t + 0.244063
+    } else {
+        -2.0064e9 / t.powi(3) + 1.9018e6 / t.powi(2) + 0.24748e3 / t + 0.237040
+    };
+    let y = -3.000 * x * x + 2.870 * x - 0.275;
+    (x, y)
+}
+
+/// The CIE's M1, M2 weights of the daylight components (CIE 015:2018 eq. 4.10), rounded to
+/// three decimals when `round` is set, as the CIE does for the tabulated D-illuminants.
+pub fn daylight_m1_m2(t: f64, round: bool) -> (f64, f64) {
+    let (x, y) = daylight_xy(t);
+    let m = 0.0241 + 0.2562 * x - 0.7341 * y;
+    let m1 = (-1.3515 - 1.7703 * x + 5.9114 * y) / m;
+    let m2 = (0.0300 - 31.4424 * x + 30.0717 * y) / m;
+    if round {
+        (
+            (m1 * 1000.0).round() / 1000.0,
+            (m2 * 1000.0).round() / 1000.0,
+        )
+    } else {
+        (m1, m2)
+    }
+}
+
+/// CIE D-series SPD, S(λ) = S0(λ) + M1 S1(λ) + M2 S2(λ). S0 is 100 at 560 nm and S1, S2 are 0
+/// there, so the result is already normalised. The 5 nm components are interpolated linearly
+/// for finer grids, as CIE 015 recommends.
+pub fn daylight_spd(t: f64, grid: &SpectralGrid, round: bool) -> Vec<f64> {
+    let (m1, m2) = daylight_m1_m2(t, round);
+    let Ok(c) = data::table("cie_daylight_components_S0_S1_S2_300_830_5nm.csv") else {
+        return vec![0.0; grid.len()];
+    };
+    let s: Vec<Vec<f64>> = (0..3)
+        .map(|j| resample(&c.wavelengths, &c.columns[j], grid, Interpolation::Linear))
+        .collect();
+    (0..grid.len())
+        .map(|i| s[0][i] + m1 * s[1][i] + m2 * s[2][i])
+        .collect()
+}
+
+/// Second radiation constant c2 = hc/k in m·K (CIE 015:2018, ITS-90 value).
+pub const C2: f64 = 1.4388e-2;
+
+/// Planck's law, relative: M(λ, T) ∝ λ⁻⁵ / (exp(c2 / λT) − 1), normalised to 100 at 560 nm.
+pub fn blackbody_spd(t: f64, grid: &SpectralGrid) -> Vec<f64> {
+    let planck = |nm: f64| {
+        let l = nm * 1e-9;
+        l.powi(-5) / ((C2 / (l * t)).exp() - 1.0)
+    };
+    let p560 = planck(560.0);
+    (0..grid.len())
+        .map(|i| 100.0 * planck(grid.wavelength(i)) / p560)
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_parse_with_their_traditional_spellings() {
+        assert_eq!(
+            IlluminantSpec::parse("F11").unwrap(),
+            IlluminantSpec::parse("FL11").unwrap()
+        );
+        assert!(matches!(
+            IlluminantSpec::parse("d65").unwrap(),
+            IlluminantSpec::Table { .. }
+        ));
+        assert!(IlluminantSpec::parse("LED-B3").is_ok());
+        assert!(IlluminantSpec::parse("FL3.15").is_ok());
+        let e = IlluminantSpec::parse("D56").unwrap_err().to_string();
+        assert!(e.contains("unknown illuminant `D56`"), "{e}");
+        assert!(IlluminantSpec::parse("daylight:3000").is_err());
+        assert!(IlluminantSpec::parse("blackbody:abc").is_err());
+    }
+
+    #[test]
+    fn daylight_6504_reproduces_the_cie_d65_table() {
+        // CIE 015:2018: D65 is the D-series at 6504 K with M1, M2 rounded to 3 decimals
+        // (M1 = −0.294, M2 = −0.689 from eq. 4.7–4.10). The tabulated D65 (5 nm) is the
+        // independent expectation.
+        let (m1, m2) = daylight_m1_m2(6504.0, true);
+        assert_eq!((m1, m2), (-0.294, -0.689));
+        let g = SpectralGrid::DEFAULT;
+        let ours = daylight_spd(6504.0, &g, true);
+        let table = IlluminantSpec::parse("D65")
+            .unwrap()
+            .spd(&g, Path::new("."))
+            .unwrap();
+        for (i, (a, b)) in ours.iter().zip(&table).enumerate() {
+            // The table was computed by the CIE with unrounded intermediate chromaticities; the
+            // formula route differs from it by at most ~0.1 % of the value.
+            assert!(
+                (a - b).abs() < 0.06 + 1e-3 * b,
+                "{} nm: {a} vs {b}",
+                g.wavelength(i)
+            );
+        }
+    }
+
+    #[test]
+    fn blackbody_2856_matches_the_computed_illuminant_a() {
+        // Illuminant A is Planck at 2848 K with c2 = 1.435e-2, i.e. 2856 K with c2 = 1.4388e-2
+        // (CIE 015:2018 §3.1); the shipped table of A computed from its formula is the reference.
+        let g = SpectralGrid::new(380.0, 780.0, 1.0).unwrap();
+        let ours = blackbody_spd(2848.0 * 1.4388 / 1.435, &g);
+        let t = data::table("computed_illuminant_A_formula_300_830_1nm.csv").unwrap();
+        let a = resample(&t.wavelengths, &t.columns[0], &g, Interpolation::Linear);
+        for (x, y) in ours.iter().zip(&a) {
+            assert!((x / y - 1.0).abs() < 1e-9, "{x} vs {y}");
+        }
+    }
+}

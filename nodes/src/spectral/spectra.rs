@@ -1,0 +1,164 @@
+//! `spectra` — a set of named spectra (reflectances) on the run's wavelength grid.
+//!
+//! | param | default | meaning |
+//! |---|---|---|
+//! | `source` | `"builtin:colorchecker_n_ohta"` | `builtin:<set>` (see below) or `csv:<path>` (first column `wavelength_nm`, one column a sample) |
+//! | `select` | `[]` | keep only these sample names, in this order (empty = all) |
+//!
+//! Shipped sets: `colorchecker_n_ohta` (alias `colorchecker`), `colorchecker_babelcolor`,
+//! `ces99` (CIE 224:2017 CES), `ces99_1nm`, `cri_tcs` (CIE 13.3 TCS01–14),
+//! `tcs15_japanese_skin`, `cqs_vs`, `pmc_chart`, `rawtoaces_190`.
+//!
+//! Output `out`: Samples with a spectral layout on the graph's grid, resampled by linear
+//! interpolation, end values repeated outside a table's range (CIE 015).
+
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+use specgraph_core::{
+    ChannelLayout, EvalContext, Inputs, Node, NodeError, Outputs, PortSpec, PortType, SampleSet,
+    Value,
+};
+
+use super::builtin;
+use super::data;
+use super::resample::Interpolation;
+use super::table::SpectralTable;
+
+pub const DOC: &str =
+    "A set of named spectra (reflectances) from a shipped table (`builtin:<set>`) \
+or a CSV (`csv:<path>`, first column `wavelength_nm`), resampled onto the graph's wavelength grid.";
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Spectra {
+    pub source: String,
+    pub select: Vec<String>,
+}
+
+impl Default for Spectra {
+    fn default() -> Self {
+        Spectra {
+            source: "builtin:colorchecker_n_ohta".into(),
+            select: Vec::new(),
+        }
+    }
+}
+
+/// Where a `source` points.
+enum Source {
+    Builtin(&'static str),
+    Csv(PathBuf),
+}
+
+fn parse_source(s: &str) -> Result<Source, String> {
+    if let Some(name) = s.strip_prefix("builtin:") {
+        builtin::reflectance_file(name)
+            .map(Source::Builtin)
+            .ok_or_else(|| {
+                let names = builtin::REFLECTANCE_SETS.iter().map(|(n, _, _)| *n);
+                let hint = specgraph_core::registry::nearest(name, names)
+                    .map(|n| format!(" (did you mean `builtin:{n}`?)"))
+                    .unwrap_or_default();
+                format!("unknown builtin spectra `{name}`{hint}")
+            })
+    } else if let Some(p) = s.strip_prefix("csv:") {
+        Ok(Source::Csv(PathBuf::from(p)))
+    } else {
+        Err(format!("source `{s}` must start with `builtin:` or `csv:`"))
+    }
+}
+
+impl Node for Spectra {
+    const TYPE: &'static str = "spectra";
+    const VERSION: u32 = 1;
+    const DOC: &'static str = DOC;
+
+    fn inputs() -> Vec<PortSpec> {
+        Vec::new()
+    }
+    fn outputs() -> Vec<PortSpec> {
+        vec![PortSpec::output(
+            "out",
+            PortType::Samples,
+            "the spectra on the graph's grid",
+        )]
+    }
+    fn check(&self) -> Result<(), String> {
+        parse_source(&self.source).map(|_| ())
+    }
+    fn files(&self) -> Vec<PathBuf> {
+        match parse_source(&self.source) {
+            Ok(Source::Csv(p)) => vec![p],
+            _ => Vec::new(),
+        }
+    }
+
+    fn evaluate(&self, ctx: &EvalContext, _inputs: &Inputs) -> Result<Outputs, NodeError> {
+        let owned;
+        let table: &SpectralTable = match parse_source(&self.source).map_err(NodeError::Invalid)? {
+            Source::Builtin(file) => data::table(file).map_err(NodeError::invalid)?,
+            Source::Csv(p) => {
+                owned = SpectralTable::read(&ctx.resolve(&p)).map_err(NodeError::invalid)?;
+                &owned
+            }
+        };
+        table.check_overlap(&ctx.grid).map_err(NodeError::invalid)?;
+        let indices: Vec<usize> = if self.select.is_empty() {
+            (0..table.names.len()).collect()
+        } else {
+            self.select
+                .iter()
+                .map(|n| {
+                    table.names.iter().position(|m| m == n).ok_or_else(|| {
+                        NodeError::invalid(format!("{}: no sample named `{n}`", table.source))
+                    })
+                })
+                .collect::<Result<_, _>>()?
+        };
+        let mut data = Vec::with_capacity(indices.len() * ctx.grid.len());
+        for &j in &indices {
+            data.extend(table.resampled(j, &ctx.grid, Interpolation::Linear));
+        }
+        let names = indices.iter().map(|&j| table.names[j].clone()).collect();
+        let mut set = SampleSet::new(ChannelLayout::Spectral(ctx.grid), names, data);
+        set.attrs.insert("source".into(), self.source.clone());
+        Ok(Outputs::one("out", Value::Samples(set)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use specgraph_core::SpectralGrid;
+
+    #[test]
+    fn colorchecker_loads_24_patches_on_the_grid() {
+        let ctx = EvalContext::standalone(SpectralGrid::DEFAULT, std::path::Path::new("."));
+        let mut out = Spectra::default().evaluate(&ctx, &Inputs::new()).unwrap();
+        let Some(Value::Samples(s)) = out.take("out") else {
+            panic!("no samples")
+        };
+        assert_eq!(s.len(), 24);
+        assert_eq!(s.channels(), 81);
+        // The Ohta table's first patch (dark skin) is 0.048 at 380 nm in the source file.
+        assert!((s.row(0)[0] - 0.048).abs() < 1e-12, "{}", s.row(0)[0]);
+    }
+
+    #[test]
+    fn bad_sources_are_refused_at_check_time() {
+        let e = Spectra {
+            source: "builtin:colorcheker".into(),
+            ..Default::default()
+        }
+        .check()
+        .unwrap_err();
+        assert!(e.contains("did you mean `builtin:colorchecker"), "{e}");
+        assert!(Spectra {
+            source: "file.csv".into(),
+            ..Default::default()
+        }
+        .check()
+        .is_err());
+    }
+}

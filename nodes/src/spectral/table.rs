@@ -1,0 +1,264 @@
+//! Tabulated spectral data: the CSV format of `nodes/data/` (and of users' files), parsed with
+//! errors that name the file, the line and the column.
+//!
+//! Format: a header row whose first column is `wavelength_nm`, then one column per sample or
+//! channel; one row per wavelength, strictly increasing.
+
+use std::path::Path;
+
+/// What is wrong with a spectral CSV. `line` and `column` are 1-based.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TableError {
+    #[error("{file}: cannot read: {message}")]
+    Io { file: String, message: String },
+    #[error("{file}: the file is empty")]
+    Empty { file: String },
+    #[error("{file}:1: the first column must be `wavelength_nm`, found `{found}`")]
+    Header { file: String, found: String },
+    #[error("{file}:1: no data columns after `wavelength_nm`")]
+    NoColumns { file: String },
+    #[error("{file}: no data rows")]
+    NoRows { file: String },
+    #[error("{file}:{line}: row has {found} fields, the header has {expected}")]
+    Ragged {
+        file: String,
+        line: usize,
+        expected: usize,
+        found: usize,
+    },
+    #[error("{file}:{line}:{column}: `{text}` is not a number")]
+    NotNumeric {
+        file: String,
+        line: usize,
+        column: usize,
+        text: String,
+    },
+    #[error("{file}:{line}:1: wavelength {nm} nm does not increase (previous row: {prev} nm)")]
+    NotMonotonic {
+        file: String,
+        line: usize,
+        nm: f64,
+        prev: f64,
+    },
+    #[error("{file}: no column named `{column}` (columns: {available})")]
+    NoSuchColumn {
+        file: String,
+        column: String,
+        available: String,
+    },
+    #[error("{file}: data covers {lo}–{hi} nm, which does not overlap the grid {grid}")]
+    OutOfRange {
+        file: String,
+        lo: f64,
+        hi: f64,
+        grid: String,
+    },
+    #[error("{file}: the file is {bytes} bytes; spectral tables over 64 MiB are refused")]
+    TooLarge { file: String, bytes: u64 },
+}
+
+/// A spectral table as read: irregular wavelengths allowed, one column per named sample.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpectralTable {
+    /// Where it came from (a path, or `builtin:<file>`), for error messages.
+    pub source: String,
+    pub wavelengths: Vec<f64>,
+    pub names: Vec<String>,
+    /// `columns[j][i]` is sample j at wavelength i.
+    pub columns: Vec<Vec<f64>>,
+}
+
+/// Largest spectral CSV we will read into memory.
+const MAX_TABLE_BYTES: u64 = 64 << 20;
+
+impl SpectralTable {
+    /// Read a spectral CSV from disk.
+    pub fn read(path: &Path) -> Result<SpectralTable, TableError> {
+        let file = path.display().to_string();
+        let meta = std::fs::metadata(path).map_err(|e| TableError::Io {
+            file: file.clone(),
+            message: e.to_string(),
+        })?;
+        if meta.len() > MAX_TABLE_BYTES {
+            return Err(TableError::TooLarge {
+                file,
+                bytes: meta.len(),
+            });
+        }
+        let bytes = std::fs::read(path).map_err(|e| TableError::Io {
+            file: file.clone(),
+            message: e.to_string(),
+        })?;
+        let text = String::from_utf8(bytes).map_err(|_| TableError::Io {
+            file: file.clone(),
+            message: "not UTF-8 text".into(),
+        })?;
+        SpectralTable::parse(&text, &file)
+    }
+
+    /// Parse CSV text; `source` names it in errors.
+    pub fn parse(text: &str, source: &str) -> Result<SpectralTable, TableError> {
+        let file = source.to_string();
+        let mut rdr = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .flexible(true)
+            .trim(csv::Trim::All)
+            .from_reader(text.as_bytes());
+        let mut records = rdr.records();
+        let header = match records.next() {
+            None => return Err(TableError::Empty { file }),
+            Some(Err(e)) => {
+                return Err(TableError::Io {
+                    file,
+                    message: e.to_string(),
+                })
+            }
+            Some(Ok(h)) => h,
+        };
+        let first = header.get(0).unwrap_or("").trim_start_matches('\u{feff}');
+        if first != "wavelength_nm" {
+            return Err(TableError::Header {
+                file,
+                found: first.to_string(),
+            });
+        }
+        let names: Vec<String> = header.iter().skip(1).map(|s| s.to_string()).collect();
+        if names.is_empty() {
+            return Err(TableError::NoColumns { file });
+        }
+        let width = names.len() + 1;
+        let mut wavelengths = Vec::new();
+        let mut columns = vec![Vec::new(); names.len()];
+        for rec in records {
+            let rec = rec.map_err(|e| TableError::Io {
+                file: file.clone(),
+                message: e.to_string(),
+            })?;
+            let line = rec.position().map(|p| p.line() as usize).unwrap_or(0);
+            if rec.len() == 1 && rec.get(0).is_some_and(|s| s.is_empty()) {
+                continue; // a blank line
+            }
+            if rec.len() != width {
+                return Err(TableError::Ragged {
+                    file,
+                    line,
+                    expected: width,
+                    found: rec.len(),
+                });
+            }
+            for (c, field) in rec.iter().enumerate() {
+                let v: f64 = match field.parse::<f64>() {
+                    Ok(v) if v.is_finite() => v,
+                    _ => {
+                        return Err(TableError::NotNumeric {
+                            file,
+                            line,
+                            column: c + 1,
+                            text: field.to_string(),
+                        })
+                    }
+                };
+                if c == 0 {
+                    if let Some(&prev) = wavelengths.last() {
+                        if v <= prev {
+                            return Err(TableError::NotMonotonic {
+                                file,
+                                line,
+                                nm: v,
+                                prev,
+                            });
+                        }
+                    }
+                    wavelengths.push(v);
+                } else {
+                    columns[c - 1].push(v);
+                }
+            }
+        }
+        if wavelengths.is_empty() {
+            return Err(TableError::NoRows { file });
+        }
+        Ok(SpectralTable {
+            source: file,
+            wavelengths,
+            names,
+            columns,
+        })
+    }
+
+    /// The column called `name`.
+    pub fn column(&self, name: &str) -> Result<&[f64], TableError> {
+        self.names
+            .iter()
+            .position(|n| n == name)
+            .map(|i| self.columns[i].as_slice())
+            .ok_or_else(|| TableError::NoSuchColumn {
+                file: self.source.clone(),
+                column: name.to_string(),
+                available: self.names.join(", "),
+            })
+    }
+
+    /// Uniform step, if the wavelengths are equally spaced (Sprague needs it).
+    pub fn uniform_step(&self) -> Option<f64> {
+        if self.wavelengths.len() < 2 {
+            return None;
+        }
+        let step = self.wavelengths[1] - self.wavelengths[0];
+        self.wavelengths
+            .windows(2)
+            .all(|w| ((w[1] - w[0]) - step).abs() < 1e-6)
+            .then_some(step)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_a_small_table() {
+        let t =
+            SpectralTable::parse("wavelength_nm,a,b\n380,0.1,0.2\n385,0.3,0.4\n", "t.csv").unwrap();
+        assert_eq!(t.wavelengths, vec![380.0, 385.0]);
+        assert_eq!(t.names, vec!["a", "b"]);
+        assert_eq!(t.column("b").unwrap(), &[0.2, 0.4]);
+        assert_eq!(t.uniform_step(), Some(5.0));
+    }
+
+    #[test]
+    fn malformed_tables_name_file_line_and_column() {
+        let cases: &[(&str, &str)] = &[
+            ("", "t.csv: the file is empty"),
+            (
+                "nm,a\n380,1\n",
+                "t.csv:1: the first column must be `wavelength_nm`",
+            ),
+            ("wavelength_nm\n380\n", "t.csv:1: no data columns"),
+            ("wavelength_nm,a\n", "t.csv: no data rows"),
+            (
+                "wavelength_nm,a,b\n380,1,2\n385,1\n",
+                "t.csv:3: row has 2 fields, the header has 3",
+            ),
+            (
+                "wavelength_nm,a\n380,1\n385,x\n",
+                "t.csv:3:2: `x` is not a number",
+            ),
+            (
+                "wavelength_nm,a\n380,1\n375,1\n",
+                "t.csv:3:1: wavelength 375 nm does not increase",
+            ),
+            (
+                "wavelength_nm,a\n380,NaN\n",
+                "t.csv:2:2: `NaN` is not a number",
+            ),
+        ];
+        for (text, want) in cases {
+            let err = SpectralTable::parse(text, "t.csv").unwrap_err().to_string();
+            assert!(
+                err.starts_with(want),
+                "{text:?}: got `{err}`, want `{want}…`"
+            );
+        }
+    }
+}
