@@ -1,1 +1,108 @@
-fn main() {}
+//! `specgraph`: a thin binary over specgraph-core and specgraph-nodes. It parses arguments,
+//! loads graphs, runs the engine and turns typed errors into reports. All the work is in the
+//! libraries.
+//!
+//! Exit codes: 0 success; 1 a node failed (the others finished); 2 bad input (a graph that
+//! does not load, bad arguments, an unreadable file).
+
+mod cache_cmd;
+mod diagnostics;
+mod nodes_cmd;
+mod progress;
+mod run_cmd;
+mod watch_cmd;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(name = "specgraph", version, about = "Multispectral image-based lighting as a node graph")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// Options shared by the commands that load and run a graph.
+#[derive(clap::Args, Clone, Debug)]
+pub struct GraphArgs {
+    /// The RON graph file.
+    pub graph: PathBuf,
+    /// Override a param: `id.param[.field]=value` (value is RON; a bare word is taken as a string).
+    #[arg(long = "set", value_name = "ID.PARAM=VALUE")]
+    pub set: Vec<String>,
+    /// Load a plugin library (repeatable); folders in SPECGRAPH_PLUGIN_PATH are also searched.
+    #[arg(long = "plugin", value_name = "PATH")]
+    pub plugins: Vec<PathBuf>,
+}
+
+/// Options of `run` and `watch`.
+#[derive(clap::Args, Clone, Debug)]
+pub struct RunArgs {
+    #[command(flatten)]
+    pub graph: GraphArgs,
+    /// Cache folder (default: `.specgraph-cache/` beside the graph).
+    #[arg(long, value_name = "DIR", conflicts_with = "no_cache")]
+    pub cache: Option<PathBuf>,
+    /// Do not read or write the disk cache.
+    #[arg(long)]
+    pub no_cache: bool,
+    /// Write per-node statistics as JSON.
+    #[arg(long, value_name = "FILE")]
+    pub stats_json: Option<PathBuf>,
+    /// Worker threads (default: one per core).
+    #[arg(short = 'j', long = "threads", value_name = "THREADS")]
+    pub threads: Option<usize>,
+    /// Only produce these nodes (and what they need); default: every sink.
+    #[arg(long = "target", value_name = "ID")]
+    pub targets: Vec<String>,
+    /// Recompute every cache hit and compare (catches a node whose key misses an input).
+    #[arg(long)]
+    pub checked: bool,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a graph.
+    Run(RunArgs),
+    /// Load and validate a graph without running it.
+    Validate(GraphArgs),
+    /// List every node type with its ports and params.
+    Nodes {
+        /// Machine-readable output.
+        #[arg(long)]
+        json: bool,
+        /// Load a plugin library (repeatable).
+        #[arg(long = "plugin", value_name = "PATH")]
+        plugins: Vec<PathBuf>,
+    },
+    /// Print the graph in Graphviz dot.
+    Dot(GraphArgs),
+    /// Run a graph and re-run it on every save of the file, printing which nodes re-ran.
+    Watch {
+        #[command(flatten)]
+        run: RunArgs,
+        /// Stop after this many runs (for scripts and tests).
+        #[arg(long, hide = true)]
+        max_runs: Option<usize>,
+    },
+    /// Inspect or clear the disk cache.
+    Cache {
+        #[command(subcommand)]
+        action: cache_cmd::CacheAction,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let code = match cli.command {
+        Command::Run(args) => run_cmd::run(&args),
+        Command::Validate(args) => run_cmd::validate(&args),
+        Command::Nodes { json, plugins } => nodes_cmd::nodes(json, &plugins),
+        Command::Dot(args) => run_cmd::dot(&args),
+        Command::Watch { run, max_runs } => watch_cmd::watch(&run, max_runs),
+        Command::Cache { action } => cache_cmd::cache(&action),
+    };
+    ExitCode::from(code)
+}

@@ -18,3 +18,5 @@ pub use node::{
 pub use registry::Registry;
 pub use value::*;
 pub mod graph;
+pub mod cache;
+pub mod exec;

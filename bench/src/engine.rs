@@ -1,0 +1,101 @@
+//! Engine figures (issue: the engine):
+//! - the overhead of a fully cached run of `graphs/colorimetry.ron`, in process (a fresh engine
+//!   reading every node from the disk cache) and through the CLI (process start included),
+//!   beside the uncached run;
+//! - disk-cache read throughput (read + verify + decode of a 1920×1080×6 float image) as a
+//!   ratio to `std::fs::read` of the same entry file.
+
+use std::process::Command;
+use std::sync::Arc;
+
+use specgraph_core::cache::disk::DiskCache;
+use specgraph_core::cache::{encode, Hash};
+use specgraph_core::exec::{Engine, Quiet, RunOptions};
+use specgraph_core::graph;
+use specgraph_core::{ChannelLayout, Image, Value};
+
+use crate::timing::{median_ms, repo};
+
+pub fn run() {
+    println!("== engine ==");
+    let reg = specgraph_nodes::builtin_registry();
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let gdir = tmp.path().join("graphs");
+    std::fs::create_dir_all(&gdir).expect("graphs dir");
+    let gpath = gdir.join("colorimetry.ron");
+    std::fs::copy(repo().join("graphs/colorimetry.ron"), &gpath).expect("copy graph");
+    let g = graph::load_file(&gpath, &reg, &[]).expect("graph loads");
+    let cache_dir = tmp.path().join("cache");
+    let opts = RunOptions::default();
+
+    let uncached = median_ms(5, || {
+        Engine::new(None).run(&g, &opts, &Quiet).expect("run")
+    });
+    Engine::new(DiskCache::open(&cache_dir).ok())
+        .run(&g, &opts, &Quiet)
+        .expect("run");
+    let cached = median_ms(20, || {
+        let e = Engine::new(DiskCache::open(&cache_dir).ok());
+        let r = e.run(&g, &opts, &Quiet).expect("run");
+        assert!(r.nodes.iter().all(|n| n.status.word() == "cached"));
+        r
+    });
+    println!(
+        "colorimetry.ron fully cached run (in process, disk cache): {cached:.2} ms  (uncached: {uncached:.2} ms, ratio {:.2})",
+        cached / uncached
+    );
+
+    let exe = repo().join("target/release/specgraph");
+    if exe.exists() {
+        let cli = |extra: &[&str]| {
+            median_ms(7, || {
+                let out = Command::new(&exe)
+                    .args(["run", gpath.to_str().unwrap_or_default(), "--cache"])
+                    .arg(&cache_dir)
+                    .args(extra)
+                    .output()
+                    .expect("specgraph runs");
+                assert!(out.status.success());
+            })
+        };
+        let cached_cli = cli(&[]);
+        let version = median_ms(7, || {
+            Command::new(&exe).arg("--version").output().expect("runs")
+        });
+        println!(
+            "colorimetry.ron fully cached run (CLI, wall): {cached_cli:.2} ms  (process start `specgraph --version`: {version:.2} ms; overhead beyond start {:.2} ms)",
+            cached_cli - version
+        );
+    } else {
+        println!("(build target/release/specgraph for the CLI figure: cargo build --release)");
+    }
+
+    // Disk-cache read throughput.
+    let (w, h, c) = (1920, 1080, 6);
+    let data: Vec<f32> = (0..w * h * c).map(|i| (i % 977) as f32 * 0.001).collect();
+    let img = Value::Image(Image::new(
+        w,
+        h,
+        ChannelLayout::Named((0..c).map(|i| format!("b{i}")).collect()),
+        data,
+    ));
+    let bytes = encode(&img).expect("encode");
+    let cache = DiskCache::open(&tmp.path().join("tp")).expect("cache");
+    let key = Hash::of(b"throughput");
+    cache
+        .put(&key, &[("out", Hash::of(&bytes), &bytes)])
+        .expect("put");
+    let path = cache.entry_path(&key);
+    let mb = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0) as f64 / 1e6;
+    let raw = median_ms(9, || std::fs::read(&path).expect("read"));
+    let via_cache = median_ms(9, || {
+        let out = cache.get(&key).expect("get").expect("hit");
+        Arc::new(out[0].value().expect("decode"))
+    });
+    println!(
+        "disk-cache read of a {mb:.1} MB image entry (read + checksum + decode): {via_cache:.2} ms = {:.0} MB/s; std::fs::read: {raw:.2} ms = {:.0} MB/s; ratio {:.2}",
+        mb / via_cache * 1e3,
+        mb / raw * 1e3,
+        via_cache / raw
+    );
+}
