@@ -155,7 +155,12 @@ pub struct EvalContext {
 }
 
 impl EvalContext {
-    pub fn new(node_id: &str, grid: SpectralGrid, base_dir: &Path, cancel: Arc<AtomicBool>) -> Self {
+    pub fn new(
+        node_id: &str,
+        grid: SpectralGrid,
+        base_dir: &Path,
+        cancel: Arc<AtomicBool>,
+    ) -> Self {
         EvalContext {
             node_id: node_id.to_string(),
             grid,
@@ -167,7 +172,12 @@ impl EvalContext {
 
     /// A context for calling a node directly (tests, benchmarks, the `relight` command).
     pub fn standalone(grid: SpectralGrid, base_dir: &Path) -> Self {
-        EvalContext::new("standalone", grid, base_dir, Arc::new(AtomicBool::new(false)))
+        EvalContext::new(
+            "standalone",
+            grid,
+            base_dir,
+            Arc::new(AtomicBool::new(false)),
+        )
     }
 
     /// Resolve a path from the params against the graph's folder.

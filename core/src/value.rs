@@ -78,7 +78,10 @@ impl ChannelLayout {
             ChannelLayout::Spectral(g) => format!("{} spectral samples ({g})", g.len()),
             ChannelLayout::Xyz { observer, .. } => format!("XYZ ({observer})"),
             ChannelLayout::DisplayRgb { space, encoded } => {
-                format!("{} RGB ({space})", if *encoded { "encoded" } else { "linear" })
+                format!(
+                    "{} RGB ({space})",
+                    if *encoded { "encoded" } else { "linear" }
+                )
             }
             ChannelLayout::Mask => "mask".into(),
             ChannelLayout::Named(n) => format!("{} channels", n.len()),
@@ -143,7 +146,10 @@ impl SampleSet {
         &self.data[i * c..(i + 1) * c]
     }
     pub fn find(&self, name: &str) -> Option<&[f64]> {
-        self.names.iter().position(|n| n == name).map(|i| self.row(i))
+        self.names
+            .iter()
+            .position(|n| n == name)
+            .map(|i| self.row(i))
     }
 }
 
@@ -199,7 +205,11 @@ impl LinearMap {
     /// (mismatched inner dimensions); callers check layouts first.
     pub fn compose(&self, inner: &LinearMap) -> LinearMap {
         let (n, k, m) = (self.rows(), self.cols(), inner.cols());
-        assert_eq!(k, inner.rows(), "LinearMap::compose: inner dimension mismatch");
+        assert_eq!(
+            k,
+            inner.rows(),
+            "LinearMap::compose: inner dimension mismatch"
+        );
         let mut out = vec![0.0; n * m];
         for i in 0..n {
             for p in 0..k {
@@ -487,7 +497,9 @@ mod tests {
             3,
             2,
             named(2),
-            vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0],
+            vec![
+                1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0,
+            ],
         );
         let a = LinearMap {
             input: named(2),
@@ -500,7 +512,11 @@ mod tests {
             data: vec![2.0, -1.0, 4.0],
         };
         let fused = img.then_linear(&a).then_linear(&b).materialize();
-        let stepwise = img.then_linear(&a).materialize().then_linear(&b).materialize();
+        let stepwise = img
+            .then_linear(&a)
+            .materialize()
+            .then_linear(&b)
+            .materialize();
         assert_eq!(fused.channels(), 1);
         assert_eq!(fused.layout, named(1));
         for (x, y) in fused.data.iter().zip(stepwise.data.iter()) {

@@ -12,6 +12,8 @@ use std::sync::Arc;
 use crate::grid::SpectralGrid;
 use crate::node::{NodeInstance, NodeType};
 
+pub mod ron_span;
+
 /// A loaded, validated graph. `nodes` is in file order; edges refer to indices into it and the
 /// graph is acyclic.
 pub struct Graph {
