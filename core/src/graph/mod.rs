@@ -12,7 +12,11 @@ use std::sync::Arc;
 use crate::grid::SpectralGrid;
 use crate::node::{NodeInstance, NodeType};
 
+pub mod dot;
+pub mod load;
 pub mod ron_span;
+
+pub use load::{load_file, load_str};
 
 /// A loaded, validated graph. `nodes` is in file order; edges refer to indices into it and the
 /// graph is acyclic.
