@@ -63,10 +63,16 @@ fn stats_json_has_exactly_the_documented_shape() {
     let stats = p.path().join("s.json");
     specgraph(
         p.path(),
-        &["run", "graphs/colorimetry.ron", "--stats-json", stats.to_str().unwrap()],
+        &[
+            "run",
+            "graphs/colorimetry.ron",
+            "--stats-json",
+            stats.to_str().unwrap(),
+        ],
     )
     .ok();
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
     let obj = v.as_object().unwrap();
     let mut keys: Vec<_> = obj.keys().cloned().collect();
     keys.sort();
@@ -112,13 +118,22 @@ fn resaving_a_csv_with_the_same_numbers_cuts_off_downstream() {
     let run = || {
         specgraph(
             p.path(),
-            &["run", "graphs/csv.ron", "--stats-json", stats.to_str().unwrap()],
+            &[
+                "run",
+                "graphs/csv.ron",
+                "--stats-json",
+                stats.to_str().unwrap(),
+            ],
         )
         .ok();
         statuses(&stats)
     };
     assert!(run().iter().all(|(_, s)| s == "computed"));
-    std::fs::write(&csv, "wavelength_nm,grey,red\n380,0.5,0.10\n780,0.5,0.90\n\n").unwrap();
+    std::fs::write(
+        &csv,
+        "wavelength_nm,grey,red\n380,0.5,0.10\n780,0.5,0.90\n\n",
+    )
+    .unwrap();
     let st = run();
     assert_eq!(status_of(&st, "spectra"), "computed", "{st:?}");
     assert_eq!(status_of(&st, "xyz"), "cached", "{st:?}");
@@ -139,7 +154,11 @@ fn reference_xyz(illuminant: &str) -> Vec<(String, [f64; 3])> {
         let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
         let rows = lines
             .filter(|l| !l.trim().is_empty())
-            .map(|l| l.split(',').map(|f| f.trim().parse::<f64>().unwrap()).collect())
+            .map(|l| {
+                l.split(',')
+                    .map(|f| f.trim().parse::<f64>().unwrap())
+                    .collect()
+            })
             .collect();
         (header, rows)
     }
@@ -151,7 +170,10 @@ fn reference_xyz(illuminant: &str) -> Vec<(String, [f64; 3])> {
     let (_, cmf) = read("cmfs_cie1931_2deg_360_830_1nm.csv");
     let (rh, rrows) = read("reflectance_colorchecker_n_ohta_380_780_5nm.csv");
     let wl: Vec<f64> = (0..81).map(|i| 380.0 + 5.0 * i as f64).collect();
-    let k = 100.0 / wl.iter().map(|&w| at(&irows, w, icol) * at(&cmf, w, 2)).sum::<f64>();
+    let k = 100.0
+        / wl.iter()
+            .map(|&w| at(&irows, w, icol) * at(&cmf, w, 2))
+            .sum::<f64>();
     (1..rh.len())
         .map(|j| {
             let xyz = [1, 2, 3].map(|c| {
@@ -172,7 +194,11 @@ fn colorchecker_xyz_under_d65_and_a_match_an_independent_cie015_sum() {
         let set = format!("illuminant.spec=\"{ill}\"");
         specgraph(p.path(), &["run", "graphs/colorimetry.ron", "--set", &set]).ok();
         let table = std::fs::read_to_string(p.path().join("out/colorimetry.csv")).unwrap();
-        let rows: Vec<Vec<&str>> = table.lines().skip(1).map(|l| l.split(',').collect()).collect();
+        let rows: Vec<Vec<&str>> = table
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').collect())
+            .collect();
         let reference = reference_xyz(ill);
         assert_eq!(rows.len(), 24);
         for (row, (name, xyz)) in rows.iter().zip(&reference) {
@@ -192,10 +218,18 @@ fn colorchecker_xyz_under_d65_and_a_match_an_independent_cie015_sum() {
 #[test]
 fn one_and_two_threads_give_bit_identical_outputs() {
     let p = project();
-    specgraph(p.path(), &["run", "graphs/colorimetry.ron", "--no-cache", "-j", "1"]).ok();
+    specgraph(
+        p.path(),
+        &["run", "graphs/colorimetry.ron", "--no-cache", "-j", "1"],
+    )
+    .ok();
     let one = std::fs::read(p.path().join("out/colorimetry.csv")).unwrap();
     std::fs::remove_file(p.path().join("out/colorimetry.csv")).unwrap();
-    specgraph(p.path(), &["run", "graphs/colorimetry.ron", "--no-cache", "-j", "2"]).ok();
+    specgraph(
+        p.path(),
+        &["run", "graphs/colorimetry.ron", "--no-cache", "-j", "2"],
+    )
+    .ok();
     let two = std::fs::read(p.path().join("out/colorimetry.csv")).unwrap();
     assert_eq!(one, two);
 }
@@ -231,7 +265,12 @@ fn a_deleted_or_truncated_cache_entry_is_reported_recomputed_and_gives_the_same_
     }
     let r = specgraph(p.path(), &["run", "graphs/colorimetry.ron"]);
     r.ok();
-    assert_eq!(r.stderr.matches("corrupt cache entry").count(), 4, "{}", r.stderr);
+    assert_eq!(
+        r.stderr.matches("corrupt cache entry").count(),
+        4,
+        "{}",
+        r.stderr
+    );
     assert_eq!(std::fs::read(&table).unwrap(), reference);
 
     // Delete one entry: silently recomputed (a miss, not an error), same bytes.
@@ -288,8 +327,16 @@ fn two_processes_sharing_one_cache_both_succeed_and_leave_it_valid() {
             let b = s.spawn(|| spawn("../out/b.csv"));
             (a.join().unwrap(), b.join().unwrap())
         });
-        assert!(a.status.success(), "round {round}: {}", String::from_utf8_lossy(&a.stderr));
-        assert!(b.status.success(), "round {round}: {}", String::from_utf8_lossy(&b.stderr));
+        assert!(
+            a.status.success(),
+            "round {round}: {}",
+            String::from_utf8_lossy(&a.stderr)
+        );
+        assert!(
+            b.status.success(),
+            "round {round}: {}",
+            String::from_utf8_lossy(&b.stderr)
+        );
         assert!(!String::from_utf8_lossy(&a.stderr).contains("corrupt"));
         assert!(!String::from_utf8_lossy(&b.stderr).contains("corrupt"));
     }
@@ -297,7 +344,10 @@ fn two_processes_sharing_one_cache_both_succeed_and_leave_it_valid() {
         std::fs::read(p.path().join("out/a.csv")).unwrap(),
         std::fs::read(p.path().join("out/b.csv")).unwrap()
     );
-    let r = specgraph(p.path(), &["cache", "stats", "--cache", cache.to_str().unwrap()]);
+    let r = specgraph(
+        p.path(),
+        &["cache", "stats", "--cache", cache.to_str().unwrap()],
+    );
     r.ok();
     // spectra, illuminant, xyz are shared; each table path is its own entry.
     assert!(r.stdout.contains(": 5 entries"), "{}", r.stdout);
@@ -324,7 +374,12 @@ fn a_failed_node_fails_only_its_dependents() {
     let stats = p.path().join("s.json");
     let r = specgraph(
         p.path(),
-        &["run", "graphs/branches.ron", "--stats-json", stats.to_str().unwrap()],
+        &[
+            "run",
+            "graphs/branches.ron",
+            "--stats-json",
+            stats.to_str().unwrap(),
+        ],
     );
     assert_eq!(r.code, 1, "{}", r.stderr);
     assert!(r.stderr.contains("missing.csv"), "{}", r.stderr);
@@ -338,7 +393,12 @@ fn a_failed_node_fails_only_its_dependents() {
     // The good branch was cached despite the failure.
     let r = specgraph(
         p.path(),
-        &["run", "graphs/branches.ron", "--stats-json", stats.to_str().unwrap()],
+        &[
+            "run",
+            "graphs/branches.ron",
+            "--stats-json",
+            stats.to_str().unwrap(),
+        ],
     );
     assert_eq!(r.code, 1);
     let st = statuses(&stats);
@@ -350,7 +410,16 @@ fn a_failed_node_fails_only_its_dependents() {
 fn cache_clear_removes_entries() {
     let p = project();
     specgraph(p.path(), &["run", "graphs/colorimetry.ron"]).ok();
-    let r = specgraph(p.path(), &["cache", "clear", "--older-than", "1", "graphs/colorimetry.ron"]);
+    let r = specgraph(
+        p.path(),
+        &[
+            "cache",
+            "clear",
+            "--older-than",
+            "1",
+            "graphs/colorimetry.ron",
+        ],
+    );
     r.ok();
     assert!(r.stdout.contains("removed 0 entries"), "{}", r.stdout);
     let r = specgraph(p.path(), &["cache", "clear", "graphs/colorimetry.ron"]);
@@ -417,10 +486,18 @@ fn broken_graphs_name_the_node_and_the_line_and_column() {
         for cmd in ["validate", "run"] {
             let r = specgraph(p.path(), &[cmd, &file]);
             assert_eq!(r.code, 2, "{name} {cmd}: {}", r.stderr);
-            assert!(r.stderr.contains(location), "{name}: want `{location}` in\n{}", r.stderr);
+            assert!(
+                r.stderr.contains(location),
+                "{name}: want `{location}` in\n{}",
+                r.stderr
+            );
             assert!(!r.stderr.contains("panicked"), "{name}: {}", r.stderr);
             if *name != "syntax" {
-                assert!(r.stderr.contains("node `"), "{name}: no node id in\n{}", r.stderr);
+                assert!(
+                    r.stderr.contains("node `"),
+                    "{name}: no node id in\n{}",
+                    r.stderr
+                );
             }
         }
     }
@@ -454,7 +531,11 @@ fn nodes_lists_every_builtin_with_ports_and_params() {
     }
     let text = specgraph(&repo(), &["nodes"]);
     text.ok();
-    assert!(text.stdout.contains("params: (spec:\"D65\")"), "{}", text.stdout);
+    assert!(
+        text.stdout.contains("params: (spec:\"D65\")"),
+        "{}",
+        text.stdout
+    );
 }
 
 #[test]
@@ -463,7 +544,11 @@ fn dot_draws_every_node_and_edge() {
     r.ok();
     assert!(r.stdout.starts_with("digraph"), "{}", r.stdout);
     for id in ["spectra", "illuminant", "xyz", "table"] {
-        assert!(r.stdout.contains(&format!("\"{id}\"")), "{id}: {}", r.stdout);
+        assert!(
+            r.stdout.contains(&format!("label=\"{id}\\n")),
+            "{id}: {}",
+            r.stdout
+        );
     }
     assert_eq!(r.stdout.matches("->").count(), 3, "{}", r.stdout);
 }

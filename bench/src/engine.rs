@@ -28,9 +28,7 @@ pub fn run() {
     let cache_dir = tmp.path().join("cache");
     let opts = RunOptions::default();
 
-    let uncached = median_ms(5, || {
-        Engine::new(None).run(&g, &opts, &Quiet).expect("run")
-    });
+    let uncached = median_ms(5, || Engine::new(None).run(&g, &opts, &Quiet).expect("run"));
     Engine::new(DiskCache::open(&cache_dir).ok())
         .run(&g, &opts, &Quiet)
         .expect("run");

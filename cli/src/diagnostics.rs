@@ -16,19 +16,24 @@ pub fn print_load_error(e: &LoadError) {
             .map(|n| format!("node `{n}`: "))
             .unwrap_or_default();
         if d.line > 0 {
-            eprintln!("{path}:{}:{}: error[{}]: {node}{}", d.line, d.col, d.code, d.message);
+            eprintln!(
+                "{path}:{}:{}: error[{}]: {node}{}",
+                d.line, d.col, d.code, d.message
+            );
         } else {
             eprintln!("{path}: error[{}]: {node}{}", d.code, d.message);
         }
         if let Some(span) = &d.span {
-            let span = span.start.min(e.text.len())..span.end.min(e.text.len()).max(span.start.min(e.text.len()));
+            let span = span.start.min(e.text.len())
+                ..span.end.min(e.text.len()).max(span.start.min(e.text.len()));
             let mut report = Report::build(ReportKind::Error, (path.as_str(), span.clone()))
                 .with_config(
                     Config::default()
                         .with_color(color)
                         .with_index_type(IndexType::Byte),
                 )
-                .with_label(Label::new((path.as_str(), span)).with_message(&d.message));
+                .with_message(format!("{node}{}", d.message))
+                .with_label(Label::new((path.as_str(), span)).with_message(d.code));
             if let Some(h) = &d.help {
                 report = report.with_help(h);
             }

@@ -18,7 +18,11 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
-#[command(name = "specgraph", version, about = "Multispectral image-based lighting as a node graph")]
+#[command(
+    name = "specgraph",
+    version,
+    about = "Multispectral image-based lighting as a node graph"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -43,7 +43,7 @@ pub fn watch(args: &RunArgs, max_runs: Option<usize>) -> u8 {
     }
     let name = path.file_name().map(|n| n.to_os_string());
     let mut runs = 0usize;
-    let mut last = 0u8;
+    let mut last;
     loop {
         match load(&args.graph, &reg) {
             Ok(graph) => {

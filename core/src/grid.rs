@@ -52,10 +52,10 @@ impl SpectralGrid {
 
     pub fn validate(&self) -> Result<(), GridError> {
         let SpectralGrid { start, end, step } = *self;
-        if !(step > 0.0) || !step.is_finite() {
+        if step.is_nan() || step <= 0.0 || !step.is_finite() {
             return Err(GridError::Step(step));
         }
-        if !(end > start) || !start.is_finite() || !end.is_finite() {
+        if !start.is_finite() || !end.is_finite() || end <= start {
             return Err(GridError::Range { start, end });
         }
         if start < 300.0 || end > 1000.0 {

@@ -17,6 +17,6 @@ pub use node::{
 };
 pub use registry::Registry;
 pub use value::*;
-pub mod graph;
 pub mod cache;
 pub mod exec;
+pub mod graph;

@@ -25,7 +25,7 @@ pub mod arc_f32 {
             f.write_str("a byte string of little-endian f32 values")
         }
         fn visit_bytes<E: de::Error>(self, v: &[u8]) -> Result<Vec<f32>, E> {
-            if v.len() % 4 != 0 {
+            if !v.len().is_multiple_of(4) {
                 return Err(E::custom(format!(
                     "pixel buffer of {} bytes is not a whole number of f32 values",
                     v.len()

@@ -219,13 +219,14 @@ impl Engine {
         if let Some(hit) = self.memory.get(&key) {
             if node.sink_is_intact(&hit) {
                 if job.checked {
-                    return Prepared::Evaluate(Work::checked(job, key, hit, rep));
+                    return Prepared::Evaluate(Box::new(Work::checked(job, key, hit, rep)));
                 }
                 rep.status = NodeStatus::Cached;
                 rep.ms = t0.elapsed().as_secs_f64() * 1e3;
                 return Prepared::Done(Ok(hit), rep);
             }
-            rep.notes.push("output file is missing or changed on disk: rewritten".into());
+            rep.notes
+                .push("output file is missing or changed on disk: rewritten".into());
         } else if let Some(disk) = &self.disk {
             match disk.get(&key) {
                 Ok(Some(stored)) => match decode_stored(stored) {
@@ -234,7 +235,9 @@ impl Engine {
                         if node.sink_is_intact(&hit) {
                             self.memory.put(key, hit.clone());
                             if job.checked {
-                                return Prepared::Evaluate(Work::checked(job, key, hit, rep));
+                                return Prepared::Evaluate(Box::new(Work::checked(
+                                    job, key, hit, rep,
+                                )));
                             }
                             rep.status = NodeStatus::Cached;
                             rep.ms = t0.elapsed().as_secs_f64() * 1e3;
@@ -253,19 +256,18 @@ impl Engine {
                 },
                 Ok(None) => {}
                 Err(e @ CacheError::Corrupt { .. }) => {
-                    rep.warnings
-                        .push(format!("{e}; deleted and recomputed"));
+                    rep.warnings.push(format!("{e}; deleted and recomputed"));
                     disk.remove(&key);
                 }
                 Err(e) => rep.warnings.push(format!("{e}; recomputing")),
             }
         }
-        Prepared::Evaluate(Work {
+        Prepared::Evaluate(Box::new(Work {
             job,
             key,
             check_against: None,
             report: rep,
-        })
+        }))
     }
 
     /// Put a freshly computed result into the caches.
@@ -295,7 +297,9 @@ impl Engine {
                         rep.warnings.push(format!("could not write the cache: {e}"));
                     }
                 }
-                Err(e) => rep.warnings.push(format!("could not encode for the cache: {e}")),
+                Err(e) => rep
+                    .warnings
+                    .push(format!("could not encode for the cache: {e}")),
             }
         }
     }
@@ -447,7 +451,7 @@ struct Job {
 
 enum Prepared {
     Done(Result<Arc<NodeResult>, String>, NodeReport),
-    Evaluate(Work),
+    Evaluate(Box<Work>),
 }
 
 /// A node evaluation to run on the pool.
