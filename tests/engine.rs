@@ -552,3 +552,48 @@ fn dot_draws_every_node_and_edge() {
     }
     assert_eq!(r.stdout.matches("->").count(), 3, "{}", r.stdout);
 }
+
+#[test]
+fn watch_reruns_only_what_a_saved_edit_changed() {
+    use std::io::{BufRead, BufReader};
+    let p = project();
+    let graph = p.path().join("graphs/colorimetry.ron");
+    let mut child = std::process::Command::new(bin())
+        .current_dir(p.path())
+        .args(["watch", "graphs/colorimetry.ron", "--max-runs", "2"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut lines = BufReader::new(child.stdout.take().unwrap()).lines();
+    let mut seen = Vec::new();
+    // First run: everything computed; then it waits for a save.
+    for line in lines.by_ref() {
+        let line = line.unwrap();
+        seen.push(line.clone());
+        if line.starts_with("watching") {
+            break;
+        }
+    }
+    assert!(
+        seen.iter()
+            .any(|l| l.starts_with("[run 1] re-ran: spectra, illuminant, xyz, table")),
+        "{seen:?}"
+    );
+    let text = std::fs::read_to_string(&graph).unwrap();
+    std::fs::write(&graph, text.replace("spec: \"D65\"", "spec: \"A\"")).unwrap();
+    let mut second = None;
+    for line in lines.by_ref() {
+        let line = line.unwrap();
+        if line.starts_with("[run 2]") {
+            second = Some(line);
+            break;
+        }
+    }
+    let status = child.wait().unwrap();
+    assert!(status.success());
+    assert_eq!(
+        second.as_deref(),
+        Some("[run 2] re-ran: illuminant, xyz, table")
+    );
+}

@@ -88,7 +88,7 @@ pub fn run() {
     let raw = median_ms(9, || std::fs::read(&path).expect("read"));
     let via_cache = median_ms(9, || {
         let out = cache.get(&key).expect("get").expect("hit");
-        Arc::new(out[0].value().expect("decode"))
+        Arc::new(out)
     });
     println!(
         "disk-cache read of a {mb:.1} MB image entry (read + checksum + decode): {via_cache:.2} ms = {:.0} MB/s; std::fs::read: {raw:.2} ms = {:.0} MB/s; ratio {:.2}",

@@ -38,17 +38,11 @@ pub enum CacheError {
     Corrupt { path: PathBuf, reason: String },
 }
 
-/// One output as stored: port name, content hash, encoded value.
+/// One output as stored: port name, content hash, decoded value.
 pub struct StoredOutput {
     pub name: String,
     pub hash: Hash,
-    pub bytes: Vec<u8>,
-}
-
-impl StoredOutput {
-    pub fn value(&self) -> Result<Value, postcard::Error> {
-        decode(&self.bytes)
-    }
+    pub value: Value,
 }
 
 /// Totals for `specgraph cache stats`.
@@ -254,11 +248,21 @@ impl DiskCache {
 
 /// Parse and verify an entry; the error is a human reason.
 fn parse_entry(bytes: &[u8], key: &Key) -> Result<Vec<StoredOutput>, String> {
+    if bytes.len() > MAX_ENTRY_BYTES as usize {
+        return Err("entry is larger than any value specgraph writes".into());
+    }
     if bytes.len() < MAGIC.len() + 32 + 4 + 32 {
         return Err(format!("truncated ({} bytes)", bytes.len()));
     }
     let (body, sum) = bytes.split_at(bytes.len() - 32);
-    if blake3::hash(body).as_bytes() != sum {
+    // Large entries are hashed on all cores; blake3's tree hash gives the same digest.
+    let mut hasher = blake3::Hasher::new();
+    if body.len() > 1 << 20 {
+        hasher.update_rayon(body);
+    } else {
+        hasher.update(body);
+    }
+    if hasher.finalize().as_bytes() != sum {
         return Err("checksum mismatch (truncated or modified)".into());
     }
     if &body[..8] != MAGIC {
@@ -277,14 +281,14 @@ fn parse_entry(bytes: &[u8], key: &Key) -> Result<Vec<StoredOutput>, String> {
         let mut hash = [0u8; 32];
         hash.copy_from_slice(r.take(32)?);
         let len = r.u64()? as usize;
-        let data = r.take(len)?.to_vec();
-        if Hash::of(&data) != Hash(hash) {
-            return Err(format!("output `{name}` does not match its content hash"));
-        }
+        // The trailing checksum covers these bytes; a value that still fails to decode was
+        // written by an incompatible build.
+        let value =
+            decode(r.take(len)?).map_err(|e| format!("output `{name}` does not decode: {e}"))?;
         out.push(StoredOutput {
             name,
             hash: Hash(hash),
-            bytes: data,
+            value,
         });
     }
     if r.at != body.len() {
@@ -326,7 +330,11 @@ mod tests {
     use super::*;
 
     fn sample() -> (Key, Vec<u8>) {
-        (Hash::of(b"key"), b"hello value".to_vec())
+        let v = Value::Table(crate::value::Table {
+            columns: vec!["a".into()],
+            rows: vec![vec![crate::value::Cell::Num(1.5)]],
+        });
+        (Hash::of(b"key"), crate::cache::encode(&v).unwrap())
     }
 
     #[test]
@@ -338,7 +346,7 @@ mod tests {
         let got = c.get(&key).unwrap().unwrap();
         assert_eq!(got.len(), 1);
         assert_eq!(got[0].name, "out");
-        assert_eq!(got[0].bytes, v);
+        assert_eq!(crate::cache::encode(&got[0].value).unwrap(), v);
         // Brute force: every truncation and every single-byte flip must be refused.
         let path = c.entry_path(&key);
         let full = std::fs::read(&path).unwrap();
@@ -366,9 +374,10 @@ mod tests {
     fn stats_and_clear_count_entries() {
         let dir = tempfile::tempdir().unwrap();
         let c = DiskCache::open(dir.path()).unwrap();
+        let (_, v) = sample();
         for i in 0..5u8 {
             let k = Hash::of(&[i]);
-            c.put(&k, &[("out", Hash::of(&[i]), &[i])]).unwrap();
+            c.put(&k, &[("out", Hash::of(&v), &v)]).unwrap();
         }
         assert_eq!(c.stats().entries, 5);
         assert_eq!(c.clear(Some(Duration::from_secs(3600))), (0, 0));

@@ -308,11 +308,10 @@ impl Engine {
 fn decode_stored(stored: Vec<crate::cache::disk::StoredOutput>) -> Result<NodeResult, String> {
     let mut r = NodeResult::default();
     for s in stored {
-        let value = s.value().map_err(|e| e.to_string())?;
         r.outputs.insert(
             s.name,
             Output {
-                value: Arc::new(value),
+                value: Arc::new(s.value),
                 hash: s.hash,
             },
         );
