@@ -20,11 +20,26 @@ pub fn registry(plugins: &[PathBuf]) -> Result<Registry, u8> {
         eprintln!("error: {e}");
         return Err(2);
     }
-    if !plugins.is_empty() {
-        eprintln!(
-            "error: {}: plugin loading is not available in this build",
-            plugins[0].display()
-        );
+    // Plugins named with --plugin first, then every library in the SPECGRAPH_PLUGIN_PATH
+    // folders. Every plugin is tried, so all load errors are reported at once.
+    let mut all: Vec<PathBuf> = plugins.to_vec();
+    if let Some(list) = std::env::var_os("SPECGRAPH_PLUGIN_PATH") {
+        all.extend(specgraph_core::plugin::plugins_in_path_list(
+            &list.to_string_lossy(),
+        ));
+    }
+    let mut failed = false;
+    for p in &all {
+        match specgraph_core::plugin::register_plugin(&mut reg, p) {
+            Ok(Some(warning)) => eprintln!("warning: {warning}"),
+            Ok(None) => {}
+            Err(e) => {
+                eprintln!("error: {e}");
+                failed = true;
+            }
+        }
+    }
+    if failed {
         return Err(2);
     }
     Ok(reg)
@@ -96,6 +111,9 @@ pub fn write_file_atomic(path: &Path, text: &str) -> std::io::Result<()> {
 /// Print a run's warnings and summary, write its stats; the exit code.
 pub fn finish_run(report: &RunReport, args: &RunArgs) -> u8 {
     for n in &report.nodes {
+        for note in &n.notes {
+            eprintln!("note: node `{}`: {note}", n.id);
+        }
         for w in &n.warnings {
             eprintln!("warning: node `{}`: {w}", n.id);
         }

@@ -20,3 +20,4 @@ pub use value::*;
 pub mod cache;
 pub mod exec;
 pub mod graph;
+pub mod plugin;

@@ -152,6 +152,7 @@ pub struct EvalContext {
     pub base_dir: PathBuf,
     cancel: Arc<AtomicBool>,
     warnings: Mutex<Vec<String>>,
+    notes: Mutex<Vec<String>>,
 }
 
 impl EvalContext {
@@ -167,6 +168,7 @@ impl EvalContext {
             base_dir: base_dir.to_path_buf(),
             cancel,
             warnings: Mutex::new(Vec::new()),
+            notes: Mutex::new(Vec::new()),
         }
     }
 
@@ -190,6 +192,20 @@ impl EvalContext {
         if let Ok(mut w) = self.warnings.lock() {
             w.push(msg.into());
         }
+    }
+
+    /// An informational message (e.g. a plugin's info log), kept in the run report.
+    pub fn note(&self, msg: impl Into<String>) {
+        if let Ok(mut n) = self.notes.lock() {
+            n.push(msg.into());
+        }
+    }
+
+    pub fn take_notes(&self) -> Vec<String> {
+        self.notes
+            .lock()
+            .map(|mut n| std::mem::take(&mut *n))
+            .unwrap_or_default()
     }
 
     pub fn take_warnings(&self) -> Vec<String> {

@@ -490,6 +490,7 @@ impl Work {
         }
         let evaluated = catch_unwind(AssertUnwindSafe(|| node.instance.evaluate(&ctx, &inputs)));
         report.warnings.extend(ctx.take_warnings());
+        report.notes.extend(ctx.take_notes());
         let result = match evaluated {
             Err(panic) => Err(format!("panicked: {}", panic_message(&panic))),
             Ok(Err(e)) => Err(e.to_string()),
