@@ -4,8 +4,11 @@
 //! |---|---|
 //! | [`spectral`] | shipped tables, CSV spectra, resampling; `spectra`, `illuminant` |
 //! | [`colour`] | observers, XYZ, CIELAB; `to_xyz` |
-//! | [`io`] | atomic file writing; `write_table` |
+//! | [`capture`] | exposures, HDR merge, synthetic capture; `load_exposures`, `hdr_merge`, `synthetic_capture`, `load_image` |
+//! | [`estimation`] | virtual cameras, Wiener estimation, band projection; `sensitivity`, `wiener_matrix`, `wiener_estimate`, `band_project` |
+//! | [`io`] | atomic file writing, OpenEXR (spectral layout); `write_table`, `write_image` |
 
+pub mod capture;
 pub mod colour;
 pub mod io;
 pub mod spectral;
@@ -19,6 +22,8 @@ pub fn register_builtins(reg: &mut Registry) -> Result<(), DuplicateNodeType> {
     reg.register::<spectral::illuminant::Illuminant>()?;
     reg.register::<colour::to_xyz::ToXyz>()?;
     reg.register::<io::write_table::WriteTable>()?;
+    reg.register::<io::write_image::WriteImage>()?;
+    reg.register::<capture::load_image::LoadImage>()?;
     Ok(())
 }
 

@@ -7,6 +7,8 @@ use std::path::Path;
 
 use specgraph_core::{FileRecord, NodeError};
 
+pub mod exr;
+pub mod write_image;
 pub mod write_table;
 
 /// Write `bytes` to `path` atomically and return its record (path + blake3 of the bytes).

@@ -1,0 +1,120 @@
+//! Reading integer-coded image files (8/16-bit PNG, JPEG, TIFF) as camera code values, with the
+//! size checked from the header before the pixels are allocated, and their EXIF exposure time.
+
+use std::path::Path;
+
+use specgraph_core::NodeError;
+
+/// Largest width or height of an input raster.
+pub const MAX_SIDE: u32 = 1 << 16;
+/// Largest decoder allocation for one input raster.
+pub const MAX_ALLOC: u64 = 2 << 30;
+
+/// Code values of one file: interleaved `height × width × channels`, alpha dropped.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Codes {
+    pub width: usize,
+    pub height: usize,
+    /// 1 (grey) or 3 (RGB).
+    pub channels: usize,
+    /// 8 or 16.
+    pub bit_depth: u32,
+    pub data: Vec<u16>,
+}
+
+impl Codes {
+    pub fn max_code(&self) -> u16 {
+        if self.bit_depth == 8 {
+            255
+        } else {
+            u16::MAX
+        }
+    }
+}
+
+/// Decode a PNG, JPEG or TIFF into code values. Errors name the file.
+pub fn read_codes(path: &Path) -> Result<Codes, NodeError> {
+    use image::DynamicImage as D;
+    let reader = image::ImageReader::open(path)
+        .map_err(|e| NodeError::file(path, format!("cannot open: {e}")))?
+        .with_guessed_format()
+        .map_err(|e| NodeError::file(path, format!("cannot read: {e}")))?;
+    if reader.format().is_none() {
+        return Err(NodeError::file(
+            path,
+            "not a PNG, JPEG or TIFF image (unrecognised content)",
+        ));
+    }
+    let mut reader = reader;
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(MAX_SIDE);
+    limits.max_image_height = Some(MAX_SIDE);
+    limits.max_alloc = Some(MAX_ALLOC);
+    reader.limits(limits);
+    let img = reader
+        .decode()
+        .map_err(|e| NodeError::file(path, format!("cannot decode: {e}")))?;
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    let (channels, bit_depth, data): (usize, u32, Vec<u16>) = match img {
+        D::ImageLuma8(b) => (1, 8, b.into_raw().into_iter().map(u16::from).collect()),
+        D::ImageLumaA8(b) => (
+            1,
+            8,
+            b.into_raw()
+                .chunks_exact(2)
+                .map(|p| u16::from(p[0]))
+                .collect(),
+        ),
+        D::ImageRgb8(b) => (3, 8, b.into_raw().into_iter().map(u16::from).collect()),
+        D::ImageRgba8(b) => (
+            3,
+            8,
+            b.into_raw()
+                .chunks_exact(4)
+                .flat_map(|p| [p[0], p[1], p[2]].map(u16::from))
+                .collect(),
+        ),
+        D::ImageLuma16(b) => (1, 16, b.into_raw()),
+        D::ImageLumaA16(b) => (1, 16, b.into_raw().chunks_exact(2).map(|p| p[0]).collect()),
+        D::ImageRgb16(b) => (3, 16, b.into_raw()),
+        D::ImageRgba16(b) => (
+            3,
+            16,
+            b.into_raw()
+                .chunks_exact(4)
+                .flat_map(|p| [p[0], p[1], p[2]])
+                .collect(),
+        ),
+        other => {
+            return Err(NodeError::file(
+                path,
+                format!(
+                    "{:?} pixels are not integer camera codes (8/16-bit expected)",
+                    other.color()
+                ),
+            ))
+        }
+    };
+    Ok(Codes {
+        width: w,
+        height: h,
+        channels,
+        bit_depth,
+        data,
+    })
+}
+
+/// The EXIF `ExposureTime` of a file in seconds, if it has one.
+pub fn exif_exposure_time(path: &Path) -> Option<f64> {
+    let file = std::fs::File::open(path).ok()?;
+    let mut buf = std::io::BufReader::new(file);
+    let exif = exif::Reader::new().read_from_container(&mut buf).ok()?;
+    let field = exif.get_field(exif::Tag::ExposureTime, exif::In::PRIMARY)?;
+    match &field.value {
+        exif::Value::Rational(v) if !v.is_empty() && v[0].denom != 0 => {
+            let t = v[0].to_f64();
+            (t > 0.0 && t.is_finite()).then_some(t)
+        }
+        _ => None,
+    }
+}

@@ -1,0 +1,232 @@
+//! `write_image` — write an image to an OpenEXR or PNG file (atomically).
+//!
+//! | param | default | meaning |
+//! |---|---|---|
+//! | `path` | `"out/image.exr"` | output file, relative to the graph's folder; `.exr` or `.png` |
+//! | `compression` | `Zip` | EXR only: `Zip`, `Piz` (both lossless) or `None` |
+//! | `bits` | `16` | PNG only: 8 or 16 bits per channel |
+//!
+//! EXR: f32 channels of any layout. Spectral images use the OpenEXR spectral layout of Fichet et
+//! al. 2021 (`T.550,000000nm` for reflectances, `S0.…` for radiance, chosen by the image's
+//! `spectral_kind` attr); N-band images carry their virtual camera (and the reconstruction
+//! Wiener matrix when `band_project` was given it) as `specgraph.*` header attributes; see
+//! `io::exr`. PNG: 1, 3 or 4 channels, values clamped to 0..1 and scaled to the code range as
+//! they are — no transfer curve is applied here (a display node encodes). A pending linear map
+//! is applied once, while writing.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use specgraph_core::{
+    EvalContext, Image, Inputs, Node, NodeError, Outputs, PortSpec, PortType, Value,
+};
+
+use super::exr::{self as exr_io, ExrCompression};
+
+pub const DOC: &str =
+    "Writes an image to OpenEXR (f32; ZIP/PIZ/none; spectral images in the Fichet \
+et al. 2021 layout, N-band images with their virtual camera in the header) or PNG (8/16-bit, \
+values clamped to 0..1, no transfer curve). Written atomically.";
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct WriteImage {
+    pub path: PathBuf,
+    pub compression: ExrCompression,
+    pub bits: u32,
+}
+
+impl Default for WriteImage {
+    fn default() -> Self {
+        WriteImage {
+            path: "out/image.exr".into(),
+            compression: ExrCompression::Zip,
+            bits: 16,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Format {
+    Exr,
+    Png,
+}
+
+fn format_of(path: &Path) -> Result<Format, String> {
+    match path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase())
+        .as_deref()
+    {
+        Some("exr") => Ok(Format::Exr),
+        Some("png") => Ok(Format::Png),
+        _ => Err(format!(
+            "`{}`: write_image writes `.exr` or `.png` files",
+            path.display()
+        )),
+    }
+}
+
+/// Encode an image as PNG bytes (8 or 16 bits), values clamped to 0..1.
+pub fn encode_png(image: &Image, bits: u32) -> Result<Vec<u8>, String> {
+    use image::{ColorType, ImageEncoder};
+    let img = image.materialize();
+    let c = img.stored_channels();
+    let color = match (c, bits) {
+        (1, 8) => ColorType::L8,
+        (3, 8) => ColorType::Rgb8,
+        (4, 8) => ColorType::Rgba8,
+        (1, 16) => ColorType::L16,
+        (3, 16) => ColorType::Rgb16,
+        (4, 16) => ColorType::Rgba16,
+        (_, 8 | 16) => {
+            return Err(format!(
+                "PNG holds 1, 3 or 4 channels; this image has {c} ({}) — write it as .exr",
+                img.layout.describe()
+            ))
+        }
+        _ => return Err(format!("PNG bits must be 8 or 16, not {bits}")),
+    };
+    let (w, h) = (
+        u32::try_from(img.width).map_err(|_| "image too wide for PNG")?,
+        u32::try_from(img.height).map_err(|_| "image too tall for PNG")?,
+    );
+    let q = |v: f32, max: f32| -> f32 {
+        let v = if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) };
+        (v * max).round()
+    };
+    let bytes: Vec<u8> = if bits == 8 {
+        img.data.iter().map(|&v| q(v, 255.0) as u8).collect()
+    } else {
+        img.data
+            .iter()
+            .flat_map(|&v| (q(v, 65535.0) as u16).to_ne_bytes())
+            .collect()
+    };
+    let mut out = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut out)
+        .write_image(&bytes, w, h, color.into())
+        .map_err(|e| format!("cannot encode PNG: {e}"))?;
+    Ok(out)
+}
+
+impl Node for WriteImage {
+    const TYPE: &'static str = "write_image";
+    const VERSION: u32 = 1;
+    const DOC: &'static str = DOC;
+    const SINK: bool = true;
+
+    fn inputs() -> Vec<PortSpec> {
+        vec![PortSpec::input(
+            "image",
+            PortType::Image,
+            "the image to write",
+        )]
+    }
+    fn outputs() -> Vec<PortSpec> {
+        vec![PortSpec::output("out", PortType::Files, "the written file")]
+    }
+    fn check(&self) -> Result<(), String> {
+        let f = format_of(&self.path)?;
+        if f == Format::Png && !matches!(self.bits, 8 | 16) {
+            return Err(format!("bits must be 8 or 16, not {}", self.bits));
+        }
+        Ok(())
+    }
+
+    fn evaluate(&self, ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError> {
+        let image = inputs.image("image")?;
+        let path = ctx.resolve(&self.path);
+        let record = match format_of(&self.path).map_err(NodeError::Invalid)? {
+            Format::Exr => exr_io::write(&path, image, self.compression)?,
+            Format::Png => {
+                let bytes = encode_png(image, self.bits).map_err(|e| NodeError::file(&path, e))?;
+                super::write_atomic(&path, &bytes)?
+            }
+        };
+        Ok(Outputs::one("out", Value::Files(vec![record])))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use specgraph_core::{ChannelLayout, LinearMap, SpectralGrid};
+
+    #[test]
+    fn png_16_bit_round_trips_codes_and_exr_applies_the_pending_map() {
+        let dir = tempfile::tempdir().unwrap();
+        let ctx = EvalContext::standalone(SpectralGrid::DEFAULT, dir.path());
+        let rgb = ChannelLayout::CameraRgb { camera: "t".into() };
+        // Codes k/65535 survive a 16-bit PNG exactly (analytic: q(k/65535) = k).
+        let data: Vec<f32> = (0..12).map(|k| (k * 5000) as f32 / 65535.0).collect();
+        let img = Image::new(2, 2, rgb.clone(), data.clone());
+        let node = WriteImage {
+            path: "a/b.png".into(),
+            ..Default::default()
+        };
+        let out = node
+            .evaluate(
+                &ctx,
+                &Inputs::new().with("image", Value::Image(img.clone())),
+            )
+            .unwrap();
+        let Some(Value::Files(f)) = out.map.get("out") else {
+            panic!()
+        };
+        assert_eq!(
+            f[0].bytes,
+            std::fs::metadata(dir.path().join("a/b.png")).unwrap().len()
+        );
+        let back = image::open(dir.path().join("a/b.png"))
+            .unwrap()
+            .into_rgb16();
+        let codes: Vec<u16> = back.into_raw();
+        assert_eq!(
+            codes,
+            (0..12).map(|k| (k * 5000) as u16).collect::<Vec<_>>()
+        );
+
+        // A pending 3→1 map (sum of channels) is applied once by the EXR writer.
+        let sum = LinearMap {
+            input: rgb,
+            output: ChannelLayout::Mask,
+            data: vec![1.0, 1.0, 1.0],
+        };
+        let node = WriteImage {
+            path: "s.exr".into(),
+            ..Default::default()
+        };
+        node.evaluate(
+            &ctx,
+            &Inputs::new().with("image", Value::Image(img.then_linear(&sum))),
+        )
+        .unwrap();
+        let back = exr_io::read(&dir.path().join("s.exr")).unwrap();
+        assert_eq!(back.layout, ChannelLayout::Mask);
+        for p in 0..4 {
+            let expect = data[3 * p] + data[3 * p + 1] + data[3 * p + 2];
+            assert!((back.data[p] - expect).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn unsupported_targets_are_refused_with_the_reason() {
+        let e = WriteImage {
+            path: "x.jpg".into(),
+            ..Default::default()
+        }
+        .check()
+        .unwrap_err();
+        assert!(e.contains("x.jpg"), "{e}");
+        let spectral = Image::new(
+            1,
+            1,
+            ChannelLayout::Spectral(SpectralGrid::DEFAULT),
+            vec![0.5; 81],
+        );
+        let e = encode_png(&spectral, 8).unwrap_err();
+        assert!(e.contains("81"), "{e}");
+    }
+}
