@@ -10,6 +10,7 @@
 
 pub mod capture;
 pub mod colour;
+pub mod estimation;
 pub mod io;
 pub mod spectral;
 
@@ -24,6 +25,10 @@ pub fn register_builtins(reg: &mut Registry) -> Result<(), DuplicateNodeType> {
     reg.register::<io::write_table::WriteTable>()?;
     reg.register::<io::write_image::WriteImage>()?;
     reg.register::<capture::load_image::LoadImage>()?;
+    reg.register::<estimation::sensitivity::SensitivityNode>()?;
+    reg.register::<estimation::wiener_matrix::WienerMatrixNode>()?;
+    reg.register::<estimation::wiener_estimate::WienerEstimate>()?;
+    reg.register::<estimation::band_project::BandProject>()?;
     Ok(())
 }
 

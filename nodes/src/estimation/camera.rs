@@ -1,0 +1,435 @@
+//! Camera specs: measured cameras and virtual cameras (Uchiyama et al. 2004), as C×L
+//! sensitivity matrices on the run's grid.
+//!
+//! Grammar (the `sensitivity` node's `camera` param):
+//! - `builtin:nikon_d5100`, `builtin:canon_5d_mark_ii`, `builtin:sigma_sd_merrill`: measured
+//!   RGB sensitivities shipped in `nodes/data` (provenance there). Resampled linearly onto the
+//!   grid and taken as **zero outside the measured range** (a sensor's response is not
+//!   extrapolated: the Sigma data stops at 400 and 680 nm). Scaled by one factor for all
+//!   channels so that the brightest channel's weights sum to 1: a perfect white under a flat
+//!   illuminant reads 1 in its brightest channel. Channel ratios are kept.
+//! - `csv:<path>`: a sensitivity table (first column `wavelength_nm`, one column per channel,
+//!   the `spectra` CSV format); 3 columns give camera RGB, any other count gives bands named after
+//!   the columns. Same normalisation as the measured cameras.
+//! - `gaussian:<N>:<start>-<end>:<fwhm>`: N Gaussian bands, centres equally spaced from `start`
+//!   to `end` nm inclusive (one band: the midpoint), full width at half maximum `fwhm` nm.
+//! - `box:<N>:<start>-<end>`: N adjacent boxes of equal width tiling `start`–`end` nm; each grid
+//!   sample is weighted by the fraction of its cell [λ − Δλ/2, λ + Δλ/2] inside the box, so the
+//!   boxes partition the spectrum exactly.
+//!
+//! **Virtual band normalisation:** each band's weights sum to 1 over the grid, so a flat
+//! reflectance 1 gives 1 in every band, and a band value is a weighted mean reflectance.
+//! Bands are named `B01_420nm`, `B02_472nm`, … (index zero-padded to at least two digits, so
+//! alphabetical order — EXR's channel order — is band order; centre rounded to whole nm; the
+//! exact centres are in the `BandSet`).
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use specgraph_core::{BandSet, ChannelLayout, Sensitivity, SpectralGrid};
+
+use crate::spectral::builtin;
+use crate::spectral::data;
+use crate::spectral::resample::{resample, Interpolation};
+use crate::spectral::table::SpectralTable;
+
+/// A parsed camera spec.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CameraSpec {
+    Builtin {
+        name: String,
+        file: &'static str,
+    },
+    Csv {
+        path: PathBuf,
+    },
+    Gaussian {
+        n: usize,
+        start: f64,
+        end: f64,
+        fwhm: f64,
+    },
+    Box {
+        n: usize,
+        start: f64,
+        end: f64,
+    },
+}
+
+/// Largest number of virtual bands accepted.
+pub const MAX_BANDS: usize = 1024;
+
+fn bad(spec: &str, msg: impl std::fmt::Display) -> String {
+    format!("camera `{spec}`: {msg}")
+}
+
+fn parse_range(spec: &str, s: &str) -> Result<(f64, f64), String> {
+    let (a, b) = s
+        .split_once('-')
+        .ok_or_else(|| bad(spec, format!("`{s}` is not a range `<start>-<end>` in nm")))?;
+    let a: f64 = a
+        .trim()
+        .parse()
+        .map_err(|_| bad(spec, format!("`{a}` is not a wavelength")))?;
+    let b: f64 = b
+        .trim()
+        .parse()
+        .map_err(|_| bad(spec, format!("`{b}` is not a wavelength")))?;
+    if !(a.is_finite() && b.is_finite() && a < b) {
+        return Err(bad(spec, format!("range {a}–{b} nm is empty or reversed")));
+    }
+    Ok((a, b))
+}
+
+fn parse_n(spec: &str, s: &str) -> Result<usize, String> {
+    let n: usize = s
+        .trim()
+        .parse()
+        .map_err(|_| bad(spec, format!("`{s}` is not a band count")))?;
+    if n == 0 || n > MAX_BANDS {
+        return Err(bad(
+            spec,
+            format!("band count must be 1–{MAX_BANDS}, got {n}"),
+        ));
+    }
+    Ok(n)
+}
+
+impl CameraSpec {
+    /// Parse the grammar in the module doc (no file access).
+    pub fn parse(spec: &str) -> Result<CameraSpec, String> {
+        let s = spec.trim();
+        if let Some(name) = s.strip_prefix("builtin:") {
+            let file = builtin::camera_file(name).ok_or_else(|| {
+                let names = builtin::CAMERAS.iter().map(|(n, _, _)| *n);
+                let hint = specgraph_core::registry::nearest(name, names)
+                    .map(|n| format!(" (did you mean `builtin:{n}`?)"))
+                    .unwrap_or_default();
+                bad(spec, format!("unknown builtin camera{hint}"))
+            })?;
+            return Ok(CameraSpec::Builtin {
+                name: name.into(),
+                file,
+            });
+        }
+        if let Some(p) = s.strip_prefix("csv:") {
+            if p.is_empty() {
+                return Err(bad(spec, "no path after `csv:`"));
+            }
+            return Ok(CameraSpec::Csv { path: p.into() });
+        }
+        if let Some(rest) = s.strip_prefix("gaussian:") {
+            let parts: Vec<&str> = rest.split(':').collect();
+            let [n, range, fwhm] = parts[..] else {
+                return Err(bad(spec, "expected `gaussian:<N>:<start>-<end>:<fwhm>`"));
+            };
+            let n = parse_n(spec, n)?;
+            let (start, end) = parse_range(spec, range)?;
+            let fwhm: f64 = fwhm
+                .trim()
+                .parse()
+                .map_err(|_| bad(spec, format!("`{fwhm}` is not a width in nm")))?;
+            if !(fwhm > 0.0 && fwhm.is_finite()) {
+                return Err(bad(spec, "fwhm must be positive"));
+            }
+            return Ok(CameraSpec::Gaussian {
+                n,
+                start,
+                end,
+                fwhm,
+            });
+        }
+        if let Some(rest) = s.strip_prefix("box:") {
+            let parts: Vec<&str> = rest.split(':').collect();
+            let [n, range] = parts[..] else {
+                return Err(bad(spec, "expected `box:<N>:<start>-<end>`"));
+            };
+            let n = parse_n(spec, n)?;
+            let (start, end) = parse_range(spec, range)?;
+            return Ok(CameraSpec::Box { n, start, end });
+        }
+        Err(bad(
+            spec,
+            "expected `builtin:<camera>`, `csv:<path>`, `gaussian:<N>:<start>-<end>:<fwhm>` or `box:<N>:<start>-<end>`",
+        ))
+    }
+
+    /// The file a `csv:` spec reads (relative to the graph's folder).
+    pub fn file(&self) -> Option<&Path> {
+        match self {
+            CameraSpec::Csv { path } => Some(path),
+            _ => None,
+        }
+    }
+
+    /// The sensitivity on `grid`; `base` resolves `csv:` paths.
+    pub fn sensitivity(
+        &self,
+        spec: &str,
+        grid: &SpectralGrid,
+        base: &Path,
+    ) -> Result<Sensitivity, String> {
+        match self {
+            CameraSpec::Builtin { name, file } => {
+                let t = data::table(file).map_err(|e| e.to_string())?;
+                measured(t, name, grid)
+            }
+            CameraSpec::Csv { path } => {
+                let p = specgraph_core::node::resolve_path(base, path);
+                let t = SpectralTable::read(&p).map_err(|e| e.to_string())?;
+                t.check_overlap(grid).map_err(|e| e.to_string())?;
+                let stem = p
+                    .file_stem()
+                    .and_then(|s| s.to_str())
+                    .unwrap_or("csv")
+                    .to_string();
+                measured(&t, &stem, grid)
+            }
+            CameraSpec::Gaussian {
+                n,
+                start,
+                end,
+                fwhm,
+            } => {
+                let centres = centres(*n, *start, *end);
+                // FWHM = 2 √(2 ln 2) σ.
+                let sigma = fwhm / (2.0 * (2.0 * std::f64::consts::LN_2).sqrt());
+                let rows: Vec<Vec<f64>> = centres
+                    .iter()
+                    .map(|&c| {
+                        grid.wavelengths()
+                            .iter()
+                            .map(|&w| (-0.5 * ((w - c) / sigma).powi(2)).exp())
+                            .collect()
+                    })
+                    .collect();
+                virtual_bands(spec, grid, centres, rows)
+            }
+            CameraSpec::Box { n, start, end } => {
+                let width = (end - start) / *n as f64;
+                let centres: Vec<f64> = (0..*n).map(|i| start + width * (i as f64 + 0.5)).collect();
+                let h = grid.step / 2.0;
+                let rows: Vec<Vec<f64>> = (0..*n)
+                    .map(|i| {
+                        let (lo, hi) = (start + width * i as f64, start + width * (i + 1) as f64);
+                        grid.wavelengths()
+                            .iter()
+                            .map(|&w| ((w + h).min(hi) - (w - h).max(lo)).max(0.0) / grid.step)
+                            .collect()
+                    })
+                    .collect();
+                virtual_bands(spec, grid, centres, rows)
+            }
+        }
+    }
+}
+
+fn centres(n: usize, start: f64, end: f64) -> Vec<f64> {
+    if n == 1 {
+        return vec![(start + end) / 2.0];
+    }
+    (0..n)
+        .map(|i| start + (end - start) * i as f64 / (n - 1) as f64)
+        .collect()
+}
+
+/// Band names `B01_420nm`…, zero-padded so alphabetical order is band order.
+pub fn band_names(centres: &[f64]) -> Vec<String> {
+    let width = centres.len().to_string().len().max(2);
+    centres
+        .iter()
+        .enumerate()
+        .map(|(i, c)| format!("B{:0width$}_{}nm", i + 1, c.round() as i64))
+        .collect()
+}
+
+fn virtual_bands(
+    spec: &str,
+    grid: &SpectralGrid,
+    centres: Vec<f64>,
+    rows: Vec<Vec<f64>>,
+) -> Result<Sensitivity, String> {
+    let mut data = Vec::with_capacity(rows.len() * grid.len());
+    for (row, c) in rows.iter().zip(&centres) {
+        let s: f64 = row.iter().sum();
+        if !(s > 1e-12) {
+            return Err(bad(
+                spec,
+                format!("the band centred at {c} nm has no weight on the grid {grid}"),
+            ));
+        }
+        data.extend(row.iter().map(|v| v / s));
+    }
+    let bands = BandSet {
+        name: spec.trim().to_string(),
+        names: band_names(&centres),
+        centres_nm: centres,
+        grid: *grid,
+        sensitivity: data.clone(),
+    };
+    Ok(Sensitivity {
+        output: ChannelLayout::Bands(Arc::new(bands)),
+        grid: *grid,
+        data,
+    })
+}
+
+fn measured(t: &SpectralTable, name: &str, grid: &SpectralGrid) -> Result<Sensitivity, String> {
+    let lo = t.wavelengths.first().copied().unwrap_or(f64::NAN);
+    let hi = t.wavelengths.last().copied().unwrap_or(f64::NAN);
+    let l = grid.len();
+    let mut data = Vec::with_capacity(t.columns.len() * l);
+    for j in 0..t.columns.len() {
+        let v = resample(&t.wavelengths, &t.columns[j], grid, Interpolation::Linear);
+        data.extend(v.into_iter().enumerate().map(|(i, x)| {
+            let w = grid.wavelength(i);
+            if w < lo || w > hi {
+                0.0
+            } else {
+                x
+            }
+        }));
+    }
+    let c = t.columns.len();
+    let max_row: f64 = (0..c)
+        .map(|j| data[j * l..(j + 1) * l].iter().sum::<f64>())
+        .fold(0.0, f64::max);
+    if !(max_row > 0.0) {
+        return Err(format!(
+            "{}: the sensitivity is zero on the grid {grid}",
+            t.source
+        ));
+    }
+    for v in &mut data {
+        *v /= max_row;
+    }
+    let output = if c == 3 {
+        ChannelLayout::CameraRgb {
+            camera: name.to_string(),
+        }
+    } else {
+        let centres: Vec<f64> = (0..c)
+            .map(|j| {
+                let row = &data[j * l..(j + 1) * l];
+                let s: f64 = row.iter().sum();
+                if s > 0.0 {
+                    row.iter()
+                        .enumerate()
+                        .map(|(i, v)| v * grid.wavelength(i))
+                        .sum::<f64>()
+                        / s
+                } else {
+                    f64::NAN
+                }
+            })
+            .collect();
+        ChannelLayout::Bands(Arc::new(BandSet {
+            name: name.to_string(),
+            names: t.names.clone(),
+            centres_nm: centres,
+            grid: *grid,
+            sensitivity: data.clone(),
+        }))
+    };
+    Ok(Sensitivity {
+        output,
+        grid: *grid,
+        data,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sens(spec: &str, grid: &SpectralGrid) -> Sensitivity {
+        CameraSpec::parse(spec)
+            .unwrap()
+            .sensitivity(spec, grid, Path::new("."))
+            .unwrap()
+    }
+
+    #[test]
+    fn virtual_bands_give_one_for_a_flat_reflectance_and_have_the_requested_fwhm() {
+        // Normalisation (module doc): Σ_λ S_v(b, λ) = 1 ⇒ a flat reflectance 1 reads 1 per band.
+        for grid in [
+            SpectralGrid::DEFAULT,
+            SpectralGrid::new(380.0, 780.0, 1.0).unwrap(),
+        ] {
+            for spec in [
+                "gaussian:6:420-680:60",
+                "box:8:400-720",
+                "gaussian:1:400-700:100",
+            ] {
+                let s = sens(spec, &grid);
+                for b in 0..s.channels() {
+                    let sum: f64 = s.row(b).iter().sum();
+                    assert!((sum - 1.0).abs() < 1e-12, "{spec} band {b}: {sum}");
+                }
+            }
+        }
+        // Analytic FWHM: at 1 nm the weight 30 nm from the centre is half the peak.
+        let g1 = SpectralGrid::new(380.0, 780.0, 1.0).unwrap();
+        let s = sens("gaussian:6:420-680:60", &g1);
+        let row = s.row(0); // centre 420 nm = index 40
+        assert!((row[40 + 30] / row[40] - 0.5).abs() < 1e-12);
+        let ChannelLayout::Bands(b) = &s.output else {
+            panic!()
+        };
+        assert_eq!(b.names[0], "B01_420nm");
+        assert_eq!(b.names[5], "B06_680nm");
+        assert_eq!(b.centres_nm[1], 472.0);
+        // Boxes tile the range: their sum is flat inside it (each sample fully covered).
+        let s = sens("box:4:400-700", &SpectralGrid::DEFAULT);
+        for i in 5..=63 {
+            let total: f64 = (0..4).map(|b| s.row(b)[i] * 75.0 / 5.0).sum();
+            assert!((total - 1.0).abs() < 1e-12, "sample {i}: {total}");
+        }
+    }
+
+    #[test]
+    fn measured_cameras_are_zero_outside_their_data_and_normalised_to_the_brightest_channel() {
+        let s = sens("builtin:sigma_sd_merrill", &SpectralGrid::DEFAULT);
+        assert_eq!(
+            s.output,
+            ChannelLayout::CameraRgb {
+                camera: "sigma_sd_merrill".into()
+            }
+        );
+        // The NPL data covers 400–680 nm: 380 nm (index 0) and 700 nm (index 64) are zero.
+        for c in 0..3 {
+            assert_eq!(s.row(c)[0], 0.0);
+            assert_eq!(s.row(c)[64], 0.0);
+        }
+        let max = (0..3)
+            .map(|c| s.row(c).iter().sum::<f64>())
+            .fold(0.0, f64::max);
+        assert!((max - 1.0).abs() < 1e-12);
+        let nikon = sens("builtin:nikon_d5100", &SpectralGrid::DEFAULT);
+        // Green peaks near 530 nm in the NPL measurement (Darrodi et al. 2015, fig. 4).
+        let g = nikon.row(1);
+        let peak = (0..81).max_by(|&a, &b| g[a].total_cmp(&g[b])).unwrap();
+        assert!((515.0..=545.0).contains(&SpectralGrid::DEFAULT.wavelength(peak)));
+    }
+
+    #[test]
+    fn bad_specs_are_explained() {
+        for (spec, needle) in [
+            ("builtin:nikon_d510", "did you mean `builtin:nikon_d5100`"),
+            ("gaussian:0:400-700:30", "band count"),
+            ("gaussian:6:700-400:30", "reversed"),
+            ("gaussian:6:400-700", "expected `gaussian"),
+            ("box:3:400", "range"),
+            ("rgb", "expected"),
+        ] {
+            let e = CameraSpec::parse(spec).unwrap_err();
+            assert!(e.contains(needle), "{spec}: {e}");
+        }
+        // A band with no weight on the grid.
+        let e = CameraSpec::parse("box:2:300-310")
+            .unwrap()
+            .sensitivity("box:2:300-310", &SpectralGrid::DEFAULT, Path::new("."))
+            .unwrap_err();
+        assert!(e.contains("no weight"), "{e}");
+    }
+}

@@ -1,0 +1,567 @@
+//! Quantitative checks of the estimation stage, shared by the tests and the benchmark command:
+//! Wiener estimation of the ColorChecker from simulated camera RGB, the N-band table, and the
+//! speed of Wiener + band projection on a large image.
+//!
+//! ΔE00 is computed by a private CIEDE2000 ([`ciede2000`], Sharma, Wu & Dalal 2005) until the
+//! colour module ships one; its test checks it against pairs published in that paper.
+
+use std::path::Path;
+
+use specgraph_core::{
+    ChannelLayout, EvalContext, Image, Inputs, Node, SampleSet, SpectralGrid, Value,
+};
+
+use super::camera::CameraSpec;
+use super::wiener::{apply_to_image, apply_to_samples, solve, system_matrix, Noise, Prior};
+use crate::colour::lab::xyz_to_lab;
+use crate::colour::observer::Observer;
+use crate::colour::xyz::TristimulusWeights;
+use crate::spectral::illuminants::IlluminantSpec;
+use crate::spectral::spectra::Spectra;
+
+/// CIEDE2000 colour difference (CIE 142-2001; the formulation and test data of Sharma, Wu &
+/// Dalal 2005, "The CIEDE2000 color-difference formula", Color Res. Appl. 30(1)), kL = kC = kH = 1.
+pub fn ciede2000(lab1: [f64; 3], lab2: [f64; 3]) -> f64 {
+    use std::f64::consts::PI;
+    let [l1, a1, b1] = lab1;
+    let [l2, a2, b2] = lab2;
+    let c1 = a1.hypot(b1);
+    let c2 = a2.hypot(b2);
+    let cbar = (c1 + c2) / 2.0;
+    let g = 0.5 * (1.0 - (cbar.powi(7) / (cbar.powi(7) + 25f64.powi(7))).sqrt());
+    let a1p = (1.0 + g) * a1;
+    let a2p = (1.0 + g) * a2;
+    let c1p = a1p.hypot(b1);
+    let c2p = a2p.hypot(b2);
+    let hue = |b: f64, a: f64| {
+        if b == 0.0 && a == 0.0 {
+            0.0
+        } else {
+            let h = b.atan2(a).to_degrees();
+            if h < 0.0 {
+                h + 360.0
+            } else {
+                h
+            }
+        }
+    };
+    let h1p = hue(b1, a1p);
+    let h2p = hue(b2, a2p);
+    let dlp = l2 - l1;
+    let dcp = c2p - c1p;
+    let dhp = if c1p * c2p == 0.0 {
+        0.0
+    } else if (h2p - h1p).abs() <= 180.0 {
+        h2p - h1p
+    } else if h2p - h1p > 180.0 {
+        h2p - h1p - 360.0
+    } else {
+        h2p - h1p + 360.0
+    };
+    let dhp_big = 2.0 * (c1p * c2p).sqrt() * (dhp.to_radians() / 2.0).sin();
+    let lbarp = (l1 + l2) / 2.0;
+    let cbarp = (c1p + c2p) / 2.0;
+    let hbarp = if c1p * c2p == 0.0 {
+        h1p + h2p
+    } else if (h1p - h2p).abs() <= 180.0 {
+        (h1p + h2p) / 2.0
+    } else if h1p + h2p < 360.0 {
+        (h1p + h2p + 360.0) / 2.0
+    } else {
+        (h1p + h2p - 360.0) / 2.0
+    };
+    let t = 1.0 - 0.17 * (hbarp - 30.0).to_radians().cos()
+        + 0.24 * (2.0 * hbarp).to_radians().cos()
+        + 0.32 * (3.0 * hbarp + 6.0).to_radians().cos()
+        - 0.20 * (4.0 * hbarp - 63.0).to_radians().cos();
+    let dtheta = 30.0 * (-((hbarp - 275.0) / 25.0).powi(2)).exp();
+    let rc = 2.0 * (cbarp.powi(7) / (cbarp.powi(7) + 25f64.powi(7))).sqrt();
+    let sl = 1.0 + 0.015 * (lbarp - 50.0).powi(2) / (20.0 + (lbarp - 50.0).powi(2)).sqrt();
+    let sc = 1.0 + 0.045 * cbarp;
+    let sh = 1.0 + 0.015 * cbarp * t;
+    let rt = -(2.0 * dtheta * PI / 180.0).sin() * rc;
+    ((dlp / sl).powi(2)
+        + (dcp / sc).powi(2)
+        + (dhp_big / sh).powi(2)
+        + rt * (dcp / sc) * (dhp_big / sh))
+        .sqrt()
+}
+
+/// Spectral RMSE and ΔE00 statistics of estimated spectra against the truth.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ColourErrors {
+    pub rmse: f64,
+    pub mean_de00: f64,
+    pub max_de00: f64,
+}
+
+/// Errors of `est` against `truth` (same names, same spectral grid), ΔE00 in CIELAB under the
+/// illuminant `spec` with the CIE 1931 2° observer, relative to that illuminant's white.
+pub fn colour_errors(
+    truth: &SampleSet,
+    est: &SampleSet,
+    spec: &str,
+) -> Result<ColourErrors, String> {
+    let ChannelLayout::Spectral(grid) = truth.layout else {
+        return Err("truth is not spectral".into());
+    };
+    if est.layout != truth.layout || est.len() != truth.len() {
+        return Err("estimate and truth differ in layout or count".into());
+    }
+    let e = IlluminantSpec::parse(spec)
+        .and_then(|s| s.spd(&grid, Path::new(".")))
+        .map_err(|e| e.to_string())?;
+    let cmfs = Observer::CIE1931_2.cmfs(&grid).map_err(|e| e.to_string())?;
+    let tw = TristimulusWeights::new(&cmfs, &e);
+    let (mut se, mut n, mut sum_de, mut max_de) = (0.0, 0usize, 0.0, 0.0f64);
+    for i in 0..truth.len() {
+        let (t, r) = (truth.row(i), est.row(i));
+        se += t.iter().zip(r).map(|(a, b)| (a - b) * (a - b)).sum::<f64>();
+        n += t.len();
+        let de = ciede2000(
+            xyz_to_lab(tw.xyz(t), tw.white),
+            xyz_to_lab(tw.xyz(r), tw.white),
+        );
+        sum_de += de;
+        max_de = max_de.max(de);
+    }
+    Ok(ColourErrors {
+        rmse: (se / n as f64).sqrt(),
+        mean_de00: sum_de / truth.len() as f64,
+        max_de00: max_de,
+    })
+}
+
+/// A shipped reflectance set on `grid` (the `spectra` node's `builtin:` sets).
+pub fn builtin_set(name: &str, grid: SpectralGrid) -> Result<SampleSet, String> {
+    let ctx = EvalContext::standalone(grid, Path::new("."));
+    let node = Spectra {
+        source: format!("builtin:{name}"),
+        ..Default::default()
+    };
+    match node
+        .evaluate(&ctx, &Inputs::new())
+        .map_err(|e| e.to_string())?
+        .take("out")
+    {
+        Some(Value::Samples(s)) => Ok(s),
+        _ => Err("spectra produced no samples".into()),
+    }
+}
+
+/// Several builtin sets concatenated into one training set.
+pub fn training_set(names: &[&str], grid: SpectralGrid) -> Result<SampleSet, String> {
+    let mut all = SampleSet::new(ChannelLayout::Spectral(grid), Vec::new(), Vec::new());
+    for n in names {
+        let s = builtin_set(n, grid)?;
+        all.names.extend(s.names.iter().map(|x| format!("{n}/{x}")));
+        all.data.extend_from_slice(&s.data);
+    }
+    Ok(all)
+}
+
+/// The shipped sets the ColorChecker-free prior is trained on.
+pub const TRAINING: &[&str] = &["ces99", "cri_tcs", "rawtoaces_190"];
+
+/// Training spectra closer than this (RMS reflectance) to any ColorChecker patch are removed.
+pub const EXCLUSION_RMS: f64 = 0.05;
+
+/// A prior training set that excludes the ColorChecker: CES99 (CIE 224:2017), the CIE 13.3
+/// TCS01-14 and the RAW to ACES 190 patches, minus every spectrum within [`EXCLUSION_RMS`] of a
+/// ColorChecker patch (N. Ohta or BabelColor average). The data README warns that 11 of the 24
+/// BabelColor patches have a RAW to ACES neighbour within 0.02 RMS; the 0.05 cut is stricter
+/// than that. CQS VS is left out (VS1 is 0.007 RMS from the ColorChecker's red). Returns the set
+/// and how many spectra the cut removed.
+pub fn colorchecker_free_training(grid: SpectralGrid) -> Result<(SampleSet, usize), String> {
+    let all = training_set(TRAINING, grid)?;
+    let cc = builtin_set("colorchecker_n_ohta", grid)?;
+    let bc = builtin_set("colorchecker_babelcolor", grid)?;
+    let mut kept = SampleSet::new(all.layout.clone(), Vec::new(), Vec::new());
+    let mut removed = 0;
+    for j in 0..all.len() {
+        let r = all.row(j);
+        let near = (0..cc.len())
+            .map(|i| rms(cc.row(i), r).min(rms(bc.row(i), r)))
+            .fold(f64::INFINITY, f64::min);
+        if near <= EXCLUSION_RMS {
+            removed += 1;
+        } else {
+            kept.names.push(all.names[j].clone());
+            kept.data.extend_from_slice(r);
+        }
+    }
+    Ok((kept, removed))
+}
+
+/// Camera RGB of a set under an illuminant: c = A r with A from [`system_matrix`].
+pub fn simulate_camera(
+    camera: &str,
+    illuminant: &str,
+    set: &SampleSet,
+) -> Result<(specgraph_core::Sensitivity, Vec<f64>, SampleSet), String> {
+    let ChannelLayout::Spectral(grid) = set.layout else {
+        return Err("not spectral".into());
+    };
+    let s = CameraSpec::parse(camera)?.sensitivity(camera, &grid, Path::new("."))?;
+    let e = IlluminantSpec::parse(illuminant)
+        .and_then(|x| x.spd(&grid, Path::new(".")))
+        .map_err(|e| e.to_string())?;
+    let a = system_matrix(&s, Some(&e)).map_err(|e| e.to_string())?;
+    let (c, l) = (s.channels(), grid.len());
+    let data: Vec<f64> = (0..set.len())
+        .flat_map(|i| {
+            let r = set.row(i);
+            let a = &a;
+            (0..c).map(move |ch| (0..l).map(|k| a[ch * l + k] * r[k]).sum::<f64>())
+        })
+        .collect();
+    let rgb = SampleSet::new(s.output.clone(), set.names.clone(), data);
+    Ok((s, e, rgb))
+}
+
+/// One row of the Wiener report.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WienerRow {
+    pub prior: String,
+    pub illuminant: String,
+    pub errors: ColourErrors,
+}
+
+/// Wiener estimation of the 24 ColorChecker spectra (N. Ohta 1997) from simulated Nikon D5100
+/// RGB under D65, priors: [`TRAINING`] (correlation and mean-centred) and Markov(0.98); ΔE00
+/// under D65 and A.
+pub fn colorchecker_wiener(noise: Noise) -> Result<Vec<WienerRow>, String> {
+    let grid = SpectralGrid::DEFAULT;
+    let cc = builtin_set("colorchecker_n_ohta", grid)?;
+    let (training, _) = colorchecker_free_training(grid)?;
+    let (s, e, rgb) = simulate_camera("builtin:nikon_d5100", "D65", &cc)?;
+    let mut rows = Vec::new();
+    for (label, prior) in [
+        ("Training (correlation)", Prior::Training { centred: false }),
+        ("Training (mean-centred)", Prior::Training { centred: true }),
+        ("Markov(0.98)", Prior::Markov { rho: 0.98 }),
+    ] {
+        let w = solve(&s, Some(&e), &prior, Some(&training), noise).map_err(|e| e.to_string())?;
+        let est = apply_to_samples(&w.to_linear_map(), &rgb);
+        for ill in ["D65", "A"] {
+            rows.push(WienerRow {
+                prior: label.into(),
+                illuminant: ill.into(),
+                errors: colour_errors(&cc, &est, ill)?,
+            });
+        }
+    }
+    Ok(rows)
+}
+
+/// The default noise of the reports: 50 dB, about the quantisation noise of a 16-bit HDR value.
+pub const REPORT_NOISE: Noise = Noise::Snr(50.0);
+
+/// The Wiener report as a Markdown table (plus the nearest-training-spectrum check).
+pub fn colorchecker_wiener_report() -> Result<String, String> {
+    let rows = colorchecker_wiener(REPORT_NOISE)?;
+    let mut s = String::from(
+        "Wiener estimation of the ColorChecker (Ohta) from simulated Nikon D5100 RGB under D65, \
+         ColorChecker-free training set (below), noise SNR 50 dB\n\n\
+         | prior | ΔE00 under | spectral RMSE | mean ΔE00 | max ΔE00 |\n|---|---|---|---|---|\n",
+    );
+    for r in &rows {
+        s.push_str(&format!(
+            "| {} | {} | {:.4} | {:.2} | {:.2} |\n",
+            r.prior, r.illuminant, r.errors.rmse, r.errors.mean_de00, r.errors.max_de00
+        ));
+    }
+    let grid = SpectralGrid::DEFAULT;
+    let cc = builtin_set("colorchecker_n_ohta", grid)?;
+    let (training, removed) = colorchecker_free_training(grid)?;
+    let nearest = (0..cc.len())
+        .map(|i| {
+            (0..training.len())
+                .map(|j| rms(cc.row(i), training.row(j)))
+                .fold(f64::INFINITY, f64::min)
+        })
+        .fold(f64::INFINITY, f64::min);
+    s.push_str(&format!(
+        "\nTraining: {} spectra of CES99 + TCS01-14 + RAW to ACES 190 after removing {removed} within \
+         {EXCLUSION_RMS} RMS of a ColorChecker patch; nearest remaining: {nearest:.4} RMS.\n",
+        training.len()
+    ));
+    Ok(s)
+}
+
+fn rms(a: &[f64], b: &[f64]) -> f64 {
+    (a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>() / a.len() as f64).sqrt()
+}
+
+/// The virtual cameras of the N-band table.
+pub const BAND_CAMERAS: &[&str] = &[
+    "gaussian:6:420-670:50",
+    "gaussian:9:410-690:35",
+    "gaussian:12:405-695:27",
+];
+
+/// ΔE00 of the ColorChecker after b = S_v r and r̂ = W_v b (W_v: flat illuminant, prior
+/// [`TRAINING`], correlation form, noise `noise`) under D65, A and FL11.
+pub fn virtual_band_errors(noise: Noise) -> Result<Vec<(String, String, ColourErrors)>, String> {
+    let grid = SpectralGrid::DEFAULT;
+    let cc = builtin_set("colorchecker_n_ohta", grid)?;
+    let (training, _) = colorchecker_free_training(grid)?;
+    let mut out = Vec::new();
+    for cam in BAND_CAMERAS {
+        let s = CameraSpec::parse(cam)?.sensitivity(cam, &grid, Path::new("."))?;
+        let project = specgraph_core::LinearMap {
+            input: ChannelLayout::Spectral(grid),
+            output: s.output.clone(),
+            data: s.data.clone(),
+        };
+        let bands = apply_to_samples(&project, &cc);
+        let w = solve(
+            &s,
+            None,
+            &Prior::Training { centred: false },
+            Some(&training),
+            noise,
+        )
+        .map_err(|e| e.to_string())?;
+        let est = apply_to_samples(&w.to_linear_map(), &bands);
+        for ill in ["D65", "A", "FL11"] {
+            out.push((
+                cam.to_string(),
+                ill.to_string(),
+                colour_errors(&cc, &est, ill)?,
+            ));
+        }
+    }
+    Ok(out)
+}
+
+/// The N-band table (Markdown), as the README shows it.
+pub fn virtual_band_table() -> Result<String, String> {
+    let rows = virtual_band_errors(REPORT_NOISE)?;
+    let mut s = String::from(
+        "ColorChecker (Ohta) projected onto N Gaussian bands and reconstructed by Wiener \
+         (ColorChecker-free training set, SNR 50 dB)\n\n\
+         | virtual camera | illuminant | spectral RMSE | mean ΔE00 | max ΔE00 |\n|---|---|---|---|---|\n",
+    );
+    for (cam, ill, e) in &rows {
+        s.push_str(&format!(
+            "| `{cam}` | {ill} | {:.4} | {:.2} | {:.2} |\n",
+            e.rmse, e.mean_de00, e.max_de00
+        ));
+    }
+    Ok(s)
+}
+
+/// Timing of Wiener + band projection on a large RGB image.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ProjectionBench {
+    pub width: usize,
+    pub height: usize,
+    pub bands: usize,
+    /// Composing the maps and materialising the N-band result.
+    pub ms: f64,
+    /// memcpy of as many bytes as the N-band output.
+    pub memcpy_ms: f64,
+    pub ratio: f64,
+    /// Peak resident memory during the run (VmHWM after a reset), MiB; `None` off Linux.
+    pub peak_mib: Option<f64>,
+    pub output_mib: f64,
+    pub input_mib: f64,
+}
+
+fn reset_peak_rss() {
+    // Linux ≥ 4.0: writing 5 to clear_refs resets VmHWM to the current RSS.
+    let _ = std::fs::write("/proc/self/clear_refs", "5");
+}
+
+fn peak_rss_mib() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024.0)
+}
+
+/// Wiener (Nikon D5100 under D65, Markov prior) + projection to `gaussian:6:420-670:50` of a
+/// `width`×`height` RGB image, materialised once; compared with a memcpy of the output bytes.
+/// The L-band image is never allocated: the peak memory stays near input + output.
+pub fn projection_benchmark(width: usize, height: usize) -> Result<ProjectionBench, String> {
+    let grid = SpectralGrid::DEFAULT;
+    let cam = CameraSpec::parse("builtin:nikon_d5100")?.sensitivity(
+        "builtin:nikon_d5100",
+        &grid,
+        Path::new("."),
+    )?;
+    let e = IlluminantSpec::parse("D65")
+        .and_then(|x| x.spd(&grid, Path::new(".")))
+        .map_err(|e| e.to_string())?;
+    let w = solve(
+        &cam,
+        Some(&e),
+        &Prior::Markov { rho: 0.98 },
+        None,
+        REPORT_NOISE,
+    )
+    .map_err(|e| e.to_string())?;
+    let v =
+        CameraSpec::parse(BAND_CAMERAS[0])?.sensitivity(BAND_CAMERAS[0], &grid, Path::new("."))?;
+    let project = specgraph_core::LinearMap {
+        input: ChannelLayout::Spectral(grid),
+        output: v.output.clone(),
+        data: v.data.clone(),
+    };
+    let n_px = width * height;
+    let rgb: Vec<f32> = (0..n_px * 3)
+        .map(|i| ((i * 2654435761) % 1000) as f32 / 1000.0)
+        .collect();
+    let img = Image::new(width, height, cam.output.clone(), rgb);
+    let input_mib = (n_px * 3 * 4) as f64 / 1048576.0;
+    let output_mib = (n_px * v.channels() * 4) as f64 / 1048576.0;
+
+    reset_peak_rss();
+    let t = std::time::Instant::now();
+    let estimated = apply_to_image(&w.to_linear_map(), &img);
+    let banded = estimated.then_linear(&project).materialize();
+    let ms = t.elapsed().as_secs_f64() * 1e3;
+    let peak_mib = peak_rss_mib();
+    if banded.stored_channels() != v.channels() {
+        return Err("projection produced the wrong channel count".into());
+    }
+    drop(banded);
+
+    let src = vec![1u8; n_px * v.channels() * 4];
+    let mut dst = vec![0u8; src.len()];
+    let t = std::time::Instant::now();
+    dst.copy_from_slice(&src);
+    let memcpy_ms = t.elapsed().as_secs_f64() * 1e3;
+    std::hint::black_box(&dst);
+    Ok(ProjectionBench {
+        width,
+        height,
+        bands: v.channels(),
+        ms,
+        memcpy_ms,
+        ratio: ms / memcpy_ms.max(1e-9),
+        peak_mib,
+        output_mib,
+        input_mib,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ciede2000_matches_sharma_2005_test_pairs() {
+        // Sharma, Wu & Dalal 2005, Table 1: pairs 1, 7, 13, 17, 25 and 34.
+        let pairs = [
+            ([50.0, 2.6772, -79.7751], [50.0, 0.0, -82.7485], 2.0425),
+            ([50.0, 0.0, 0.0], [50.0, -1.0, 2.0], 2.3669),
+            ([50.0, 2.4900, -0.0010], [50.0, -2.4900, 0.0011], 7.2195),
+            ([50.0, 2.5, 0.0], [73.0, 25.0, -18.0], 27.1492),
+            (
+                [60.2574, -34.0099, 36.2677],
+                [60.4626, -34.1751, 39.4387],
+                1.2644,
+            ),
+            (
+                [2.0776, 0.0795, -1.1350],
+                [0.9033, -0.0636, -0.5514],
+                0.9082,
+            ),
+        ];
+        for (a, b, expect) in pairs {
+            let d = ciede2000(a, b);
+            assert!((d - expect).abs() < 5e-5, "{a:?} {b:?}: {d} vs {expect}");
+            assert!((ciede2000(b, a) - d).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn wiener_estimation_of_the_colorchecker_from_nikon_rgb_meets_1_2_de00_under_d65() {
+        // Issue 4 acceptance: mean ΔE00 under D65 ≤ 1.2 with a prior that excludes the
+        // ColorChecker (colorchecker_free_training). The Markov prior is reported beside it;
+        // knowing nothing about real reflectances, its *spectral* error must be larger (its ΔE00
+        // under the capture illuminant can be close or even lower: colorimetric error there is
+        // dominated by the camera's departure from the Luther condition, not by the prior).
+        let rows = colorchecker_wiener(REPORT_NOISE).unwrap();
+        let get = |p: &str, i: &str| {
+            rows.iter()
+                .find(|r| r.prior == p && r.illuminant == i)
+                .unwrap()
+                .errors
+                .clone()
+        };
+        let train = get("Training (correlation)", "D65");
+        assert!(
+            train.mean_de00 <= 1.2,
+            "mean ΔE00 under D65 = {}",
+            train.mean_de00
+        );
+        let markov = get("Markov(0.98)", "D65");
+        assert!(markov.rmse > train.rmse, "{markov:?} vs {train:?}");
+        let centred = get("Training (mean-centred)", "D65");
+        assert!(centred.mean_de00 <= 1.5, "{centred:?}");
+        // Under A the camera's metamerism shows more; still bounded.
+        assert!(get("Training (correlation)", "A").mean_de00 < 3.0);
+        println!("{}", colorchecker_wiener_report().unwrap());
+    }
+
+    #[test]
+    fn more_virtual_bands_reconstruct_the_colorchecker_better() {
+        // Expectation from sampling theory: 12 bands sample reflectances (band-limited to about
+        // 1/50 nm⁻¹, Maloney 1986) more finely than 6, so the error falls with N.
+        let rows = virtual_band_errors(REPORT_NOISE).unwrap();
+        let mean = |cam: &str, ill: &str| {
+            rows.iter()
+                .find(|r| r.0 == cam && r.1 == ill)
+                .unwrap()
+                .2
+                .mean_de00
+        };
+        for ill in ["D65", "A", "FL11"] {
+            let (n6, n12) = (mean(BAND_CAMERAS[0], ill), mean(BAND_CAMERAS[2], ill));
+            assert!(n12 < n6, "{ill}: 12 bands {n12} vs 6 bands {n6}");
+        }
+        assert!(mean(BAND_CAMERAS[0], "D65") < 1.0);
+        println!("{}", virtual_band_table().unwrap());
+    }
+
+    #[test]
+    fn wiener_then_band_projection_is_one_6x3_map_on_the_shared_rgb_pixels() {
+        // design.md §3.3: the chain composes; the stored pixels are the input's own buffer
+        // (pointer-equal Arc) and the pending map is N×C = 6×3, so no 81-band image exists.
+        let grid = SpectralGrid::DEFAULT;
+        let cam = CameraSpec::parse("builtin:nikon_d5100")
+            .unwrap()
+            .sensitivity("", &grid, Path::new("."))
+            .unwrap();
+        let w = solve(&cam, None, &Prior::Markov { rho: 0.98 }, None, REPORT_NOISE).unwrap();
+        let v = CameraSpec::parse(BAND_CAMERAS[0])
+            .unwrap()
+            .sensitivity("", &grid, Path::new("."))
+            .unwrap();
+        let project = specgraph_core::LinearMap {
+            input: ChannelLayout::Spectral(grid),
+            output: v.output.clone(),
+            data: v.data.clone(),
+        };
+        let img = Image::new(64, 32, cam.output.clone(), vec![0.25; 64 * 32 * 3]);
+        let out = apply_to_image(&w.to_linear_map(), &img).then_linear(&project);
+        assert!(std::sync::Arc::ptr_eq(&out.data, &img.data));
+        let p = out.pending.as_ref().unwrap();
+        assert_eq!((p.rows(), p.cols()), (6, 3));
+        // And the fused result equals projecting the materialised spectra (round trip).
+        let fused = out.materialize();
+        let stepwise = apply_to_image(&w.to_linear_map(), &img)
+            .materialize()
+            .then_linear(&project)
+            .materialize();
+        for (a, b) in fused.data.iter().zip(stepwise.data.iter()) {
+            assert!((a - b).abs() < 1e-5);
+        }
+        let b = projection_benchmark(256, 128).unwrap();
+        assert_eq!(b.bands, 6);
+        assert!(b.ms > 0.0 && b.memcpy_ms >= 0.0);
+    }
+}

@@ -1,0 +1,13 @@
+//! The estimation stage (design.md §1, steps 2–3): camera and virtual-camera sensitivities,
+//! Wiener estimation of spectra, and projection onto N virtual bands (Uchiyama et al. 2004).
+//! Both `wiener_estimate` and `band_project` are per-pixel linear maps: on images they compose
+//! into the image's pending map (design.md §3.3) instead of materialising.
+
+pub mod camera;
+pub mod evaluation;
+pub mod wiener;
+
+pub mod band_project;
+pub mod sensitivity;
+pub mod wiener_estimate;
+pub mod wiener_matrix;

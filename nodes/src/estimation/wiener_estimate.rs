@@ -1,0 +1,89 @@
+//! `wiener_estimate` — spectra from camera (or band) values through a Wiener matrix: r̂ = W c.
+//!
+//! No params.
+//!
+//! Inputs: `image` — an Image (camera RGB / N bands) **or** a Samples set; `matrix` — the
+//! LinearMap from `wiener_matrix`. Output `out`: the same kind as the input, with spectral
+//! channels.
+//!
+//! On an image this is a per-pixel linear map, so nothing is computed here: the matrix is
+//! composed into the image's pending map (design.md §3.3), and e.g. `band_project` after it
+//! turns the chain into one N×C matrix applied once by whoever materialises the result. A
+//! homogeneous (mean-centred, affine) matrix appends a constant-1 channel to the stored pixels
+//! (a (C+1)-channel copy of the input, never the L-band image); see `estimation::wiener`. On a
+//! Samples set the map is applied directly (f64).
+//!
+//! A channel-count mismatch is an error; a layout mismatch with the same count (e.g. camera
+//! `unknown` read from a foreign EXR) is a warning.
+
+use serde::{Deserialize, Serialize};
+use specgraph_core::{EvalContext, Inputs, Node, NodeError, Outputs, PortSpec, PortType, Value};
+
+use super::wiener::{apply_to_image, apply_to_samples, check_input};
+
+pub const DOC: &str = "Spectra from camera or band values through a Wiener matrix (r̂ = W c). On \
+images it composes into the pending per-pixel map (no L-band image is allocated); on Samples it \
+applies directly.";
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default, deny_unknown_fields)]
+pub struct WienerEstimate {}
+
+/// Apply a per-pixel linear map to an Image (composed, not materialised) or a Samples set.
+pub fn apply_map(
+    ctx: &EvalContext,
+    map: &specgraph_core::LinearMap,
+    input: &Value,
+    port: &str,
+) -> Result<Value, NodeError> {
+    let layout = match input {
+        Value::Image(i) => i.logical_layout().clone(),
+        Value::Samples(s) => s.layout.clone(),
+        other => {
+            return Err(NodeError::InputType {
+                port: port.into(),
+                expected: "Image or Samples".into(),
+                found: other.port_type().name().into(),
+            })
+        }
+    };
+    if let Some(w) = check_input(map, &layout).map_err(NodeError::Invalid)? {
+        ctx.warn(w);
+    }
+    Ok(match input {
+        Value::Image(i) => Value::Image(apply_to_image(map, i)),
+        Value::Samples(s) => Value::Samples(apply_to_samples(map, s)),
+        _ => unreachable!("checked above"),
+    })
+}
+
+impl Node for WienerEstimate {
+    const TYPE: &'static str = "wiener_estimate";
+    const VERSION: u32 = 1;
+    const DOC: &'static str = DOC;
+
+    fn inputs() -> Vec<PortSpec> {
+        vec![
+            PortSpec::input(
+                "image",
+                PortType::Any,
+                "an Image or a Samples set of camera values",
+            ),
+            PortSpec::input("matrix", PortType::LinearMap, "the Wiener matrix"),
+        ]
+    }
+    fn outputs() -> Vec<PortSpec> {
+        vec![PortSpec::output(
+            "out",
+            PortType::Any,
+            "spectra (Image or Samples, as the input)",
+        )]
+    }
+    fn evaluate(&self, ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError> {
+        let map = inputs.linear_map("matrix")?;
+        let input = inputs.get("image").ok_or_else(|| NodeError::MissingInput {
+            port: "image".into(),
+        })?;
+        Ok(Outputs::one("out", apply_map(ctx, map, input, "image")?))
+    }
+}
