@@ -4,9 +4,13 @@
 //! |---|---|
 //! | [`spectral`] | shipped tables, CSV spectra, resampling; `spectra`, `illuminant` |
 //! | [`colour`] | observers, XYZ, CIELAB; `to_xyz` |
-//! | [`io`] | atomic file writing; `write_table` |
+//! | [`capture`] | exposures, HDR merge, synthetic capture; `load_exposures`, `hdr_merge`, `synthetic_capture`, `load_image` |
+//! | [`estimation`] | virtual cameras, Wiener estimation, band projection; `sensitivity`, `wiener_matrix`, `wiener_estimate`, `band_project` |
+//! | [`io`] | atomic file writing, OpenEXR (spectral layout); `write_table`, `write_image` |
 
+pub mod capture;
 pub mod colour;
+pub mod estimation;
 pub mod io;
 pub mod spectral;
 
@@ -19,6 +23,12 @@ pub fn register_builtins(reg: &mut Registry) -> Result<(), DuplicateNodeType> {
     reg.register::<spectral::illuminant::Illuminant>()?;
     reg.register::<colour::to_xyz::ToXyz>()?;
     reg.register::<io::write_table::WriteTable>()?;
+    reg.register::<io::write_image::WriteImage>()?;
+    reg.register::<capture::load_image::LoadImage>()?;
+    reg.register::<estimation::sensitivity::SensitivityNode>()?;
+    reg.register::<estimation::wiener_matrix::WienerMatrixNode>()?;
+    reg.register::<estimation::wiener_estimate::WienerEstimate>()?;
+    reg.register::<estimation::band_project::BandProject>()?;
     Ok(())
 }
 
