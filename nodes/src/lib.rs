@@ -3,10 +3,12 @@
 //! | module | stage |
 //! |---|---|
 //! | [`spectral`] | shipped tables, CSV spectra, resampling; `spectra`, `illuminant` |
-//! | [`colour`] | observers, XYZ, CIELAB; `to_xyz` |
+//! | [`colour`] | observers, XYZ, CIELAB, CCT, adaptation, ΔE; `to_xyz`, `illuminant_cct`, `delta_e` |
+//! | [`display`] | display profiles, the fused encode kernel; `display`, `chromaticity_plot` |
 //! | [`io`] | atomic file writing; `write_table` |
 
 pub mod colour;
+pub mod display;
 pub mod io;
 pub mod spectral;
 
@@ -19,6 +21,10 @@ pub fn register_builtins(reg: &mut Registry) -> Result<(), DuplicateNodeType> {
     reg.register::<spectral::illuminant::Illuminant>()?;
     reg.register::<colour::to_xyz::ToXyz>()?;
     reg.register::<io::write_table::WriteTable>()?;
+    reg.register::<colour::illuminant_cct::IlluminantCct>()?;
+    reg.register::<colour::delta_e::DeltaENode>()?;
+    reg.register::<display::to_display::Display>()?;
+    reg.register::<display::chromaticity_plot::ChromaticityPlot>()?;
     Ok(())
 }
 

@@ -3,6 +3,7 @@
 //! | param | default | meaning |
 //! |---|---|---|
 //! | `observer` | `CIE1931_2` | `CIE1931_2`, `CIE1964_10`, `CIE2015_2`, `CIE2015_10` |
+//! | `integration` | `Fine` | `Fine`: sum at ≤ 1 nm with the SPD at its source resolution and the reflectance Sprague-interpolated (exact for spiky SPDs on coarse grids); `Grid`: plain sum on the run grid |
 //!
 //! Inputs: `spectra` (Samples, spectral layout), `illuminant`. Output `out`: Samples with an
 //! XYZ layout carrying the white (the XYZ of the perfect reflecting diffuser), so that CIELAB
@@ -15,20 +16,23 @@ use specgraph_core::{
 };
 
 use super::observer::Observer;
-use super::xyz::TristimulusWeights;
+use super::xyz::{Integration, TristimulusWeights};
 
 pub const DOC: &str = "Spectra × illuminant × CIE observer → XYZ, normalised so the perfect \
-reflecting diffuser has Y = 100 (CIE 015:2018 eq. 7.1–7.3).";
+reflecting diffuser has Y = 100 (CIE 015:2018 eq. 7.1–7.3). `integration: Fine` (default) sums at \
+1 nm with the SPD at its source resolution, so FL-type lines survive a 10 nm grid; `Grid` sums on \
+the run grid. Params: `observer` (CIE1931_2, CIE1964_10, CIE2015_2, CIE2015_10), `integration`.";
 
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ToXyz {
     pub observer: Observer,
+    pub integration: Integration,
 }
 
 impl Node for ToXyz {
     const TYPE: &'static str = "to_xyz";
-    const VERSION: u32 = 1;
+    const VERSION: u32 = 2;
     const DOC: &'static str = DOC;
 
     fn inputs() -> Vec<PortSpec> {
@@ -56,8 +60,13 @@ impl Node for ToXyz {
                 illum.grid
             )));
         }
-        let cmfs = self.observer.cmfs(grid).map_err(NodeError::invalid)?;
-        let w = TristimulusWeights::new(&cmfs, &illum.values);
+        let w = TristimulusWeights::for_illuminant(
+            self.observer,
+            illum,
+            &ctx.base_dir,
+            self.integration,
+        )
+        .map_err(NodeError::invalid)?;
         let mut data = Vec::with_capacity(spectra.len() * 3);
         for i in 0..spectra.len() {
             data.extend(w.xyz(spectra.row(i)));

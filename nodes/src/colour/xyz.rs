@@ -3,13 +3,43 @@
 //! X = k Σ_λ S(λ) R(λ) x̄(λ) Δλ,  Y, Z likewise,  k = 100 / Σ_λ S(λ) ȳ(λ) Δλ,
 //!
 //! so that the perfect reflecting diffuser (R = 1) has Y = 100. Δλ cancels in the ratio.
+//!
+//! Two ways to sum (`Integration`):
+//! - `Fine` (default): the sum runs at ≤ 1 nm (CIE 015 §7.1 recommends 1 nm) whatever the run
+//!   grid. The SPD is taken at its source resolution (re-evaluated from its spec, linearly
+//!   interpolated, see `spectral::illuminants::fine_spd`), the CMFs at their native 1 nm, and
+//!   the reflectance — known only on the run grid — is Sprague-interpolated (CIE 167). Because
+//!   that interpolation is linear in the reflectance samples, the result is a 3×L weight matrix
+//!   on the run grid, W = k · (S x̄)ᵀ_fine · P (P: grid → fine interpolation), exactly like the
+//!   ASTM E308 weighting tables but computed for any grid and illuminant. A spiky SPD (FL11)
+//!   on a 10 nm grid therefore keeps its lines.
+//! - `Grid`: the plain sum on the run grid with the SPD and CMFs sampled there (CIE 015 §7.1
+//!   at Δλ = the grid step). At 10 nm it misses the lines of FL11 by several ΔE00.
 
-use super::observer::Cmfs;
+use std::path::Path;
 
-/// Per-wavelength weights `k S(λ) x̄(λ)` (and ȳ, z̄): tristimulus values are then one dot
-/// product per channel, and the 3×L weight matrix is the linear map Step B composes with.
+use serde::{Deserialize, Serialize};
+use specgraph_core::{ChannelLayout, Illuminant, LinearMap, SpectralGrid};
+
+use super::observer::{Cmfs, Observer};
+use crate::spectral::illuminants::fine_spd;
+use crate::spectral::resample::{fine_grid, interpolation_matrix, Interpolation};
+use crate::spectral::table::TableError;
+
+/// How tristimulus sums are taken; see the module doc. In RON: `integration: Fine`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum Integration {
+    #[default]
+    Fine,
+    Grid,
+}
+
+/// Per-wavelength weights `k S(λ) x̄(λ)` (and ȳ, z̄) on the run grid: tristimulus values are
+/// then one dot product per channel, and the 3×L weight matrix is the linear map Step B
+/// composes with.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TristimulusWeights {
+    pub grid: SpectralGrid,
     /// Row-major 3×L.
     pub w: Vec<f64>,
     /// XYZ of the perfect reflecting diffuser under this illuminant (Y = 100).
@@ -17,6 +47,7 @@ pub struct TristimulusWeights {
 }
 
 impl TristimulusWeights {
+    /// Plain summation on the CMFs' grid (`Integration::Grid`).
     pub fn new(cmfs: &Cmfs, illuminant: &[f64]) -> TristimulusWeights {
         let l = cmfs.grid.len();
         let norm: f64 = (0..l).map(|i| illuminant[i] * cmfs.y[i]).sum();
@@ -26,7 +57,76 @@ impl TristimulusWeights {
             w.extend((0..l).map(|i| k * illuminant[i] * bar[i]));
         }
         let white = [0, 1, 2].map(|c| w[c * l..(c + 1) * l].iter().sum());
-        TristimulusWeights { w, white }
+        TristimulusWeights {
+            grid: cmfs.grid,
+            w,
+            white,
+        }
+    }
+
+    /// Weights on `grid` from a summation on the finer grid of `fine_cmfs` with the SPD
+    /// `fine_spd` there, the reflectance interpolated from `grid` by Sprague (module doc).
+    pub fn from_fine(
+        grid: &SpectralGrid,
+        fine_cmfs: &Cmfs,
+        fine_spd: &[f64],
+    ) -> TristimulusWeights {
+        let fine = fine_cmfs.grid;
+        if fine == *grid {
+            return TristimulusWeights::new(fine_cmfs, fine_spd);
+        }
+        let (l, f) = (grid.len(), fine.len());
+        let p = interpolation_matrix(grid, &fine, Interpolation::Sprague);
+        let norm: f64 = (0..f).map(|j| fine_spd[j] * fine_cmfs.y[j]).sum();
+        let k = if norm > 0.0 { 100.0 / norm } else { 0.0 };
+        let mut w = vec![0.0; 3 * l];
+        for (c, bar) in [&fine_cmfs.x, &fine_cmfs.y, &fine_cmfs.z]
+            .iter()
+            .enumerate()
+        {
+            // Sequential sums in a fixed order: the weights are bit-identical on every run.
+            for j in 0..f {
+                let sj = k * fine_spd[j] * bar[j];
+                if sj == 0.0 {
+                    continue;
+                }
+                let row = &p[j * l..(j + 1) * l];
+                for (wi, pi) in w[c * l..(c + 1) * l].iter_mut().zip(row) {
+                    *wi += sj * pi;
+                }
+            }
+        }
+        // The white is the fine sum itself: Sprague reproduces a constant reflectance exactly.
+        let white = [&fine_cmfs.x, &fine_cmfs.y, &fine_cmfs.z]
+            .map(|bar| (0..f).map(|j| k * fine_spd[j] * bar[j]).sum());
+        TristimulusWeights {
+            grid: *grid,
+            w,
+            white,
+        }
+    }
+
+    /// Weights for reflectances on `illum.grid` under `illum` for `observer`. `base` resolves a
+    /// `csv:` illuminant spec (the graph's folder).
+    pub fn for_illuminant(
+        observer: Observer,
+        illum: &Illuminant,
+        base: &Path,
+        how: Integration,
+    ) -> Result<TristimulusWeights, TableError> {
+        let grid = illum.grid;
+        match how {
+            Integration::Grid => Ok(TristimulusWeights::new(
+                &observer.cmfs(&grid)?,
+                &illum.values,
+            )),
+            Integration::Fine => {
+                let fine = fine_grid(&grid);
+                let cmfs = observer.cmfs(&fine)?;
+                let (spd, _) = fine_spd(illum, base, &fine);
+                Ok(TristimulusWeights::from_fine(&grid, &cmfs, &spd))
+            }
+        }
     }
 
     /// XYZ of a reflectance sampled on the same grid.
@@ -40,6 +140,19 @@ impl TristimulusWeights {
                 .sum()
         })
     }
+
+    /// The weights as the per-pixel linear map spectral(grid) → XYZ, for Step B's composition
+    /// `CMFᵀ · diag(E) · W_v` (design.md §1).
+    pub fn linear_map(&self, observer: Observer) -> LinearMap {
+        LinearMap {
+            input: ChannelLayout::Spectral(self.grid),
+            output: ChannelLayout::Xyz {
+                observer: observer.name().into(),
+                white: self.white,
+            },
+            data: self.w.clone(),
+        }
+    }
 }
 
 /// Chromaticity (x, y) of XYZ; the white's chromaticity is undefined for black, so (0, 0).
@@ -50,4 +163,28 @@ pub fn chromaticity(xyz: [f64; 3]) -> (f64, f64) {
     } else {
         (xyz[0] / s, xyz[1] / s)
     }
+}
+
+/// CIE 1976 UCS u′, v′ of XYZ (CIE 015:2018 eq. 8.12); (0, 0) for black.
+pub fn uv_prime(xyz: [f64; 3]) -> (f64, f64) {
+    let d = xyz[0] + 15.0 * xyz[1] + 3.0 * xyz[2];
+    if d <= 0.0 {
+        (0.0, 0.0)
+    } else {
+        (4.0 * xyz[0] / d, 9.0 * xyz[1] / d)
+    }
+}
+
+/// u′v′ of a chromaticity x, y.
+pub fn xy_to_uv_prime(x: f64, y: f64) -> (f64, f64) {
+    let d = -2.0 * x + 12.0 * y + 3.0;
+    (4.0 * x / d, 9.0 * y / d)
+}
+
+/// XYZ with luminance `y_lum` from a chromaticity x, y.
+pub fn xy_to_xyz(x: f64, y: f64, y_lum: f64) -> [f64; 3] {
+    if y <= 0.0 {
+        return [0.0; 3];
+    }
+    [x * y_lum / y, y_lum, (1.0 - x - y) * y_lum / y]
 }

@@ -3,10 +3,17 @@
 //! | param | default | meaning |
 //! |---|---|---|
 //! | `path` | `"out/table.csv"` | output file, relative to the graph's folder |
+//! | `profiles` | `["srgb"]` | display profiles (see `display::profile`) whose RGB columns follow |
+//! | `adaptation` | `None` | chromatic adaptation to each display's white (`None`, `VonKries`, `Bradford`, `Cat02`, `Cat16`) |
+//! | `cct` | `false` | add `CCT,Duv` of each row's chromaticity (Ohno 2013; meaningful for light sources) |
 //!
 //! Input `colours`: Samples with an XYZ layout (from `to_xyz`). Columns:
 //! `name,X,Y,Z,x,y,L,a,b` — XYZ on the Y(white) = 100 scale, chromaticity x, y, and CIELAB
-//! relative to the white the XYZ carry (the illuminant's perfect diffuser).
+//! relative to the white the XYZ carry (the illuminant's perfect diffuser) — then
+//! `u_prime,v_prime` (CIE 1976 UCS), then per profile `<id>_R_lin,<id>_G_lin,<id>_B_lin`
+//! (linear display RGB, white = 1, unclipped), `<id>_R,<id>_G,<id>_B` (8-bit codes after
+//! clipping) and `<id>_in_gamut` (`true`/`false`, tolerance `display::encode::GAMUT_EPS`), then
+//! `CCT,Duv` when asked.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -16,28 +23,46 @@ use specgraph_core::{
     ChannelLayout, EvalContext, Inputs, Node, NodeError, Outputs, PortSpec, PortType, Value,
 };
 
+use crate::colour::adaptation::{mat3_vec, Cat};
+use crate::colour::cct::{xy_to_cct, CctMethod};
 use crate::colour::lab::xyz_to_lab;
-use crate::colour::xyz::chromaticity;
+use crate::colour::xyz::{chromaticity, uv_prime};
+use crate::display::encode::{out_of_gamut, DisplayEncoder, Gamut};
+use crate::display::profile::DisplayProfile;
 
-pub const DOC: &str = "Writes a CSV `name,X,Y,Z,x,y,L,a,b` of XYZ samples (CIELAB relative to the \
-illuminant's white). The file is written atomically.";
+pub const DOC: &str = "Writes a CSV `name,X,Y,Z,x,y,L,a,b,u_prime,v_prime` of XYZ samples (CIELAB \
+relative to the illuminant's white), then per display profile linear RGB, 8-bit codes and an \
+in-gamut flag, optionally CCT and Duv. Params: path, profiles, adaptation, cct. Written atomically.";
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct WriteTable {
     pub path: PathBuf,
+    pub profiles: Vec<String>,
+    pub adaptation: Cat,
+    pub cct: bool,
 }
 
 impl Default for WriteTable {
     fn default() -> Self {
         WriteTable {
             path: "out/table.csv".into(),
+            profiles: vec!["srgb".into()],
+            adaptation: Cat::None,
+            cct: false,
         }
     }
 }
 
+/// A profile id usable in a column name: `primaries:panel.csv` → `primaries_panel_csv`.
+fn column_id(id: &str) -> String {
+    id.chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect()
+}
+
 /// A CSV field: quoted when it holds a comma, a quote or a newline (RFC 4180).
-fn field(s: &str) -> String {
+pub fn field(s: &str) -> String {
     if s.contains([',', '"', '\n', '\r']) {
         format!("\"{}\"", s.replace('"', "\"\""))
     } else {
@@ -47,7 +72,7 @@ fn field(s: &str) -> String {
 
 impl Node for WriteTable {
     const TYPE: &'static str = "write_table";
-    const VERSION: u32 = 1;
+    const VERSION: u32 = 2;
     const DOC: &'static str = DOC;
     const SINK: bool = true;
 
@@ -61,7 +86,16 @@ impl Node for WriteTable {
         if self.path.as_os_str().is_empty() {
             return Err("`path` is empty".into());
         }
+        for p in &self.profiles {
+            DisplayProfile::check_spec(p, "").map_err(|e| e.to_string())?;
+        }
         Ok(())
+    }
+    fn files(&self) -> Vec<PathBuf> {
+        self.profiles
+            .iter()
+            .flat_map(|p| DisplayProfile::files(p, ""))
+            .collect()
     }
 
     fn evaluate(&self, ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError> {
@@ -72,15 +106,33 @@ impl Node for WriteTable {
                 colours.layout.describe()
             )));
         };
-        let mut csv = String::from("name,X,Y,Z,x,y,L,a,b\n");
+        let mut displays = Vec::new();
+        for p in &self.profiles {
+            let prof = DisplayProfile::parse(p, "", &ctx.base_dir).map_err(NodeError::invalid)?;
+            let m = prof.xyz_to_linear_rgb_matrix(self.adaptation, *white, 100.0);
+            let enc = DisplayEncoder::new(prof.transfer.clone(), Gamut::Clip, prof.luminance());
+            displays.push((prof, m, enc));
+        }
+        let mut csv = String::from("name,X,Y,Z,x,y,L,a,b,u_prime,v_prime");
+        for (prof, _, _) in &displays {
+            let id = column_id(&prof.id);
+            for suffix in ["R_lin", "G_lin", "B_lin", "R", "G", "B", "in_gamut"] {
+                let _ = write!(csv, ",{}", field(&format!("{id}_{suffix}")));
+            }
+        }
+        if self.cct {
+            csv.push_str(",CCT,Duv");
+        }
+        csv.push('\n');
         for (i, name) in colours.names.iter().enumerate() {
             let r = colours.row(i);
             let xyz = [r[0], r[1], r[2]];
             let (x, y) = chromaticity(xyz);
             let lab = xyz_to_lab(xyz, *white);
-            let _ = writeln!(
+            let (up, vp) = uv_prime(xyz);
+            let _ = write!(
                 csv,
-                "{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6}",
+                "{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{up:.6},{vp:.6}",
                 field(name),
                 xyz[0],
                 xyz[1],
@@ -91,6 +143,26 @@ impl Node for WriteTable {
                 lab[1],
                 lab[2]
             );
+            for (_, m, enc) in &displays {
+                let lin = mat3_vec(m, xyz);
+                let codes = enc.map(lin).map(|v| v as f32);
+                let _ = write!(
+                    csv,
+                    ",{:.6},{:.6},{:.6},{},{},{},{}",
+                    lin[0],
+                    lin[1],
+                    lin[2],
+                    enc.code_u8(0, codes[0]),
+                    enc.code_u8(1, codes[1]),
+                    enc.code_u8(2, codes[2]),
+                    !out_of_gamut(lin)
+                );
+            }
+            if self.cct {
+                let (t, duv) = xy_to_cct(x, y, CctMethod::Ohno2013);
+                let _ = write!(csv, ",{t:.3},{duv:.6}");
+            }
+            csv.push('\n');
         }
         let rec = super::write_atomic(&ctx.resolve(&self.path), csv.as_bytes())?;
         Ok(Outputs::one("out", Value::Files(vec![rec])))

@@ -4,7 +4,10 @@
 //! - a CIE table name: `A`, `C`, `D50`, `D55`, `D65`, `D75`, `ID50`, `ID65`, `F1`…`F12` (also
 //!   `FL1`…`FL12`), `FL3.1`…`FL3.15`, `HP1`…`HP5`, `LED-B1`…`LED-B5`, `LED-BH1`, `LED-RGB1`,
 //!   `LED-V1`, `LED-V2` (case-insensitive);
-//! - `daylight:<K>`: CIE D-series of correlated colour temperature K (4000–25000 K);
+//! - `E`: the equal-energy illuminant;
+//! - `daylight:<K>`: CIE D-series of correlated colour temperature K (4000–25000 K), with M1, M2
+//!   rounded to three decimals as CIE 015:2018 §4.1.2 prescribes; `daylight:<K>:unrounded`
+//!   keeps them exact;
 //! - `blackbody:<K>`: Planckian radiator;
 //! - `csv:<path>[#column]`: a user's table, first column unless one is named.
 //!
@@ -26,8 +29,12 @@ pub enum IlluminantSpec {
         file: &'static str,
         column: String,
     },
+    /// Equal energy: 100 at every wavelength.
+    Equal,
     Daylight {
         cct: f64,
+        /// Round M1, M2 to three decimals (the CIE's rule; default).
+        round: bool,
     },
     Blackbody {
         cct: f64,
@@ -111,9 +118,17 @@ impl IlluminantSpec {
     pub fn parse(spec: &str) -> Result<IlluminantSpec, IlluminantError> {
         let s = spec.trim();
         if let Some(k) = s.strip_prefix("daylight:") {
+            let (k, round) = match k.strip_suffix(":unrounded") {
+                Some(k) => (k, false),
+                None => (k, true),
+            };
             return Ok(IlluminantSpec::Daylight {
                 cct: parse_kelvin(spec, k, 4000.0, 25000.0)?,
+                round,
             });
+        }
+        if s.eq_ignore_ascii_case("E") {
+            return Ok(IlluminantSpec::Equal);
         }
         if let Some(k) = s.strip_prefix("blackbody:") {
             return Ok(IlluminantSpec::Blackbody {
@@ -170,7 +185,8 @@ impl IlluminantSpec {
                 let col = t.column(column)?;
                 Ok(resample(&t.wavelengths, col, grid, Interpolation::Linear))
             }
-            IlluminantSpec::Daylight { cct } => Ok(daylight_spd(*cct, grid, true)),
+            IlluminantSpec::Equal => Ok(vec![100.0; grid.len()]),
+            IlluminantSpec::Daylight { cct, round } => Ok(daylight_spd(*cct, grid, *round)),
             IlluminantSpec::Blackbody { cct } => Ok(blackbody_spd(*cct, grid)),
             IlluminantSpec::Csv { path, column } => {
                 let path = specgraph_core::node::resolve_path(base, path);
@@ -244,6 +260,71 @@ pub fn blackbody_spd(t: f64, grid: &SpectralGrid) -> Vec<f64> {
     (0..grid.len())
         .map(|i| 100.0 * planck(grid.wavelength(i)) / p560)
         .collect()
+}
+
+/// E(λ) of `illum` on the fine integration grid `fine` (see `resample::fine_grid`).
+///
+/// A run grid coarser than the data loses the lines of a spiky SPD (FL11 at 10 nm misses its
+/// 545 nm line), so integration goes back to the source: when the illuminant's name is a spec
+/// of the grammar above and that spec, sampled on the illuminant's grid, reproduces its values
+/// up to one scale factor (so any normalisation is kept), the spec is evaluated on `fine`.
+/// Otherwise (an SPD computed by another node, a missing file) the grid values are
+/// interpolated linearly, which is exact when the grid is already the fine grid.
+pub fn fine_spd(
+    illum: &specgraph_core::Illuminant,
+    base: &Path,
+    fine: &SpectralGrid,
+) -> (Vec<f64>, FineSource) {
+    let grid = illum.grid;
+    let linear = || {
+        resample(
+            &grid.wavelengths(),
+            &illum.values,
+            fine,
+            Interpolation::Linear,
+        )
+    };
+    if grid == *fine {
+        return (illum.values.clone(), FineSource::Grid);
+    }
+    let Ok(spec) = IlluminantSpec::parse(&illum.name) else {
+        return (linear(), FineSource::Interpolated);
+    };
+    let (Ok(on_grid), Ok(on_fine)) = (spec.spd(&grid, base), spec.spd(fine, base)) else {
+        return (linear(), FineSource::Interpolated);
+    };
+    // One scale factor s with values ≈ s · on_grid, checked at every sample.
+    let num: f64 = illum.values.iter().zip(&on_grid).map(|(a, b)| a * b).sum();
+    let den: f64 = on_grid.iter().map(|b| b * b).sum();
+    if !(den > 0.0) || on_grid.len() != illum.values.len() {
+        return (linear(), FineSource::Interpolated);
+    }
+    let scale = num / den;
+    let peak = illum.values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let consistent = illum
+        .values
+        .iter()
+        .zip(&on_grid)
+        .all(|(a, b)| (a - scale * b).abs() <= 1e-9 * peak.max(1e-300));
+    if consistent {
+        (
+            on_fine.into_iter().map(|v| scale * v).collect(),
+            FineSource::Spec,
+        )
+    } else {
+        (linear(), FineSource::Interpolated)
+    }
+}
+
+/// Where [`fine_spd`] got its values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FineSource {
+    /// The grid is already the fine grid.
+    Grid,
+    /// Re-evaluated from the illuminant's spec at the fine resolution.
+    Spec,
+    /// Linearly interpolated from the grid values (lines between samples are lost).
+    Interpolated,
 }
 
 #[cfg(test)]

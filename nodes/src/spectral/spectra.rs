@@ -4,13 +4,15 @@
 //! |---|---|---|
 //! | `source` | `"builtin:colorchecker_n_ohta"` | `builtin:<set>` (see below) or `csv:<path>` (first column `wavelength_nm`, one column a sample) |
 //! | `select` | `[]` | keep only these sample names, in this order (empty = all) |
+//! | `interpolation` | `Sprague` | `Sprague` (CIE 167, for smooth reflectances; linear when the source step is not uniform) or `Linear` |
 //!
 //! Shipped sets: `colorchecker_n_ohta` (alias `colorchecker`), `colorchecker_babelcolor`,
 //! `ces99` (CIE 224:2017 CES), `ces99_1nm`, `cri_tcs` (CIE 13.3 TCS01–14),
 //! `tcs15_japanese_skin`, `cqs_vs`, `pmc_chart`, `rawtoaces_190`.
 //!
-//! Output `out`: Samples with a spectral layout on the graph's grid, resampled by linear
-//! interpolation, end values repeated outside a table's range (CIE 015).
+//! Output `out`: Samples with a spectral layout on the graph's grid, resampled by Sprague
+//! interpolation where the table's step is uniform (linear otherwise), end values repeated
+//! outside a table's range (CIE 015).
 
 use std::path::PathBuf;
 
@@ -34,6 +36,7 @@ or a CSV (`csv:<path>`, first column `wavelength_nm`), resampled onto the graph'
 pub struct Spectra {
     pub source: String,
     pub select: Vec<String>,
+    pub interpolation: Interpolation,
 }
 
 impl Default for Spectra {
@@ -41,6 +44,7 @@ impl Default for Spectra {
         Spectra {
             source: "builtin:colorchecker_n_ohta".into(),
             select: Vec::new(),
+            interpolation: Interpolation::Sprague,
         }
     }
 }
@@ -71,7 +75,7 @@ fn parse_source(s: &str) -> Result<Source, String> {
 
 impl Node for Spectra {
     const TYPE: &'static str = "spectra";
-    const VERSION: u32 = 1;
+    const VERSION: u32 = 2;
     const DOC: &'static str = DOC;
 
     fn inputs() -> Vec<PortSpec> {
@@ -118,7 +122,7 @@ impl Node for Spectra {
         };
         let mut data = Vec::with_capacity(indices.len() * ctx.grid.len());
         for &j in &indices {
-            data.extend(table.resampled(j, &ctx.grid, Interpolation::Linear));
+            data.extend(table.resampled(j, &ctx.grid, self.interpolation));
         }
         let names = indices.iter().map(|&j| table.names[j].clone()).collect();
         let mut set = SampleSet::new(ChannelLayout::Spectral(ctx.grid), names, data);

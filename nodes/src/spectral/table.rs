@@ -11,18 +11,24 @@ use std::path::Path;
 pub enum TableError {
     #[error("{file}: cannot read: {message}")]
     Io { file: String, message: String },
-    #[error("{file}: the file is empty")]
+    #[error("{file}:1:1: the file is empty")]
     Empty { file: String },
-    #[error("{file}:1: the first column must be `wavelength_nm`, found `{found}`")]
-    Header { file: String, found: String },
-    #[error("{file}:1: no data columns after `wavelength_nm`")]
-    NoColumns { file: String },
-    #[error("{file}: no data rows")]
+    #[error("{file}:1:1: the first column must be `{expected}`, found `{found}`")]
+    Header {
+        file: String,
+        expected: String,
+        found: String,
+    },
+    #[error("{file}:1:2: no data columns after `{key}`")]
+    NoColumns { file: String, key: String },
+    #[error("{file}:2:1: no data rows")]
     NoRows { file: String },
-    #[error("{file}:{line}: row has {found} fields, the header has {expected}")]
+    /// `column` is the first missing field (short row) or the first extra one (long row).
+    #[error("{file}:{line}:{column}: row has {found} fields, the header has {expected}")]
     Ragged {
         file: String,
         line: usize,
+        column: usize,
         expected: usize,
         found: usize,
     },
@@ -46,9 +52,11 @@ pub enum TableError {
         column: String,
         available: String,
     },
-    #[error("{file}: data covers {lo}–{hi} nm, which does not overlap the grid {grid}")]
+    #[error("{file}:{line}:1: data covers {lo}–{hi} nm, which does not overlap the grid {grid}")]
     OutOfRange {
         file: String,
+        /// The line of the first data row.
+        line: usize,
         lo: f64,
         hi: f64,
         grid: String,
@@ -66,6 +74,8 @@ pub struct SpectralTable {
     pub names: Vec<String>,
     /// `columns[j][i]` is sample j at wavelength i.
     pub columns: Vec<Vec<f64>>,
+    /// 1-based line of each data row (blank lines are skipped), for errors about values.
+    pub lines: Vec<usize>,
 }
 
 /// Largest spectral CSV we will read into memory.
@@ -98,6 +108,13 @@ impl SpectralTable {
 
     /// Parse CSV text; `source` names it in errors.
     pub fn parse(text: &str, source: &str) -> Result<SpectralTable, TableError> {
+        SpectralTable::parse_keyed(text, source, "wavelength_nm")
+    }
+
+    /// Parse a numeric CSV whose first column is called `key` and must increase strictly (a
+    /// spectral table: `wavelength_nm`; a response-curve LUT: `input`). The parsed key column
+    /// is `wavelengths`.
+    pub fn parse_keyed(text: &str, source: &str, key: &str) -> Result<SpectralTable, TableError> {
         let file = source.to_string();
         let mut rdr = csv::ReaderBuilder::new()
             .has_headers(false)
@@ -116,19 +133,24 @@ impl SpectralTable {
             Some(Ok(h)) => h,
         };
         let first = header.get(0).unwrap_or("").trim_start_matches('\u{feff}');
-        if first != "wavelength_nm" {
+        if first != key {
             return Err(TableError::Header {
                 file,
+                expected: key.to_string(),
                 found: first.to_string(),
             });
         }
         let names: Vec<String> = header.iter().skip(1).map(|s| s.to_string()).collect();
         if names.is_empty() {
-            return Err(TableError::NoColumns { file });
+            return Err(TableError::NoColumns {
+                file,
+                key: key.to_string(),
+            });
         }
         let width = names.len() + 1;
         let mut wavelengths = Vec::new();
         let mut columns = vec![Vec::new(); names.len()];
+        let mut lines = Vec::new();
         for rec in records {
             let rec = rec.map_err(|e| TableError::Io {
                 file: file.clone(),
@@ -142,10 +164,12 @@ impl SpectralTable {
                 return Err(TableError::Ragged {
                     file,
                     line,
+                    column: rec.len().min(width) + 1,
                     expected: width,
                     found: rec.len(),
                 });
             }
+            lines.push(line);
             for (c, field) in rec.iter().enumerate() {
                 let v: f64 = match field.parse::<f64>() {
                     Ok(v) if v.is_finite() => v,
@@ -183,6 +207,7 @@ impl SpectralTable {
             wavelengths,
             names,
             columns,
+            lines,
         })
     }
 
@@ -229,16 +254,20 @@ mod tests {
     #[test]
     fn malformed_tables_name_file_line_and_column() {
         let cases: &[(&str, &str)] = &[
-            ("", "t.csv: the file is empty"),
+            ("", "t.csv:1:1: the file is empty"),
             (
                 "nm,a\n380,1\n",
-                "t.csv:1: the first column must be `wavelength_nm`",
+                "t.csv:1:1: the first column must be `wavelength_nm`",
             ),
-            ("wavelength_nm\n380\n", "t.csv:1: no data columns"),
-            ("wavelength_nm,a\n", "t.csv: no data rows"),
+            ("wavelength_nm\n380\n", "t.csv:1:2: no data columns"),
+            ("wavelength_nm,a\n", "t.csv:2:1: no data rows"),
             (
                 "wavelength_nm,a,b\n380,1,2\n385,1\n",
-                "t.csv:3: row has 2 fields, the header has 3",
+                "t.csv:3:3: row has 2 fields, the header has 3",
+            ),
+            (
+                "wavelength_nm,a\n380,1\n385,1,7\n",
+                "t.csv:3:3: row has 3 fields, the header has 2",
             ),
             (
                 "wavelength_nm,a\n380,1\n385,x\n",

@@ -1,0 +1,310 @@
+//! `display` — XYZ (or spectral) samples or images → display RGB through a display profile.
+//!
+//! | param | default | meaning |
+//! |---|---|---|
+//! | `profile` | `"srgb"` | `srgb`, `adobe_rgb`, `display_p3`, `rec2020`, or `primaries:<csv>` (measured R, G, B SPDs) |
+//! | `transfer` | `""` | override of the profile's response: `linear`, `srgb`, `gamma:<γ>`, `bt1886[:<γ>:<Lw>:<Lb>]`, `lut:<csv>` |
+//! | `adaptation` | `None` | `None` (colorimetric), `VonKries`, `Bradford`, `Cat02`, `Cat16`: source white = the input's illuminant white, destination = the display white |
+//! | `gamut` | `Clip` | `Clip` or `PreserveHue` |
+//! | `encoding` | `U8` | `U8`, `U16`, `F32` (encoded, unquantised), `Linear` (gamut-mapped linear RGB) |
+//! | `y_white` | `100.0` | the Y that maps to display white (XYZ from `to_xyz` have Y = 100 for the perfect diffuser) |
+//! | `observer` | `CIE1931_2` | for spectral inputs |
+//!
+//! Inputs: `colours` — Samples or an Image, XYZ or spectral (a spectral input is a reflectance
+//! and needs `illuminant`; a spectral image's pending map is composed, not materialised);
+//! `illuminant` (optional). Outputs: `out` — the same kind with a DisplayRgb layout; U8/U16
+//! values are code/255 or code/65535, so a file writer recovers the codes exactly; `gamut` — a
+//! Table `count,out_of_gamut,fraction`.
+
+use serde::{Deserialize, Serialize};
+use specgraph_core::{
+    Cell, ChannelLayout, EvalContext, Image, Inputs, LinearMap, Node, NodeError, Outputs, PortSpec,
+    PortType, SampleSet, Table, Value,
+};
+
+use super::encode::{
+    encode_image_f32, encode_image_u16, encode_image_u8, out_of_gamut, DisplayEncoder, Gamut,
+};
+use super::profile::{DisplayProfile, Transfer};
+use crate::colour::adaptation::Cat;
+use crate::colour::observer::Observer;
+use crate::colour::xyz::{Integration, TristimulusWeights};
+
+pub const DOC: &str = "XYZ or spectral samples/images → display RGB: display profile (built-in \
+sRGB, Adobe RGB, Display P3, Rec.2020, or measured primary spectra), chromatic adaptation, gamut \
+handling (Clip, PreserveHue), response curve and 8/16-bit or float encoding, in one fused pass; \
+reports the out-of-gamut fraction. Params: profile, transfer, adaptation, gamut, encoding, \
+y_white, observer.";
+
+/// Output encoding. In RON a bare identifier: `encoding: U16`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum Encoding {
+    #[default]
+    U8,
+    U16,
+    F32,
+    Linear,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Display {
+    pub profile: String,
+    pub transfer: String,
+    pub adaptation: Cat,
+    pub gamut: Gamut,
+    pub encoding: Encoding,
+    pub y_white: f64,
+    pub observer: Observer,
+}
+
+impl Default for Display {
+    fn default() -> Self {
+        Display {
+            profile: "srgb".into(),
+            transfer: String::new(),
+            adaptation: Cat::None,
+            gamut: Gamut::Clip,
+            encoding: Encoding::U8,
+            y_white: 100.0,
+            observer: Observer::CIE1931_2,
+        }
+    }
+}
+
+/// The linear part of a display conversion, as a map from the input's logical layout to
+/// linear display RGB, and the white it adapts from.
+pub struct DisplayChain {
+    pub profile: DisplayProfile,
+    pub encoder: DisplayEncoder,
+    /// logical input layout → linear display RGB.
+    pub map: LinearMap,
+}
+
+impl Display {
+    /// The profile, encoder and the linear map from `layout` (Xyz or Spectral) to linear RGB.
+    pub fn chain(
+        &self,
+        ctx: &EvalContext,
+        layout: &ChannelLayout,
+        illuminant: Option<&specgraph_core::Illuminant>,
+    ) -> Result<DisplayChain, NodeError> {
+        let profile = DisplayProfile::parse(&self.profile, &self.transfer, &ctx.base_dir)
+            .map_err(NodeError::invalid)?;
+        let transfer = match self.encoding {
+            Encoding::Linear => Transfer::Linear,
+            _ => profile.transfer.clone(),
+        };
+        let encoder = DisplayEncoder::new(transfer, self.gamut, profile.luminance());
+        let (to_xyz, white) = match layout {
+            ChannelLayout::Xyz { white, .. } => (None, *white),
+            ChannelLayout::Spectral(grid) => {
+                let illum = illuminant.ok_or_else(|| {
+                    NodeError::invalid("a spectral input is a reflectance: connect `illuminant`")
+                })?;
+                if illum.grid != *grid {
+                    return Err(NodeError::invalid(format!(
+                        "input is on {grid}, the illuminant on {}",
+                        illum.grid
+                    )));
+                }
+                let w = TristimulusWeights::for_illuminant(
+                    self.observer,
+                    illum,
+                    &ctx.base_dir,
+                    Integration::Fine,
+                )
+                .map_err(NodeError::invalid)?;
+                (Some(w.linear_map(self.observer)), w.white)
+            }
+            other => {
+                return Err(NodeError::invalid(format!(
+                    "`display` needs XYZ or spectral input, got {}",
+                    other.describe()
+                )))
+            }
+        };
+        let m = profile.xyz_to_linear_rgb_matrix(self.adaptation, white, self.y_white);
+        let out_layout = ChannelLayout::DisplayRgb {
+            space: profile.id.clone(),
+            encoded: false,
+        };
+        let xyz_layout = ChannelLayout::Xyz {
+            observer: self.observer.name().into(),
+            white,
+        };
+        let rgb = LinearMap {
+            input: xyz_layout,
+            output: out_layout,
+            data: m.iter().flatten().copied().collect(),
+        };
+        let map = match to_xyz {
+            Some(t) => rgb.compose(&t),
+            None => LinearMap {
+                input: layout.clone(),
+                ..rgb
+            },
+        };
+        Ok(DisplayChain {
+            profile,
+            encoder,
+            map,
+        })
+    }
+
+    fn out_layout(&self, profile: &DisplayProfile) -> ChannelLayout {
+        ChannelLayout::DisplayRgb {
+            space: profile.id.clone(),
+            encoded: self.encoding != Encoding::Linear,
+        }
+    }
+
+    /// Encoded display values of one linear RGB, as stored in the output (code/max for U8/U16).
+    pub fn encode_rgb(&self, enc: &DisplayEncoder, lin: [f64; 3]) -> [f64; 3] {
+        let m = enc.map(lin);
+        [0, 1, 2].map(|c| match self.encoding {
+            Encoding::Linear => m[c],
+            Encoding::F32 => enc.transfer.encode(c, m[c]),
+            Encoding::U8 => enc.code_u8(c, m[c] as f32) as f64 / 255.0,
+            Encoding::U16 => (enc.transfer.encode(c, m[c]) * 65535.0).round() / 65535.0,
+        })
+    }
+}
+
+fn gamut_table(count: usize, out: usize) -> Table {
+    Table {
+        columns: vec!["count".into(), "out_of_gamut".into(), "fraction".into()],
+        rows: vec![vec![
+            Cell::Num(count as f64),
+            Cell::Num(out as f64),
+            Cell::Num(if count == 0 {
+                0.0
+            } else {
+                out as f64 / count as f64
+            }),
+        ]],
+    }
+}
+
+impl Node for Display {
+    const TYPE: &'static str = "display";
+    const VERSION: u32 = 1;
+    const DOC: &'static str = DOC;
+
+    fn inputs() -> Vec<PortSpec> {
+        vec![
+            PortSpec::input("colours", PortType::Any, "XYZ or spectral Samples or Image"),
+            PortSpec::optional(
+                "illuminant",
+                PortType::Illuminant,
+                "E(λ), for spectral inputs",
+            ),
+        ]
+    }
+    fn outputs() -> Vec<PortSpec> {
+        vec![
+            PortSpec::output("out", PortType::Any, "display RGB (same kind as the input)"),
+            PortSpec::output("gamut", PortType::Table, "out-of-gamut count and fraction"),
+        ]
+    }
+    fn check(&self) -> Result<(), String> {
+        DisplayProfile::check_spec(&self.profile, &self.transfer).map_err(|e| e.to_string())?;
+        if !(self.y_white > 0.0 && self.y_white.is_finite()) {
+            return Err(format!("`y_white` must be positive, got {}", self.y_white));
+        }
+        Ok(())
+    }
+    fn files(&self) -> Vec<std::path::PathBuf> {
+        DisplayProfile::files(&self.profile, &self.transfer)
+    }
+
+    fn evaluate(&self, ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError> {
+        let illum = inputs.illuminant_opt("illuminant")?;
+        match inputs.get("colours") {
+            Some(Value::Samples(s)) => {
+                let chain = self.chain(ctx, &s.layout, illum)?;
+                let mut data = Vec::with_capacity(s.len() * 3);
+                let mut oog = 0;
+                let mut lin = [0.0; 3];
+                for i in 0..s.len() {
+                    chain.map.apply(s.row(i), &mut lin);
+                    oog += out_of_gamut(lin) as usize;
+                    data.extend(self.encode_rgb(&chain.encoder, lin));
+                }
+                let mut out =
+                    SampleSet::new(self.out_layout(&chain.profile), s.names.clone(), data);
+                out.attrs = s.attrs.clone();
+                out.attrs
+                    .insert("display_profile".into(), chain.profile.name.clone());
+                Ok(Outputs::one("out", Value::Samples(out))
+                    .with("gamut", Value::Table(gamut_table(s.len(), oog))))
+            }
+            Some(Value::Image(img)) => {
+                let chain = self.chain(ctx, img.logical_layout(), illum)?;
+                let (out, oog) = self.encode_image(img, &chain)?;
+                Ok(Outputs::one("out", Value::Image(out))
+                    .with("gamut", Value::Table(gamut_table(img.pixels(), oog))))
+            }
+            Some(other) => Err(NodeError::InputType {
+                port: "colours".into(),
+                expected: "Samples or Image".into(),
+                found: other.port_type().name().into(),
+            }),
+            None => Err(NodeError::MissingInput {
+                port: "colours".into(),
+            }),
+        }
+    }
+}
+
+impl Display {
+    /// Fuse the image's pending map with the display's linear part and run the kernel once.
+    pub fn encode_image(
+        &self,
+        img: &Image,
+        chain: &DisplayChain,
+    ) -> Result<(Image, usize), NodeError> {
+        let full = match &img.pending {
+            Some(p) => chain.map.compose(p),
+            None => chain.map.clone(),
+        };
+        let channels = img.stored_channels();
+        let matrix: Vec<f32> = full.data.iter().map(|&v| v as f32).collect();
+        let px = img.pixels();
+        let n = px
+            .checked_mul(3)
+            .ok_or_else(|| NodeError::invalid("image too large"))?;
+        let mut out = vec![0f32; n];
+        let bad = |e: super::encode::EncodeError| NodeError::invalid(e);
+        let oog = match self.encoding {
+            Encoding::U8 => {
+                let mut codes = vec![0u8; n];
+                let k = encode_image_u8(&img.data, channels, &matrix, &chain.encoder, &mut codes)
+                    .map_err(bad)?;
+                out.iter_mut()
+                    .zip(&codes)
+                    .for_each(|(o, &c)| *o = c as f32 / 255.0);
+                k
+            }
+            Encoding::U16 => {
+                let mut codes = vec![0u16; n];
+                let k = encode_image_u16(&img.data, channels, &matrix, &chain.encoder, &mut codes)
+                    .map_err(bad)?;
+                out.iter_mut()
+                    .zip(&codes)
+                    .for_each(|(o, &c)| *o = c as f32 / 65535.0);
+                k
+            }
+            Encoding::F32 | Encoding::Linear => {
+                encode_image_f32(&img.data, channels, &matrix, &chain.encoder, &mut out)
+                    .map_err(bad)?
+            }
+        };
+        let mut image = Image::new(img.width, img.height, self.out_layout(&chain.profile), out);
+        image.attrs = img.attrs.clone();
+        image
+            .attrs
+            .insert("display_profile".into(), chain.profile.name.clone());
+        Ok((image, oog))
+    }
+}
