@@ -5,6 +5,9 @@
 //! interpolators and `sd_to_XYZ(method="Integration")`), never by this code. Published values
 //! (standards' matrices, BabelColor's chart chromaticities) are typed in with their source.
 
+// Matrices are indexed [i][j] as in the standards that publish them.
+#![allow(clippy::needless_range_loop)]
+
 use std::path::Path;
 
 use specgraph_core::{

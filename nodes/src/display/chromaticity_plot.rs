@@ -71,9 +71,9 @@ fn register_font() -> Result<(), String> {
 
 /// Gamut triangle colours, in profile order.
 const PALETTE: [RGBColor; 6] = [
-    RGBColor(0, 0, 0),
-    RGBColor(200, 30, 30),
     RGBColor(30, 90, 200),
+    RGBColor(200, 30, 30),
+    RGBColor(90, 90, 90),
     RGBColor(20, 140, 60),
     RGBColor(150, 60, 170),
     RGBColor(200, 120, 0),
@@ -188,49 +188,78 @@ impl ChromaticityPlot {
                     })
                     .collect();
                 let size = 5;
-                let drawn = match k {
-                    0 => chart.draw_series(pts.iter().map(|&(p, c)| {
-                        EmptyElement::at(p)
-                            + Circle::new((0, 0), size, c.filled())
-                            + Circle::new((0, 0), size, BLACK)
-                    })),
-                    1 => chart.draw_series(pts.iter().map(|&(p, c)| {
-                        EmptyElement::at(p)
-                            + Rectangle::new([(-size, -size), (size, size)], c.filled())
-                            + Rectangle::new([(-size, -size), (size, size)], BLACK)
-                    })),
-                    2 => chart.draw_series(pts.iter().map(|&(p, c)| {
-                        EmptyElement::at(p)
-                            + TriangleMarker::new((0, 0), size + 2, c.filled())
-                            + TriangleMarker::new((0, 0), size + 2, BLACK)
-                    })),
-                    _ => chart.draw_series(pts.iter().map(|&(p, c)| {
-                        EmptyElement::at(p)
-                            + Cross::new((0, 0), size, c.stroke_width(2))
-                            + Cross::new((0, 0), size, c)
-                    })),
-                }
-                .map_err(|x| e(&x))?;
-                let kind = k;
-                drawn.label(label.clone()).legend(move |(x, y)| {
-                    let c = RGBColor(128, 128, 128);
-                    match kind {
-                        0 => {
-                            EmptyElement::at((x + 10, y))
-                                + Circle::new((0, 0), 5, c.filled())
-                                + Circle::new((0, 0), 5, BLACK)
-                        }
-                        _ => {
-                            EmptyElement::at((x + 10, y))
-                                + Circle::new((0, 0), 5, BLACK)
-                                + Circle::new((0, 0), 2, BLACK)
-                        }
+                let grey = RGBColor(150, 150, 150);
+                let label = label.clone();
+                // One marker shape per set, a black rim drawn under the sample's colour.
+                match k {
+                    0 => {
+                        chart
+                            .draw_series(pts.iter().map(|&(p, c)| {
+                                EmptyElement::at(p)
+                                    + Circle::new((0, 0), size + 1, BLACK.filled())
+                                    + Circle::new((0, 0), size, c.filled())
+                            }))
+                            .map_err(|x| e(&x))?
+                            .label(label)
+                            .legend(move |(x, y)| {
+                                EmptyElement::at((x + 10, y))
+                                    + Circle::new((0, 0), size + 1, BLACK.filled())
+                                    + Circle::new((0, 0), size, grey.filled())
+                            });
                     }
-                });
+                    1 => {
+                        chart
+                            .draw_series(pts.iter().map(|&(p, c)| {
+                                EmptyElement::at(p)
+                                    + Rectangle::new([(-size, -size), (size, size)], BLACK.filled())
+                                    + Rectangle::new(
+                                        [(1 - size, 1 - size), (size - 1, size - 1)],
+                                        c.filled(),
+                                    )
+                            }))
+                            .map_err(|x| e(&x))?
+                            .label(label)
+                            .legend(move |(x, y)| {
+                                EmptyElement::at((x + 10, y))
+                                    + Rectangle::new([(-size, -size), (size, size)], BLACK.filled())
+                                    + Rectangle::new(
+                                        [(1 - size, 1 - size), (size - 1, size - 1)],
+                                        grey.filled(),
+                                    )
+                            });
+                    }
+                    2 => {
+                        chart
+                            .draw_series(pts.iter().map(|&(p, c)| {
+                                EmptyElement::at(p)
+                                    + TriangleMarker::new((0, 0), size + 3, BLACK.filled())
+                                    + TriangleMarker::new((0, 1), size + 1, c.filled())
+                            }))
+                            .map_err(|x| e(&x))?
+                            .label(label)
+                            .legend(move |(x, y)| {
+                                EmptyElement::at((x + 10, y))
+                                    + TriangleMarker::new((0, 0), size + 3, BLACK.filled())
+                                    + TriangleMarker::new((0, 1), size + 1, grey.filled())
+                            });
+                    }
+                    _ => {
+                        chart
+                            .draw_series(pts.iter().map(|&(p, c)| {
+                                EmptyElement::at(p) + Cross::new((0, 0), size, c.stroke_width(3))
+                            }))
+                            .map_err(|x| e(&x))?
+                            .label(label)
+                            .legend(move |(x, y)| {
+                                EmptyElement::at((x + 10, y))
+                                    + Cross::new((0, 0), size, grey.stroke_width(3))
+                            });
+                    }
+                }
             }
             chart
                 .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
+                .position(SeriesLabelPosition::LowerRight)
                 .label_font(("sans-serif", 14))
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK)
@@ -319,5 +348,54 @@ impl Node for ChromaticityPlot {
             .map_err(|e| NodeError::file(&path, e))?;
         let rec = crate::io::write_atomic(&path, &png)?;
         Ok(Outputs::one("out", Value::Files(vec![rec])))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn plot_is_written_and_shows_the_samples_in_their_colours() {
+        // Independent expectation: the sRGB code of each sample (from the display kernel) must
+        // appear as filled marker pixels in the PNG read back from disk.
+        let dir = tempfile::tempdir().unwrap();
+        let ctx = EvalContext::standalone(SpectralGrid::DEFAULT, dir.path());
+        let white = [95.047, 100.0, 108.883];
+        let layout = ChannelLayout::Xyz {
+            observer: "CIE 1931 2°".into(),
+            white,
+        };
+        // Roughly the ColorChecker's red, green and blue patches (XYZ, Y = 100 scale).
+        let set = SampleSet::new(
+            layout,
+            vec!["red".into(), "green".into(), "blue".into()],
+            vec![21.0, 12.0, 5.0, 15.0, 23.0, 10.0, 8.0, 6.0, 28.0],
+        );
+        let node = ChromaticityPlot {
+            path: "fig7.png".into(),
+            width: 400,
+            height: 400,
+            ..Default::default()
+        };
+        let out = node
+            .evaluate(
+                &ctx,
+                &Inputs::new().with("colours", Value::Samples(set.clone())),
+            )
+            .unwrap();
+        assert!(matches!(out.map.get("out"), Some(Value::Files(f)) if f.len() == 1));
+        let png = image::open(dir.path().join("fig7.png")).unwrap().to_rgb8();
+        assert_eq!(png.dimensions(), (400, 400));
+        let srgb = DisplayProfile::builtin("srgb").unwrap();
+        let enc = DisplayEncoder::new(srgb.transfer.clone(), Gamut::PreserveHue, srgb.luminance());
+        let m = srgb.xyz_to_linear_rgb_matrix(crate::colour::adaptation::Cat::None, white, 100.0);
+        for i in 0..set.len() {
+            let r = set.row(i);
+            let lin = enc.map(mat3_vec(&m, [r[0], r[1], r[2]]));
+            let c = [0, 1, 2].map(|k| enc.code_u8(k, lin[k] as f32));
+            let n = png.pixels().filter(|p| p.0 == c).count();
+            assert!(n >= 20, "{}: {n} pixels of {c:?}", set.names[i]);
+        }
     }
 }

@@ -33,7 +33,7 @@ pub const GAMUT_EPS: f64 = 1e-4;
 
 pub fn out_of_gamut(rgb: [f64; 3]) -> bool {
     rgb.iter()
-        .any(|&c| !(c >= -GAMUT_EPS && c <= 1.0 + GAMUT_EPS))
+        .any(|&c| c.is_nan() || !(-GAMUT_EPS..=1.0 + GAMUT_EPS).contains(&c))
 }
 
 /// Bring a linear RGB into [0, 1]³ (see [`Gamut`]); `lum` is the display's luminance row.
@@ -94,9 +94,9 @@ impl DisplayEncoder {
         let mut thresholds = [[0.0f32; 256]; 3];
         let mut bucket_code: [Vec<u8>; 3] = Default::default();
         for c in 0..3 {
-            for k in 1..256 {
+            for (k, th) in thresholds[c].iter_mut().enumerate().skip(1) {
                 let t = transfer.decode(c, (k as f64 - 0.5) / 255.0).max(0.0);
-                thresholds[c][k] = f32_at_or_above(t);
+                *th = f32_at_or_above(t);
             }
             // Monotone curves give increasing thresholds; enforce it so the scan terminates
             // on a pathological LUT too.
@@ -128,7 +128,7 @@ impl DisplayEncoder {
     /// 8-bit code of a linear value already in [0, 1] (anything else is clamped; NaN → 0).
     #[inline(always)]
     pub fn code_u8(&self, c: usize, v: f32) -> u8 {
-        if !(v > 0.0) {
+        if v.is_nan() || v <= 0.0 {
             return 0;
         }
         if v >= 1.0 {
@@ -167,7 +167,7 @@ fn check_shapes(
             "matrix has {matrix} entries, expected 3 × {channels}"
         )));
     }
-    if src % channels != 0 {
+    if !src.is_multiple_of(channels) {
         return Err(EncodeError::Shape(format!(
             "{src} values are not whole pixels of {channels} channels"
         )));

@@ -96,10 +96,10 @@ impl ResponseLut {
             }
         }
         let mut luminance: [Vec<f64>; 3] = Default::default();
-        for c in 0..3 {
+        for (c, lum) in luminance.iter_mut().enumerate() {
             let col = &t.columns[c];
             for row in 1..col.len() {
-                if !(col[row] > col[row - 1]) {
+                if col[row].is_nan() || col[row] <= col[row - 1] {
                     return Err(at(
                         row,
                         c + 2,
@@ -112,14 +112,14 @@ impl ResponseLut {
                 }
             }
             let top = col[col.len() - 1];
-            if !(top > 0.0) {
+            if top.is_nan() || top <= 0.0 {
                 return Err(at(
                     col.len() - 1,
                     c + 2,
                     "full-drive luminance must be positive".into(),
                 ));
             }
-            luminance[c] = col.iter().map(|v| v / top).collect();
+            *lum = col.iter().map(|v| v / top).collect();
         }
         Ok(ResponseLut {
             source: t.source.clone(),
@@ -232,7 +232,7 @@ impl Transfer {
 
     /// Relative linear light → encoded value (inverse EOTF), clamped to [0, 1].
     pub fn encode(&self, c: usize, v: f64) -> f64 {
-        if !(v > 0.0) {
+        if v.is_nan() || v <= 0.0 {
             return match self {
                 Transfer::Lut(l) => l.drive[0],
                 _ => 0.0,
@@ -377,7 +377,7 @@ impl DisplayProfile {
             }
         }
         let yw = xyz[0][1] + xyz[1][1] + xyz[2][1];
-        if !(yw > 0.0) {
+        if yw.is_nan() || yw <= 0.0 {
             return Err(ProfileError::Bad(format!(
                 "{}: the primaries have no luminance",
                 t.source

@@ -92,7 +92,7 @@ impl Node for Illuminant {
                     )
                     .map_err(NodeError::invalid)?;
                 let v560 = at.first().copied().unwrap_or(0.0);
-                if !(v560 > 0.0) {
+                if v560.is_nan() || v560 <= 0.0 {
                     return Err(NodeError::invalid(format!(
                         "illuminant `{}` is not positive at 560 nm, cannot normalise it there",
                         self.spec
@@ -111,7 +111,7 @@ impl Node for Illuminant {
                     .map_err(NodeError::invalid)?;
                 let y: f64 =
                     on_fine.iter().zip(&cmfs.y).map(|(e, y)| e * y).sum::<f64>() * fine.step;
-                if !(y > 0.0) {
+                if y.is_nan() || y <= 0.0 {
                     return Err(NodeError::invalid(format!(
                         "illuminant `{}` has no luminance, cannot normalise it to Y = 100",
                         self.spec

@@ -296,7 +296,7 @@ pub fn fine_spd(
     // One scale factor s with values ≈ s · on_grid, checked at every sample.
     let num: f64 = illum.values.iter().zip(&on_grid).map(|(a, b)| a * b).sum();
     let den: f64 = on_grid.iter().map(|b| b * b).sum();
-    if !(den > 0.0) || on_grid.len() != illum.values.len() {
+    if (den.is_nan() || den <= 0.0) || on_grid.len() != illum.values.len() {
         return (linear(), FineSource::Interpolated);
     }
     let scale = num / den;

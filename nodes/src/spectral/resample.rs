@@ -96,7 +96,7 @@ impl Sprague {
     pub fn eval(&self, x: f64) -> f64 {
         let n = self.r.len() - 4;
         let t = (x - self.x0) / self.step;
-        if !(t > 0.0) {
+        if t.is_nan() || t <= 0.0 {
             return self.r[2];
         }
         if t >= (n - 1) as f64 {
@@ -236,7 +236,7 @@ mod tests {
             let x = 420.0 + k as f64 * 0.77;
             assert!((s.eval(x) - cubic(x)).abs() < 1e-12, "{x}");
         }
-        let c = Sprague::new(&wl, &vec![3.5; 20]).unwrap();
+        let c = Sprague::new(&wl, &[3.5; 20]).unwrap();
         assert!((c.eval(401.3) - 3.5).abs() < 1e-12 && (c.eval(585.5) - 3.5).abs() < 1e-12);
     }
 
