@@ -211,11 +211,14 @@ fn linear_rgb_dyn(m: &[f32], p: &[f32], n: usize) -> [f32; 3] {
 
 #[inline(always)]
 fn gamut_f32(rgb: [f32; 3], enc: &DisplayEncoder) -> ([f32; 3], bool) {
+    let eps = GAMUT_EPS as f32;
     let out = rgb
         .iter()
-        .any(|&c| !(c >= -(GAMUT_EPS as f32) && c <= 1.0 + GAMUT_EPS as f32));
-    if !out && enc.gamut == Gamut::Clip {
-        return (rgb, false);
+        .any(|&c| c.is_nan() || !(-eps..=1.0 + eps).contains(&c));
+    if enc.gamut == Gamut::Clip || !out {
+        // Clipping is done by the quantisers themselves (`code_u8`, `Transfer::encode` clamp
+        // to [0, 1] and send NaN to 0), so the common path does no f64 work.
+        return (rgb, out);
     }
     let m = map_gamut(rgb.map(f64::from), enc.luminance, enc.gamut);
     (m.map(|v| v as f32), out)
