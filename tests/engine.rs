@@ -31,11 +31,11 @@ fn second_run_is_all_cached_and_an_illuminant_change_reruns_only_its_dependents(
     let p = project();
     let (r, st) = run_stats(p.path(), &[]);
     r.ok();
-    assert_eq!(st.len(), 4, "{st:?}");
+    assert_eq!(st.len(), 5, "{st:?}");
     assert!(st.iter().all(|(_, s)| s == "computed"), "{st:?}");
     let table = p.path().join("out/colorimetry.csv");
     let first = std::fs::read(&table).unwrap();
-    assert!(String::from_utf8_lossy(&first).starts_with("name,X,Y,Z,x,y,L,a,b\n"));
+    assert!(String::from_utf8_lossy(&first).starts_with("name,X,Y,Z,x,y,L,a,b"));
 
     let (r, st) = run_stats(p.path(), &[]);
     r.ok();
@@ -51,6 +51,7 @@ fn second_run_is_all_cached_and_an_illuminant_change_reruns_only_its_dependents(
             assert_eq!(status_of(&st, "illuminant"), "computed", "{st:?}");
             assert_eq!(status_of(&st, "xyz"), "computed");
             assert_eq!(status_of(&st, "table"), "computed");
+            assert_eq!(status_of(&st, "plot"), "computed");
         }
     }
     let under_a = std::fs::read(&table).unwrap();
@@ -256,7 +257,7 @@ fn a_deleted_or_truncated_cache_entry_is_reported_recomputed_and_gives_the_same_
     let table = p.path().join("out/colorimetry.csv");
     let reference = std::fs::read(&table).unwrap();
     let entries = cache_entries(p.path());
-    assert_eq!(entries.len(), 4);
+    assert_eq!(entries.len(), 5);
 
     // Truncate every entry: each is reported, deleted, recomputed.
     for e in &entries {
@@ -267,7 +268,7 @@ fn a_deleted_or_truncated_cache_entry_is_reported_recomputed_and_gives_the_same_
     r.ok();
     assert_eq!(
         r.stderr.matches("corrupt cache entry").count(),
-        4,
+        5,
         "{}",
         r.stderr
     );
@@ -349,8 +350,8 @@ fn two_processes_sharing_one_cache_both_succeed_and_leave_it_valid() {
         &["cache", "stats", "--cache", cache.to_str().unwrap()],
     );
     r.ok();
-    // spectra, illuminant, xyz are shared; each table path is its own entry.
-    assert!(r.stdout.contains(": 5 entries"), "{}", r.stdout);
+    // spectra, illuminant, xyz and plot are shared; each table path is its own entry.
+    assert!(r.stdout.contains(": 6 entries"), "{}", r.stdout);
 }
 
 #[test]
@@ -424,7 +425,7 @@ fn cache_clear_removes_entries() {
     assert!(r.stdout.contains("removed 0 entries"), "{}", r.stdout);
     let r = specgraph(p.path(), &["cache", "clear", "graphs/colorimetry.ron"]);
     r.ok();
-    assert!(r.stdout.contains("removed 4 entries"), "{}", r.stdout);
+    assert!(r.stdout.contains("removed 5 entries"), "{}", r.stdout);
     let (_, st) = run_stats(p.path(), &[]);
     assert!(st.iter().all(|(_, s)| s == "computed"));
 }
@@ -532,7 +533,7 @@ fn nodes_lists_every_builtin_with_ports_and_params() {
     let text = specgraph(&repo(), &["nodes"]);
     text.ok();
     assert!(
-        text.stdout.contains("params: (spec:\"D65\")"),
+        text.stdout.contains("params: (spec:\"D65\""),
         "{}",
         text.stdout
     );
@@ -543,14 +544,14 @@ fn dot_draws_every_node_and_edge() {
     let r = specgraph(&repo(), &["dot", "graphs/colorimetry.ron"]);
     r.ok();
     assert!(r.stdout.starts_with("digraph"), "{}", r.stdout);
-    for id in ["spectra", "illuminant", "xyz", "table"] {
+    for id in ["spectra", "illuminant", "xyz", "table", "plot"] {
         assert!(
             r.stdout.contains(&format!("label=\"{id}\\n")),
             "{id}: {}",
             r.stdout
         );
     }
-    assert_eq!(r.stdout.matches("->").count(), 3, "{}", r.stdout);
+    assert_eq!(r.stdout.matches("->").count(), 4, "{}", r.stdout);
 }
 
 #[test]
@@ -577,7 +578,7 @@ fn watch_reruns_only_what_a_saved_edit_changed() {
     }
     assert!(
         seen.iter()
-            .any(|l| l.starts_with("[run 1] re-ran: spectra, illuminant, xyz, table")),
+            .any(|l| l.starts_with("[run 1] re-ran: spectra, illuminant, xyz, table, plot")),
         "{seen:?}"
     );
     let text = std::fs::read_to_string(&graph).unwrap();
@@ -594,6 +595,6 @@ fn watch_reruns_only_what_a_saved_edit_changed() {
     assert!(status.success());
     assert_eq!(
         second.as_deref(),
-        Some("[run 2] re-ran: illuminant, xyz, table")
+        Some("[run 2] re-ran: illuminant, xyz, table, plot")
     );
 }

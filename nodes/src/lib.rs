@@ -3,13 +3,15 @@
 //! | module | stage |
 //! |---|---|
 //! | [`spectral`] | shipped tables, CSV spectra, resampling; `spectra`, `illuminant` |
-//! | [`colour`] | observers, XYZ, CIELAB; `to_xyz` |
 //! | [`capture`] | exposures, HDR merge, synthetic capture; `load_exposures`, `hdr_merge`, `synthetic_capture`, `load_image` |
 //! | [`estimation`] | virtual cameras, Wiener estimation, band projection; `sensitivity`, `wiener_matrix`, `wiener_estimate`, `band_project` |
+//! | [`colour`] | observers, XYZ, CIELAB, CCT, adaptation, ΔE; `to_xyz`, `illuminant_cct`, `delta_e` |
+//! | [`display`] | display profiles, the fused encode kernel; `display`, `chromaticity_plot` |
 //! | [`io`] | atomic file writing, OpenEXR (spectral layout); `write_table`, `write_image` |
 
 pub mod capture;
 pub mod colour;
+pub mod display;
 pub mod estimation;
 pub mod io;
 pub mod spectral;
@@ -29,6 +31,10 @@ pub fn register_builtins(reg: &mut Registry) -> Result<(), DuplicateNodeType> {
     reg.register::<estimation::wiener_matrix::WienerMatrixNode>()?;
     reg.register::<estimation::wiener_estimate::WienerEstimate>()?;
     reg.register::<estimation::band_project::BandProject>()?;
+    reg.register::<colour::illuminant_cct::IlluminantCct>()?;
+    reg.register::<colour::delta_e::DeltaENode>()?;
+    reg.register::<display::to_display::Display>()?;
+    reg.register::<display::chromaticity_plot::ChromaticityPlot>()?;
     Ok(())
 }
 
