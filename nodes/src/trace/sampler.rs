@@ -1,0 +1,127 @@
+//! A padded, Owen-scrambled Sobol sampler seeded per pixel (pbrt-v4's `PaddedSobolSampler`).
+//!
+//! Every sample is a pure function of (render seed, pixel index, sample index, dimension), so
+//! an image is bit-identical whatever the thread count or tile order (design.md §3.2). Each
+//! request for a 1D or 2D value takes the next "dimension"; its points are the first one or two
+//! Sobol dimensions (van der Corput and the (0,2)-sequence partner, Kollig & Keller 2002),
+//! Owen-scrambled with a hash of (seed, pixel, dimension) so that different dimensions and
+//! pixels are decorrelated while each stays stratified for power-of-two sample counts.
+
+/// SplitMix64's finaliser: a bijective 64-bit mixer (Steele et al. 2014).
+#[inline]
+pub fn mix64(mut z: u64) -> u64 {
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// Sobol dimension 1 (the second): generator matrix built on the fly, v_{k+1} = v_k ⊕ (v_k >> 1).
+#[inline]
+fn sobol_dim1(mut i: u32) -> u32 {
+    let mut v = 1u32 << 31;
+    let mut r = 0u32;
+    while i != 0 {
+        if i & 1 != 0 {
+            r ^= v;
+        }
+        i >>= 1;
+        v ^= v >> 1;
+    }
+    r
+}
+
+/// Laine–Karras style hash-based Owen scrambling (pbrt-v4 `FastOwenScrambler`): flips each
+/// digit depending only on the digits above it, which is what keeps elementary intervals intact.
+#[inline]
+fn owen_scramble(mut v: u32, seed: u32) -> u32 {
+    v = v.reverse_bits();
+    v ^= v.wrapping_mul(0x3d20_adea);
+    v = v.wrapping_add(seed);
+    v = v.wrapping_mul((seed >> 16) | 1);
+    v ^= v.wrapping_mul(0x0552_6c56);
+    v ^= v.wrapping_mul(0x53a2_2864);
+    v.reverse_bits()
+}
+
+/// 32 fixed-point bits → [0, 1), keeping 24 bits so the result is exactly representable.
+#[inline]
+fn to_unit(v: u32) -> f32 {
+    (v >> 8) as f32 * (1.0 / 16_777_216.0)
+}
+
+/// The sample stream of one (pixel, sample index).
+pub struct PixelSampler {
+    key: u64,
+    index: u32,
+    dim: u64,
+}
+
+impl PixelSampler {
+    pub fn new(seed: u64, pixel: u64, index: u32) -> Self {
+        PixelSampler {
+            key: mix64(seed ^ mix64(pixel.wrapping_add(0x9e37_79b9_7f4a_7c15))),
+            index,
+            dim: 0,
+        }
+    }
+
+    #[inline]
+    fn next_seed(&mut self) -> u32 {
+        let h = mix64(self.key ^ mix64(self.dim.wrapping_add(1)));
+        self.dim += 1;
+        (h >> 32) as u32
+    }
+
+    pub fn get1d(&mut self) -> f32 {
+        let s = self.next_seed();
+        to_unit(owen_scramble(self.index.reverse_bits(), s))
+    }
+
+    pub fn get2d(&mut self) -> [f32; 2] {
+        let s0 = self.next_seed();
+        let s1 = mix64(s0 as u64 ^ self.key) as u32;
+        [
+            to_unit(owen_scramble(self.index.reverse_bits(), s0)),
+            to_unit(owen_scramble(sobol_dim1(self.index), s1)),
+        ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn two_d_points_are_stratified_in_every_elementary_interval() {
+        // A (0,2)-sequence (Sobol dims 0,1) puts exactly one of 16 points in each of the 16
+        // intervals of every shape 1×16, 2×8, 4×4, 8×2, 16×1 (Niederreiter 1992); Owen scrambling
+        // preserves this. Brute-force check over all shapes.
+        let pts: Vec<[f32; 2]> = (0..16)
+            .map(|i| {
+                let mut s = PixelSampler::new(7, 1234, i);
+                s.get2d()
+            })
+            .collect();
+        for kx in 0..=4u32 {
+            let (nx, ny) = (1usize << kx, 1usize << (4 - kx));
+            let mut seen = vec![0; 16];
+            for p in &pts {
+                let cx = (p[0] * nx as f32) as usize;
+                let cy = (p[1] * ny as f32) as usize;
+                seen[cy * nx + cx] += 1;
+            }
+            assert!(seen.iter().all(|&c| c == 1), "shape {nx}x{ny}: {seen:?}");
+        }
+    }
+
+    #[test]
+    fn different_pixels_and_dimensions_get_different_points() {
+        let a = PixelSampler::new(0, 1, 0).get1d();
+        let b = PixelSampler::new(0, 2, 0).get1d();
+        let mut s = PixelSampler::new(0, 1, 0);
+        let (c, d) = (s.get1d(), s.get1d());
+        assert_ne!(a, b);
+        assert_ne!(c, d);
+        assert_eq!(a, c, "same pixel, index and dimension must repeat exactly");
+    }
+}
