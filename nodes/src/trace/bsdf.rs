@@ -375,10 +375,11 @@ mod tests {
         ];
         let wo = dir(0.6, 0.3);
         for m in mats {
-            // ∫ p(wi) dwi over the hemisphere ≤ 1 (= 1 minus what the sampler sends below the
-            // horizon): the quadrature is the independent reference.
+            // ∫ p(wi) dwi over the upper hemisphere ≤ 1: the rest is what the sampler sends
+            // below the horizon (for the α = 0.4 metal at 34°, about 14% of reflected visible
+            // normals). The quadrature is the independent reference.
             let total = quadrature(|wi| m.eval(wo, wi, 3).1);
-            assert!(total <= 1.0 + 2e-3 && total > 0.9, "{m:?}: ∫pdf = {total}");
+            assert!(total <= 1.0 + 2e-3 && total > 0.8, "{m:?}: ∫pdf = {total}");
             // MC albedo via the sampler equals quadrature of f·cos.
             let albedo_q = quadrature(|wi| m.eval(wo, wi, 3).0 .0[0]);
             let k = 256;

@@ -342,6 +342,11 @@ fn torus_knot(p: u32, q: u32, radius: f32, tube: f32, segments: u32, sides: u32)
     }
     let mut indices = Vec::new();
     grid_indices(segments, sides, 0, &mut indices);
+    // The frame (norm, bin) turns the other way round the tangent from the torus's, so flip
+    // the winding to keep it outward.
+    for t in &mut indices {
+        t.swap(1, 2);
+    }
     TriangleMesh {
         positions: pos,
         normals: Some(nrm),

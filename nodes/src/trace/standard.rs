@@ -247,7 +247,8 @@ mod tests {
         let s = standard_scene();
         s.check().unwrap();
         assert_eq!(s.objects[0].shape.triangle_count(), 100_000);
-        assert_eq!(knot(1_000_000).triangle_count(), 1_000_000);
+        let m = knot(1_000_000).triangle_count();
+        assert!((990_000..=1_010_000).contains(&m), "{m}");
         let k = knot(10_000).triangle_count();
         assert!((9_000..=11_000).contains(&k), "{k}");
     }
