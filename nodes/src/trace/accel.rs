@@ -79,7 +79,11 @@ impl SceneGeometry {
             }
             for t in &m.indices {
                 let [a, b, c] = t.map(|i| Vec3A::from(m.positions[i as usize]));
-                tris.push(Triangle { v0: a, v1: b, v2: c });
+                tris.push(Triangle {
+                    v0: a,
+                    v1: b,
+                    v2: c,
+                });
                 shading.push(TriangleShading {
                     vertices: t.map(|i| i + base),
                     material: *material,
@@ -138,9 +142,7 @@ impl SceneGeometry {
         let ray = Ray::new_inf(o.into(), d.into());
         let mut hit = RayHit::none();
         let found = match bvh {
-            Bvh::Wide(b) => {
-                b.ray_traverse(ray, &mut hit, |r, id| self.triangles[id].intersect(r))
-            }
+            Bvh::Wide(b) => b.ray_traverse(ray, &mut hit, |r, id| self.triangles[id].intersect(r)),
             Bvh::Binary(b) => {
                 b.ray_traverse(ray, &mut hit, |r, id| self.triangles[id].intersect(r))
             }
@@ -210,9 +212,7 @@ mod tests {
         // barycentric blend 0.5·Z + 0.2·X + 0.3·Y, normalised.
         for layout in [BvhLayout::Cwbvh, BvhLayout::Bvh2] {
             let g = SceneGeometry::build(&[(single(), 7)], layout);
-            let h = g
-                .intersect(Vec3::new(0.2, 0.3, 1.0), Vec3::NEG_Z)
-                .unwrap();
+            let h = g.intersect(Vec3::new(0.2, 0.3, 1.0), Vec3::NEG_Z).unwrap();
             assert!((h.p - Vec3::new(0.2, 0.3, 0.0)).length() < 1e-6);
             assert!((h.t - 1.0).abs() < 1e-6);
             assert_eq!(h.ng, Vec3::Z);
@@ -251,10 +251,16 @@ mod tests {
             let o = Vec3::new(3.0 * a.cos(), 0.7 * (a * 1.3).sin(), 3.0 * a.sin());
             let d = (Vec3::new(0.3 * (a * 2.1).sin(), 0.0, 0.2) - o).normalize();
             let ray = Ray::new_inf(o.into(), d.into());
-            let brute = tris.iter().map(|t| t.intersect(&ray)).fold(f32::INFINITY, f32::min);
+            let brute = tris
+                .iter()
+                .map(|t| t.intersect(&ray))
+                .fold(f32::INFINITY, f32::min);
             for g in [&w, &b] {
                 let t = g.intersect(o, d).map(|h| h.t).unwrap_or(f32::INFINITY);
-                assert!(t == brute || (t - brute).abs() < 1e-5, "ray {i}: {t} vs {brute}");
+                assert!(
+                    t == brute || (t - brute).abs() < 1e-5,
+                    "ray {i}: {t} vs {brute}"
+                );
             }
         }
     }

@@ -222,12 +222,15 @@ impl<const C: usize> Bsdf<C> {
                 eta,
             } => {
                 let pc = Self::coat_probability(wo, rho_mean, eta);
-                let t = (1.0 - fresnel_dielectric(wi.z, eta)) * (1.0 - fresnel_dielectric(wo.z, eta));
+                let t =
+                    (1.0 - fresnel_dielectric(wi.z, eta)) * (1.0 - fresnel_dielectric(wo.z, eta));
                 let mut f = rho.scale(t * FRAC_1_PI * wi.z);
                 let mut pdf = (1.0 - pc) * wi.z * FRAC_1_PI;
                 if alpha >= DELTA_ALPHA {
                     let h = (wo + wi).normalize();
-                    let spec = ggx_d(h, alpha) * ggx_g2(wo, wi, alpha) * fresnel_dielectric(wo.dot(h), eta)
+                    let spec = ggx_d(h, alpha)
+                        * ggx_g2(wo, wi, alpha)
+                        * fresnel_dielectric(wo.dot(h), eta)
                         / (4.0 * wo.z);
                     f += Bands::flat(spec, n);
                     pdf += pc * ggx_pdf(wo, h, alpha);
@@ -255,7 +258,7 @@ impl<const C: usize> Bsdf<C> {
         match *self {
             Bsdf::Diffuse { rho } => {
                 let wi = cosine_hemisphere(u);
-                (wi.z > 0.0).then(|| BsdfSample {
+                (wi.z > 0.0).then_some(BsdfSample {
                     wi,
                     weight: rho,
                     pdf: wi.z * FRAC_1_PI,
@@ -329,7 +332,11 @@ mod tests {
     use super::*;
 
     fn dir(theta: f32, phi: f32) -> Vec3 {
-        Vec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos())
+        Vec3::new(
+            theta.sin() * phi.cos(),
+            theta.sin() * phi.sin(),
+            theta.cos(),
+        )
     }
 
     /// ∫ over the hemisphere by a midpoint rule in (θ, φ): an independent integrator.
@@ -391,7 +398,9 @@ mod tests {
                     if let Some(s) = m.sample(wo, lobe, u, 3) {
                         let (f, pdf) = m.eval(wo, s.wi, 3);
                         assert!((s.pdf - pdf).abs() <= 1e-3 * pdf.max(1.0), "{m:?}");
-                        assert!((s.weight.0[0] - f.0[0] / pdf).abs() < 1e-3 * (1.0 + s.weight.0[0]));
+                        assert!(
+                            (s.weight.0[0] - f.0[0] / pdf).abs() < 1e-3 * (1.0 + s.weight.0[0])
+                        );
                         acc += s.weight.0[0] as f64;
                     }
                 }

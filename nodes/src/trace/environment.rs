@@ -190,7 +190,10 @@ mod tests {
         ];
         for (d, u) in cases {
             let uv = e.uv(d);
-            assert!((uv[0] - u).abs() < 1e-6 && (uv[1] - 0.5).abs() < 1e-6, "{d}: {uv:?}");
+            assert!(
+                (uv[0] - u).abs() < 1e-6 && (uv[1] - 0.5).abs() < 1e-6,
+                "{d}: {uv:?}"
+            );
         }
         assert!(e.uv(Vec3::Y)[1] < 1e-6);
         // Rotating the environment by +90° about Y carries what was at −Z to −X... so the
@@ -216,7 +219,9 @@ mod tests {
                     th.cos() as f32,
                     (-th.sin() * ph.cos()) as f32,
                 );
-                total += e.pdf(d) as f64 * th.sin() * (std::f64::consts::PI / nt as f64)
+                total += e.pdf(d) as f64
+                    * th.sin()
+                    * (std::f64::consts::PI / nt as f64)
                     * (std::f64::consts::TAU / np as f64);
             }
         }

@@ -173,7 +173,11 @@ impl<const C: usize> Tracer<'_, C> {
             // Shade in the shading normal's frame unless it disagrees with the geometry about
             // which side the viewer is on (then the geometric normal is the safer frame).
             let wo_world = -d;
-            let ns = if hit.ns.dot(wo_world) > 0.0 { hit.ns } else { hit.ng };
+            let ns = if hit.ns.dot(wo_world) > 0.0 {
+                hit.ns
+            } else {
+                hit.ng
+            };
             let frame = Frame::new(ns);
             let wo = frame.to_local(wo_world);
 
@@ -206,7 +210,11 @@ impl<const C: usize> Tracer<'_, C> {
                         let (f, _) = bsdf.eval(wo, frame.to_local(to_light), n);
                         if !f.is_black() {
                             let origin = self.offset(hit.p, hit.ng, to_light);
-                            if self.scene.geometry.unoccluded(origin, to_light, f32::INFINITY) {
+                            if self
+                                .scene
+                                .geometry
+                                .unoccluded(origin, to_light, f32::INFINITY)
+                            {
                                 l += beta * f.scale(k);
                             }
                         }
@@ -285,14 +293,14 @@ fn render_with<const C: usize>(
         settings,
         eps: RAY_OFFSET,
     };
-    let (w, h, n) = (
-        settings.width as usize,
-        settings.height as usize,
-        scene.n,
-    );
+    let (w, h, n) = (settings.width as usize, settings.height as usize, scene.n);
     let tiles: Vec<(u32, u32)> = (0..settings.height)
         .step_by(TILE as usize)
-        .flat_map(|y| (0..settings.width).step_by(TILE as usize).map(move |x| (x, y)))
+        .flat_map(|y| {
+            (0..settings.width)
+                .step_by(TILE as usize)
+                .map(move |x| (x, y))
+        })
         .collect();
     let results: Vec<Option<(Vec<f32>, Vec<f32>)>> = tiles
         .par_iter()
@@ -313,7 +321,11 @@ fn render_with<const C: usize>(
     for (&(x0, y0), r) in tiles.iter().zip(results) {
         let (tile, tmask) = r?;
         let tw = ((x0 + TILE).min(settings.width) - x0) as usize;
-        for (row, (src, msrc)) in tile.chunks_exact(tw * n).zip(tmask.chunks_exact(tw)).enumerate() {
+        for (row, (src, msrc)) in tile
+            .chunks_exact(tw * n)
+            .zip(tmask.chunks_exact(tw))
+            .enumerate()
+        {
             let y = y0 as usize + row;
             let start = y * w + x0 as usize;
             image[start * n..(start + tw) * n].copy_from_slice(src);

@@ -20,7 +20,11 @@ pub enum MeshError {
     #[error("vertex {0} is not finite (NaN or infinite coordinate)")]
     NonFiniteVertex(usize),
     #[error("triangle {tri} refers to vertex {index}, but the mesh has {count} vertices")]
-    IndexOutOfRange { tri: usize, index: u32, count: usize },
+    IndexOutOfRange {
+        tri: usize,
+        index: u32,
+        count: usize,
+    },
     #[error("normal count {normals} differs from vertex count {vertices}")]
     NormalCount { normals: usize, vertices: usize },
     #[error("the mesh has {0} triangles; at most {MAX_TRIANGLES} are supported")]

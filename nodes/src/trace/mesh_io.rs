@@ -58,7 +58,6 @@ pub fn load_obj(path: &Path) -> Result<TriangleMesh, NodeError> {
         single_index: true,
         ignore_points: true,
         ignore_lines: true,
-        ..Default::default()
     };
     let (models, _) = tobj::load_obj_buf(&mut reader, &opts, |_| {
         Err(tobj::LoadError::MaterialParseError)
@@ -72,8 +71,11 @@ pub fn load_obj(path: &Path) -> Result<TriangleMesh, NodeError> {
         let m = m.mesh;
         let base = mesh.positions.len() as u32;
         let nverts = m.positions.len() / 3;
-        mesh.positions
-            .extend(m.positions.chunks_exact(3).map(|p| Vec3::new(p[0], p[1], p[2])));
+        mesh.positions.extend(
+            m.positions
+                .chunks_exact(3)
+                .map(|p| Vec3::new(p[0], p[1], p[2])),
+        );
         // Smooth normals survive only if every object of the file has them.
         match (&mut mesh.normals, m.normals.len() == m.positions.len()) {
             (Some(ns), true) => ns.extend(
@@ -96,7 +98,7 @@ pub fn load_obj(path: &Path) -> Result<TriangleMesh, NodeError> {
     if mesh
         .normals
         .as_ref()
-        .is_some_and(|n| n.is_empty() || n.iter().any(|v| *v == Vec3::ZERO))
+        .is_some_and(|n| n.is_empty() || n.contains(&Vec3::ZERO))
     {
         mesh.normals = None;
     }
@@ -141,8 +143,15 @@ pub fn load_ply(path: &Path) -> Result<TriangleMesh, NodeError> {
             ));
         };
         positions.push(Vec3::new(x, y, z));
-        match (&mut normals, scalar(v, "nx"), scalar(v, "ny"), scalar(v, "nz")) {
-            (Some(ns), Some(a), Some(b), Some(c)) => ns.push(Vec3::new(a, b, c).normalize_or_zero()),
+        match (
+            &mut normals,
+            scalar(v, "nx"),
+            scalar(v, "ny"),
+            scalar(v, "nz"),
+        ) {
+            (Some(ns), Some(a), Some(b), Some(c)) => {
+                ns.push(Vec3::new(a, b, c).normalize_or_zero())
+            }
             (n, ..) => *n = None,
         }
     }
@@ -178,10 +187,7 @@ pub fn load_ply(path: &Path) -> Result<TriangleMesh, NodeError> {
             indices.push([list[0] as u32, list[k] as u32, list[k + 1] as u32]);
         }
     }
-    if normals
-        .as_ref()
-        .is_some_and(|n| n.iter().any(|v| *v == Vec3::ZERO))
-    {
+    if normals.as_ref().is_some_and(|n| n.contains(&Vec3::ZERO)) {
         normals = None;
     }
     Ok(TriangleMesh {
@@ -258,9 +264,17 @@ mod tests {
         let cases = [
             ("missing.obj", None, "No such file"),
             ("broken.obj", Some("v 0 0 zero\nf 1 2 3\n"), "malformed OBJ"),
-            ("nan.obj", Some("v 0 0 0\nv 1 0 nan\nv 0 1 0\nf 1 2 3\n"), "not finite"),
+            (
+                "nan.obj",
+                Some("v 0 0 0\nv 1 0 nan\nv 0 1 0\nf 1 2 3\n"),
+                "not finite",
+            ),
             ("empty.obj", Some("v 0 0 0\nv 1 0 0\n"), "no triangles"),
-            ("broken.ply", Some("ply\nformat ascii 1.0\nelement vertex 1\nend_header\nxyz\n"), "PLY"),
+            (
+                "broken.ply",
+                Some("ply\nformat ascii 1.0\nelement vertex 1\nend_header\nxyz\n"),
+                "PLY",
+            ),
             (
                 "range.ply",
                 Some(

@@ -203,3 +203,568 @@ outputs: image (N-band, env's layout), mask (object coverage)";
         Ok(Outputs::one("image", Value::Image(image)).with("mask", Value::Image(mask)))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    use glam::Vec3;
+    use specgraph_core::node::params_from_ron;
+    use specgraph_core::{SampleSet, SpectralGrid};
+
+    use super::*;
+    use crate::trace::bands::Bands;
+    use crate::trace::bsdf::{Bsdf, DELTA_ALPHA};
+
+    fn names(n: usize) -> ChannelLayout {
+        ChannelLayout::Named((0..n).map(|b| format!("b{b}")).collect())
+    }
+
+    /// An N-band equirectangular image from a function of (column, row, band).
+    fn env_image(n: usize, w: usize, h: usize, f: impl Fn(usize, usize, usize) -> f32) -> Image {
+        let mut data = Vec::with_capacity(w * h * n);
+        for y in 0..h {
+            for x in 0..w {
+                for b in 0..n {
+                    data.push(f(x, y, b));
+                }
+            }
+        }
+        Image::new(w, h, names(n), data)
+    }
+
+    fn samples(n: usize, rows: &[(&str, Vec<f64>)]) -> SampleSet {
+        SampleSet::new(
+            names(n),
+            rows.iter().map(|r| r.0.to_string()).collect(),
+            rows.iter().flat_map(|r| r.1.clone()).collect(),
+        )
+    }
+
+    fn node(params: &str) -> NBandTrace {
+        match params_from_ron::<NBandTrace>(params) {
+            Ok(n) => n,
+            Err(e) => panic!("{params}\n{}:{} {}", e.line, e.col, e.message),
+        }
+    }
+
+    fn run_in(
+        dir: &Path,
+        t: &NBandTrace,
+        env: Image,
+        mats: Option<SampleSet>,
+    ) -> Result<(Image, Image), NodeError> {
+        let ctx = EvalContext::standalone(SpectralGrid::DEFAULT, dir);
+        let mut inputs = Inputs::new().with("env", Value::Image(env));
+        if let Some(m) = mats {
+            inputs = inputs.with("materials", Value::Samples(m));
+        }
+        let mut out = t.evaluate(&ctx, &inputs)?;
+        let Some(Value::Image(img)) = out.take("image") else {
+            panic!("no image output")
+        };
+        let Some(Value::Image(mask)) = out.take("mask") else {
+            panic!("no mask output")
+        };
+        Ok((img, mask))
+    }
+
+    fn run(
+        t: &NBandTrace,
+        env: Image,
+        mats: Option<SampleSet>,
+    ) -> Result<(Image, Image), NodeError> {
+        run_in(Path::new("."), t, env, mats)
+    }
+
+    const SPHERE_CAMERA: &str = "camera: (look_from: (0, 0, 4), look_at: (0, 0, 0), vfov_deg: 30)";
+
+    fn sphere_scene(material: &str, extra: &str) -> String {
+        format!(
+            "scene: ({SPHERE_CAMERA}, materials: {{\"m\": {material}}}, \
+             objects: [(shape: IcoSphere(radius: 1, subdivisions: 5), material: \"m\")], {extra})"
+        )
+    }
+
+    const RHO: [f64; 6] = [0.2, 0.5, 0.8, 0.95, 0.35, 0.65];
+
+    #[test]
+    fn white_furnace_diffuse_sphere_reflects_its_albedo() {
+        // Analytic: under a uniform environment L = 1, a convex Lambertian object of albedo ρ
+        // has outgoing radiance ∫ ρ/π cos dω = ρ in every direction (the white furnace test).
+        let env = env_image(6, 16, 8, |_, _, _| 1.0);
+        let mats = samples(6, &[("grey", RHO.to_vec())]);
+        // BSDF sampling alone is a zero-variance estimator here: every path carries exactly ρ.
+        let scene = sphere_scene("Diffuse(reflectance: Sample(\"grey\"))", "");
+        for (strategy, spp, tol_pixel, tol_mean) in [
+            ("BsdfOnly", 16, 2e-3, 1e-3),
+            ("Mis", 256, 0.08, 0.01),
+            ("LightOnly", 256, 0.12, 0.015),
+        ] {
+            let t = node(&format!(
+                "(width: 16, height: 16, spp: {spp}, max_depth: 4, strategy: {strategy}, {scene})"
+            ));
+            let (img, mask) = run(&t, env.clone(), Some(mats.clone())).unwrap();
+            let mut mean = [0.0f64; 6];
+            let mut count = 0;
+            for (p, m) in mask.data.iter().enumerate() {
+                if *m < 1.0 {
+                    continue;
+                }
+                count += 1;
+                for b in 0..6 {
+                    let v = img.data[p * 6 + b] as f64;
+                    mean[b] += v;
+                    assert!(
+                        (v - RHO[b]).abs() < tol_pixel * RHO[b].max(0.5) * 2.0,
+                        "{strategy}: pixel {p} band {b}: {v} vs ρ = {}",
+                        RHO[b]
+                    );
+                }
+            }
+            assert!(count > 100, "the sphere should cover most of the image");
+            for b in 0..6 {
+                let m = mean[b] / count as f64;
+                assert!(
+                    (m - RHO[b]).abs() < tol_mean,
+                    "{strategy}: band {b} mean {m} vs {}",
+                    RHO[b]
+                );
+            }
+        }
+    }
+
+    /// The model's directional albedo ∫ f cos dωi at cos θo = `mu`, by quadrature (an
+    /// integrator independent of the path tracer's sampling, MIS and BVH).
+    fn paint_albedo(alpha: f32, mu: f32) -> f64 {
+        let m: Bsdf<4> = Bsdf::GlossyPaint {
+            rho: Bands::flat(1.0, 3),
+            rho_mean: 1.0,
+            alpha,
+            eta: 1.5,
+        };
+        let wo = Vec3::new((1.0 - mu * mu).max(0.0).sqrt(), 0.0, mu);
+        let (nt, np) = (128, 256);
+        let mut s = 0.0f64;
+        for i in 0..nt {
+            let th = (i as f32 + 0.5) / nt as f32 * std::f32::consts::FRAC_PI_2;
+            for j in 0..np {
+                let ph = (j as f32 + 0.5) / np as f32 * std::f32::consts::TAU;
+                let wi = Vec3::new(th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos());
+                s += m.eval(wo, wi, 3).0 .0[0] as f64 * th.sin() as f64;
+            }
+        }
+        let mut a =
+            s * (std::f64::consts::FRAC_PI_2 / nt as f64) * (std::f64::consts::TAU / np as f64);
+        if alpha < DELTA_ALPHA {
+            a += crate::trace::bsdf::fresnel_dielectric(mu, 1.5) as f64;
+        }
+        a
+    }
+
+    #[test]
+    fn white_furnace_glossy_paint_never_exceeds_one_and_matches_its_model() {
+        // Under L = 1, each pixel of a convex object equals the BSDF's directional albedo at
+        // that pixel's view angle. The reference is quadrature of the model (above) at the
+        // pixel centre's cos θo, from an analytic ray–sphere intersection.
+        let env = env_image(3, 16, 8, |_, _, _| 1.0);
+        for alpha in [0.0f32, 0.3] {
+            let scene = sphere_scene(
+                &format!("GlossyPaint(reflectance: Flat(1.0), roughness: {alpha}, ior: 1.5)"),
+                "",
+            );
+            let t = node(&format!(
+                "(width: 16, height: 16, spp: 256, max_depth: 6, {scene})"
+            ));
+            let (img, mask) = run(&t, env.clone(), None).unwrap();
+            let cam = crate::trace::camera::PinholeCamera::new(
+                &crate::trace::scene::CameraDesc {
+                    look_from: [0.0, 0.0, 4.0],
+                    look_at: [0.0; 3],
+                    up: [0.0, 1.0, 0.0],
+                    vfov_deg: 30.0,
+                },
+                16,
+                16,
+            );
+            let (mut sum_r, mut sum_e, mut count) = (0.0, 0.0, 0);
+            for y in 0..16 {
+                for x in 0..16 {
+                    let p = y * 16 + x;
+                    let (o, d) = cam.ray(x as f32 + 0.5, y as f32 + 0.5);
+                    // |o + t d| = 1: t² + 2 (o·d) t + |o|² − 1 = 0.
+                    let b = o.dot(d);
+                    let disc = b * b - (o.length_squared() - 1.0);
+                    if mask.data[p] < 1.0 || disc <= 0.0 {
+                        continue;
+                    }
+                    let hit = o + d * (-b - disc.sqrt());
+                    let mu = -d.dot(hit.normalize());
+                    if mu < 0.3 {
+                        continue; // near the silhouette the pixel spans too many angles
+                    }
+                    let expect = paint_albedo(alpha, mu);
+                    assert!(expect <= 1.0);
+                    for c in 0..3 {
+                        let v = img.data[p * 3 + c] as f64;
+                        assert!(v <= 1.0 + 0.05, "α {alpha}: pixel {p} = {v} > 1");
+                        assert!(
+                            (v - expect).abs() < 0.06,
+                            "α {alpha}: pixel {p}: {v} vs {expect}"
+                        );
+                        sum_r += v;
+                        sum_e += expect;
+                    }
+                    count += 1;
+                }
+            }
+            assert!(count > 80);
+            let rel = (sum_r - sum_e).abs() / sum_e;
+            assert!(
+                rel < 0.01,
+                "α {alpha}: mean {} vs model {}",
+                sum_r / (3 * count) as f64,
+                sum_e / (3 * count) as f64
+            );
+        }
+    }
+
+    /// A 9×9 environment whose texel (x, y) band b holds 0.25·(1 + x + 9y) + b: exactly
+    /// representable, distinct everywhere, and with row 0 (the zenith) constant per band.
+    fn labelled_env(n: usize) -> Image {
+        env_image(n, 9, 9, |x, y, b| {
+            if y == 0 {
+                7.5 + b as f32
+            } else {
+                0.25 * (1 + x + 9 * y) as f32 + b as f32
+            }
+        })
+    }
+
+    #[test]
+    fn mirror_reflects_a_known_environment_texel_exactly() {
+        // A metal of reflectance 1 and roughness 0 is a perfect mirror (Schlick with F0 = 1
+        // is exactly 1). Case 1: camera along −Z, mirror normal (1, 0, 1)/√2 (the plane's +Y
+        // rotated 90° about X then 45° about Y), so r = d − 2(d·n)n = +X, which Mitsuba's
+        // mapping puts at u = ¼, v = ½: texel (2.25 → 2, 4.5 → 4) of a 9×9 map.
+        // Case 2: looking straight down at a horizontal mirror reflects the zenith, row 0.
+        let env = labelled_env(4);
+        let cases = [
+            (
+                "camera: (look_from: (0, 0, 0), look_at: (0, 0, -1), vfov_deg: 1)",
+                "transform: (translate: (0, 0, -5), rotate_deg: (90, 45, 0))",
+                2 + 9 * 4,
+            ),
+            (
+                "camera: (look_from: (0, 5, 0), look_at: (0, 0, 0), up: (0, 0, -1), vfov_deg: 1)",
+                "transform: ()",
+                0,
+            ),
+        ];
+        for (camera, transform, texel) in cases {
+            let t = node(&format!(
+                "(width: 4, height: 4, spp: 4, max_depth: 3, scene: ({camera}, \
+                 materials: {{\"mirror\": Metal(reflectance: Flat(1.0), roughness: 0)}}, \
+                 objects: [(shape: Plane(size: 4), material: \"mirror\", {transform})]))"
+            ));
+            let (img, mask) = run(&t, env.clone(), None).unwrap();
+            assert!(mask.data.iter().all(|&m| m == 1.0));
+            let expect = &env.data[texel * 4..texel * 4 + 4];
+            for px in img.data.chunks_exact(4) {
+                assert_eq!(px, expect, "texel {texel}");
+            }
+        }
+    }
+
+    #[test]
+    fn paper_gloss_is_f_times_k_plus_the_mirrored_background() {
+        // Seed paper eq. 3: F = f·(u + f_back) with u = k = 1, f_back the mirrored texel.
+        let env = labelled_env(4);
+        let f = [0.25, 0.5, 0.75, 1.0];
+        let t = node(
+            "(width: 4, height: 4, spp: 4, max_depth: 3, scene: (\
+             camera: (look_from: (0, 0, 0), look_at: (0, 0, -1), vfov_deg: 1), \
+             materials: {\"car\": PaperGloss(reflectance: Bands([0.25, 0.5, 0.75, 1.0]), k: 1)}, \
+             objects: [(shape: Plane(size: 4), material: \"car\", \
+                        transform: (translate: (0, 0, -5), rotate_deg: (90, 45, 0)))]))",
+        );
+        let (img, _) = run(&t, env.clone(), None).unwrap();
+        let texel = 2 + 9 * 4;
+        for px in img.data.chunks_exact(4) {
+            for b in 0..4 {
+                let expect = f[b] * (1.0 + env.data[texel * 4 + b]);
+                assert!((px[b] - expect).abs() < 1e-5, "{} vs {expect}", px[b]);
+            }
+        }
+    }
+
+    #[test]
+    fn flat_illumination_k_adds_the_papers_first_term() {
+        // Directional light straight down on a Lambertian floor, black environment:
+        // L = ρ/π · k · cos 0 exactly (a delta light has no sampling noise).
+        let env = env_image(3, 8, 4, |_, _, _| 0.0);
+        let t = node(
+            "(width: 4, height: 4, spp: 2, max_depth: 2, scene: (\
+             camera: (look_from: (0, 5, 0), look_at: (0, 0, 0), up: (0, 0, -1), vfov_deg: 10), \
+             materials: {\"floor\": Diffuse(reflectance: Bands([0.2, 0.4, 0.6]))}, \
+             objects: [(shape: Plane(size: 10), material: \"floor\")], \
+             illumination: Some(Directional(direction: (0, -1, 0), k: 3.0))))",
+        );
+        let (img, _) = run(&t, env.clone(), None).unwrap();
+        for px in img.data.chunks_exact(3) {
+            for (b, rho) in [0.2f32, 0.4, 0.6].iter().enumerate() {
+                let expect = rho / std::f32::consts::PI * 3.0;
+                assert!((px[b] - expect).abs() < 1e-5, "{} vs {expect}", px[b]);
+            }
+        }
+        // Ambient k lights reflected rays but the camera still sees the black background:
+        // a diffuse sphere reads ρ·k (furnace argument), the background reads 0.
+        let t = node(&format!(
+            "(width: 16, height: 16, spp: 16, max_depth: 3, strategy: BsdfOnly, {})",
+            sphere_scene(
+                "Diffuse(reflectance: Flat(0.5))",
+                "illumination: Some(Ambient(k: 2.0))"
+            )
+        ));
+        let (img, mask) = run(&t, env, None).unwrap();
+        for (p, m) in mask.data.iter().enumerate() {
+            let v = img.data[p * 3];
+            if *m == 0.0 {
+                assert_eq!(v, 0.0);
+            } else if *m == 1.0 {
+                assert!((v - 1.0).abs() < 3e-3, "{v}");
+            }
+        }
+    }
+
+    /// A smooth, non-uniform sky: every strategy converges quickly, none is favoured.
+    fn smooth_env(n: usize) -> Image {
+        env_image(n, 32, 16, |x, y, b| {
+            let th = std::f32::consts::PI * (y as f32 + 0.5) / 16.0;
+            let ph = std::f32::consts::TAU * (x as f32 + 0.5) / 32.0;
+            (0.6 + 0.5 * th.cos() + 0.3 * th.sin() * ph.sin()) * (1.0 + 0.2 * b as f32)
+        })
+    }
+
+    #[test]
+    fn env_sampling_and_bsdf_sampling_converge_to_the_mis_image() {
+        // Unbiasedness of each estimator (Veach 1997): light-only, BSDF-only and their MIS
+        // combination estimate the same integral, so the images agree in mean and per pixel
+        // to within their Monte Carlo noise.
+        let env = smooth_env(3);
+        let scene = "scene: (camera: (look_from: (0, 0.5, 5), look_at: (0, 0, 0), vfov_deg: 40), \
+             materials: {\"d\": Diffuse(reflectance: Flat(0.6)), \
+                         \"g\": GlossyPaint(reflectance: Bands([0.7, 0.3, 0.1]), roughness: 0.25), \
+                         \"m\": Metal(reflectance: Flat(0.9), roughness: 0.35)}, \
+             objects: [(shape: IcoSphere(radius: 0.8, subdivisions: 4), material: \"d\", transform: (translate: (-1.2, 0, 0))), \
+                       (shape: IcoSphere(radius: 0.8, subdivisions: 4), material: \"g\", transform: (translate: (0.6, 0, 0))), \
+                       (shape: Plane(size: 6), material: \"m\", transform: (translate: (0, -0.8, 0)))])";
+        let render = |strategy: &str, seed: u64| {
+            let t = node(&format!(
+                "(width: 24, height: 16, spp: 512, max_depth: 3, seed: {seed}, strategy: {strategy}, {scene})"
+            ));
+            run(&t, env.clone(), None).unwrap().0
+        };
+        let mis = render("Mis", 1);
+        let mis2 = render("Mis", 2);
+        let light = render("LightOnly", 3);
+        let bsdf = render("BsdfOnly", 4);
+        let mean =
+            |img: &Image| img.data.iter().map(|&v| v as f64).sum::<f64>() / img.data.len() as f64;
+        // The spread between two independent MIS renders measures the per-pixel noise scale.
+        let noise = mis
+            .data
+            .iter()
+            .zip(mis2.data.iter())
+            .map(|(a, b)| ((a - b) as f64).powi(2))
+            .sum::<f64>()
+            / mis.data.len() as f64;
+        let noise = (noise / 2.0).sqrt();
+        for (name, img) in [("light-only", &light), ("bsdf-only", &bsdf)] {
+            let (a, b) = (mean(img), mean(&mis));
+            assert!((a - b).abs() / b < 0.005, "{name}: mean {a} vs MIS {b}");
+            let mut rms = 0.0f64;
+            for (p, (x, y)) in img.data.iter().zip(mis.data.iter()).enumerate() {
+                let d = (*x - *y) as f64;
+                rms += d * d;
+                assert!(
+                    d.abs() < 0.25 * y.max(0.5) as f64,
+                    "{name}: value {p}: {x} vs MIS {y}"
+                );
+            }
+            let rms = (rms / img.data.len() as f64).sqrt();
+            // The one-strategy estimators are noisier than MIS, but not wildly: a bias would
+            // show as an RMS difference far above the noise scale.
+            assert!(
+                rms < 8.0 * noise + 1e-3,
+                "{name}: rms diff {rms} vs MIS noise {noise}"
+            );
+        }
+    }
+
+    #[test]
+    fn image_is_bit_identical_for_one_and_two_threads() {
+        // design.md §3.2: the same inputs give the same bits whatever the thread count.
+        let env = crate::trace::standard::synthetic_environment(6, 64, 32);
+        let mats = crate::trace::standard::synthetic_paint(6);
+        let t = NBandTrace {
+            width: 40,
+            height: 30,
+            spp: 8,
+            scene: SceneSource::Inline(Box::new(crate::trace::standard::standard_scene_with(
+                20_000,
+                crate::trace::scene::Reflectance::Sample("paint".into()),
+            ))),
+            ..Default::default()
+        };
+        let in_pool = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| run(&t, env.clone(), Some(mats.clone())).unwrap())
+        };
+        let (a, am) = in_pool(1);
+        let (b, bm) = in_pool(2);
+        let bits = |i: &Image| i.data.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&a), bits(&b));
+        assert_eq!(bits(&am), bits(&bm));
+        assert!(am.data.iter().any(|&m| m > 0.0), "the knot must be in view");
+        assert_eq!(a.layout, env.layout);
+    }
+
+    #[test]
+    fn bad_scenes_are_clear_errors() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        std::fs::write(d.join("broken.obj"), "v 1 2\nf 1 2 3 4 5\nv x y z\n").unwrap();
+        std::fs::write(d.join("nan.obj"), "v 0 0 0\nv 1 0 NaN\nv 0 1 0\nf 1 2 3\n").unwrap();
+        std::fs::write(d.join("points.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\n").unwrap();
+        std::fs::write(
+            d.join("broken.ply"),
+            "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nend_header\n1\n",
+        )
+        .unwrap();
+        std::fs::write(d.join("bad.ron"), "(camera: (look_from: (0, 0, 4), look_at: (0, 0, 0), vfov_deg: 30), objects: [(shape: Sphere)])").unwrap();
+        let env = env_image(6, 8, 4, |_, _, _| 1.0);
+        let mats = samples(6, &[("grey", RHO.to_vec())]);
+        let with_shape = |shape: &str| {
+            node(&format!(
+                "(width: 8, height: 8, spp: 1, scene: ({SPHERE_CAMERA}, \
+                 materials: {{\"m\": Diffuse(reflectance: Sample(\"grey\"))}}, \
+                 objects: [(shape: {shape}, material: \"m\")]))"
+            ))
+        };
+        let cases: Vec<(NBandTrace, &str)> = vec![
+            (with_shape("Obj(path: \"missing.obj\")"), "missing.obj"),
+            (
+                with_shape("Obj(path: \"broken.obj\")"),
+                "broken.obj: malformed OBJ",
+            ),
+            (
+                with_shape("Obj(path: \"nan.obj\")"),
+                "nan.obj: vertex 1 is not finite",
+            ),
+            (
+                with_shape("Obj(path: \"points.obj\")"),
+                "points.obj: the mesh has no triangles",
+            ),
+            (
+                with_shape("Ply(path: \"broken.ply\")"),
+                "broken.ply: malformed PLY",
+            ),
+            (with_shape("Ply(path: \"missing.ply\")"), "missing.ply"),
+            (
+                node(&format!(
+                    "(width: 8, height: 8, spp: 1, {})",
+                    sphere_scene("Diffuse(reflectance: Sample(\"nope\"))", "")
+                )),
+                "unknown sample `nope` (the `materials` input has: grey)",
+            ),
+            (node("(scene: \"absent.ron\")"), "absent.ron"),
+            (node("(scene: \"bad.ron\")"), "bad.ron: 1:"),
+        ];
+        for (t, needle) in cases {
+            let e = run_in(d, &t, env.clone(), Some(mats.clone()))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(needle), "expected `{needle}` in `{e}`");
+        }
+        // Unknown material names are caught when the graph is loaded (check), before any run.
+        let t = node(&format!(
+            "(scene: ({SPHERE_CAMERA}, materials: {{\"m\": Diffuse(reflectance: Flat(0.5))}}, \
+             objects: [(shape: Plane(size: 1), material: \"paint\")]))"
+        ));
+        let e = t.check().unwrap_err();
+        assert!(
+            e.contains("object 0: unknown material `paint` (the scene defines: m)"),
+            "{e}"
+        );
+        // Sizes are refused before anything is allocated.
+        for (w, h, needle) in [
+            (0, 8, "empty"),
+            (8, 0, "empty"),
+            (20000, 8, "too large"),
+            (16384, 16384, "too large"),
+        ] {
+            let t = NBandTrace {
+                width: w,
+                height: h,
+                ..Default::default()
+            };
+            assert!(t.check().unwrap_err().contains(needle));
+            let e = run(&t, env.clone(), Some(mats.clone()))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(needle), "{w}×{h}: {e}");
+        }
+        // Band counts: environment vs materials, and the supported range.
+        let t = node(&format!(
+            "(width: 8, height: 8, spp: 1, {})",
+            sphere_scene("Diffuse(reflectance: Sample(\"grey\"))", "")
+        ));
+        let e = run(&t, env_image(3, 8, 4, |_, _, _| 1.0), Some(mats.clone()))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("`materials` has 6 bands") && e.contains("`env` has 3"),
+            "{e}"
+        );
+        let e = run(&t, env_image(2, 8, 4, |_, _, _| 1.0), None)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("has 2 bands") && e.contains("3 to 128"), "{e}");
+        let t = node(&format!(
+            "(width: 8, height: 8, spp: 1, {})",
+            sphere_scene("Diffuse(reflectance: Bands([0.5, 0.5]))", "")
+        ));
+        let e = run(&t, env.clone(), None).unwrap_err().to_string();
+        assert!(
+            e.contains("2 band values given, but the environment has 6 bands"),
+            "{e}"
+        );
+        let nan_env = env_image(6, 8, 4, |x, _, _| if x == 3 { f32::NAN } else { 1.0 });
+        let e = run(&t, nan_env, None).unwrap_err().to_string();
+        assert!(e.contains("non-finite"), "{e}");
+    }
+
+    #[test]
+    fn full_spectral_band_counts_render() {
+        // N = L = 81 (the full-spectral reference) goes through the 128-lane path; with a
+        // flat environment of 1 and BSDF sampling a Lambertian sphere reads ρ in every band.
+        let n = 81;
+        let env = env_image(n, 8, 4, |_, _, _| 1.0);
+        let rho: Vec<f64> = (0..n).map(|b| 0.1 + 0.8 * b as f64 / 80.0).collect();
+        let mats = samples(n, &[("ramp", rho.clone())]);
+        let t = node(&format!(
+            "(width: 8, height: 8, spp: 4, max_depth: 2, strategy: BsdfOnly, {})",
+            sphere_scene("Diffuse(reflectance: Sample(\"ramp\"))", "")
+        ));
+        let (img, mask) = run(&t, env, Some(mats)).unwrap();
+        assert_eq!(img.channels(), 81);
+        let p = mask.data.iter().position(|&m| m == 1.0).unwrap();
+        for (v, r) in img.data[p * n..(p + 1) * n].iter().zip(&rho) {
+            assert!((*v as f64 - r).abs() < 2e-3, "{v} vs {r}");
+        }
+    }
+}

@@ -22,7 +22,10 @@ const MAX_SCENE_FILE_BYTES: u64 = 64 << 20;
 
 /// The scene, and the folder its mesh paths are relative to: the graph's folder for an inline
 /// scene, the scene file's own folder for a scene file.
-pub fn load_scene(source: &SceneSource, graph_dir: &Path) -> Result<(SceneDesc, PathBuf), NodeError> {
+pub fn load_scene(
+    source: &SceneSource,
+    graph_dir: &Path,
+) -> Result<(SceneDesc, PathBuf), NodeError> {
     match source {
         SceneSource::Inline(d) => Ok(((**d).clone(), graph_dir.to_path_buf())),
         SceneSource::File(p) => {

@@ -4,8 +4,14 @@
 //! an image is bit-identical whatever the thread count or tile order (design.md §3.2). Each
 //! request for a 1D or 2D value takes the next "dimension"; its points are the first one or two
 //! Sobol dimensions (van der Corput and the (0,2)-sequence partner, Kollig & Keller 2002),
-//! Owen-scrambled with a hash of (seed, pixel, dimension) so that different dimensions and
-//! pixels are decorrelated while each stays stratified for power-of-two sample counts.
+//! Owen-scrambled with a hash of (seed, pixel, dimension).
+//!
+//! Padding needs one more ingredient: two requests that both use Sobol dimension 0 with only
+//! different scrambles are *nested-correlated* (the first digit of one decides the first digit
+//! of the other), which keeps an estimate from converging past a few effective samples. As in
+//! Burley 2020 ("Practical Hash-based Owen Scrambling", the shuffled scrambled Sobol sequence)
+//! and pbrt-v4's padded sampler, each request therefore also shuffles the sample index with its
+//! own nested permutation, which keeps every aligned power-of-two block of samples a (0,m,2)-net.
 
 /// SplitMix64's finaliser: a bijective 64-bit mixer (Steele et al. 2014).
 #[inline]
@@ -72,17 +78,25 @@ impl PixelSampler {
         (h >> 32) as u32
     }
 
-    pub fn get1d(&mut self) -> f32 {
+    /// This request's shuffled sample index and its two scramble seeds.
+    #[inline]
+    fn request(&mut self) -> (u32, u32, u32) {
         let s = self.next_seed();
-        to_unit(owen_scramble(self.index.reverse_bits(), s))
+        let h = mix64(s as u64 ^ self.key);
+        let index = owen_scramble(self.index, (h >> 32) as u32);
+        (index, s, h as u32)
+    }
+
+    pub fn get1d(&mut self) -> f32 {
+        let (i, s, _) = self.request();
+        to_unit(owen_scramble(i.reverse_bits(), s))
     }
 
     pub fn get2d(&mut self) -> [f32; 2] {
-        let s0 = self.next_seed();
-        let s1 = mix64(s0 as u64 ^ self.key) as u32;
+        let (i, s0, s1) = self.request();
         [
-            to_unit(owen_scramble(self.index.reverse_bits(), s0)),
-            to_unit(owen_scramble(sobol_dim1(self.index), s1)),
+            to_unit(owen_scramble(i.reverse_bits(), s0)),
+            to_unit(owen_scramble(sobol_dim1(i), s1)),
         ]
     }
 }
@@ -112,6 +126,21 @@ mod tests {
             }
             assert!(seen.iter().all(|&c| c == 1), "shape {nx}x{ny}: {seen:?}");
         }
+    }
+
+    #[test]
+    fn padded_dimensions_are_not_nested_correlated() {
+        // Brute force over 1024 samples: the first 1D value of two different requests must
+        // fall in all four quadrants [0,½)², [0,½)×[½,1), … about equally (independent
+        // uniforms give 256 each). Without the index shuffle they land in only two.
+        let mut q = [0usize; 4];
+        for i in 0..1024 {
+            let mut s = PixelSampler::new(3, 77, i);
+            let a = s.get2d()[0];
+            let b = s.get1d();
+            q[(a >= 0.5) as usize * 2 + (b >= 0.5) as usize] += 1;
+        }
+        assert!(q.iter().all(|&c| (200..=312).contains(&c)), "{q:?}");
     }
 
     #[test]

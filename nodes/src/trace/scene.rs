@@ -133,11 +133,7 @@ impl TransformDesc {
     pub fn matrix(&self) -> Mat4 {
         let [rx, ry, rz] = self.rotate_deg.map(|d| d * PI / 180.0);
         let q = Quat::from_rotation_z(rz) * Quat::from_rotation_y(ry) * Quat::from_rotation_x(rx);
-        Mat4::from_scale_rotation_translation(
-            Vec3::from(self.scale),
-            q,
-            Vec3::from(self.translate),
-        )
+        Mat4::from_scale_rotation_translation(Vec3::from(self.scale), q, Vec3::from(self.translate))
     }
 }
 
@@ -316,7 +312,10 @@ impl<'de> Deserialize<'de> for SceneSource {
             fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<SceneSource, E> {
                 Ok(SceneSource::File(v.to_string()))
             }
-            fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<SceneSource, A::Error> {
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                map: A,
+            ) -> Result<SceneSource, A::Error> {
                 SceneDesc::deserialize(serde::de::value::MapAccessDeserializer::new(map))
                     .map(|s| SceneSource::Inline(Box::new(s)))
             }
@@ -379,7 +378,10 @@ mod tests {
         assert!(e.contains("unknown material `flor`"), "{e}");
         let s: SceneSource = ron::from_str(&INLINE.replace("0.05", "1.5")).unwrap();
         let SceneSource::Inline(d) = s else { panic!() };
-        assert!(d.check().unwrap_err().contains("material `paint`: roughness"));
+        assert!(d
+            .check()
+            .unwrap_err()
+            .contains("material `paint`: roughness"));
     }
 
     #[test]

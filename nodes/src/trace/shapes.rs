@@ -82,7 +82,9 @@ impl Shape {
     /// Triangles this shape will have, computed without building it.
     pub fn triangle_count(&self) -> u64 {
         match *self {
-            Shape::UvSphere { segments, rings, .. } => 2 * segments as u64 * rings as u64,
+            Shape::UvSphere {
+                segments, rings, ..
+            } => 2 * segments as u64 * rings as u64,
             Shape::IcoSphere { subdivisions, .. } => {
                 20u64.saturating_mul(4u64.saturating_pow(subdivisions))
             }
@@ -95,7 +97,9 @@ impl Shape {
                 ..
             } => 2 * major_segments as u64 * minor_segments as u64,
             Shape::RoundedBox { segments, .. } => 12 * segments as u64 * segments as u64,
-            Shape::TorusKnot { segments, sides, .. } => 2 * segments as u64 * sides as u64,
+            Shape::TorusKnot {
+                segments, sides, ..
+            } => 2 * segments as u64 * sides as u64,
         }
     }
 
@@ -112,9 +116,7 @@ impl Shape {
     pub fn build(&self) -> Result<TriangleMesh, MeshError> {
         check_count(self.triangle_count())?;
         let mesh = match *self {
-            Shape::Obj { .. } | Shape::Ply { .. } => {
-                return Err(MeshError::NoTriangles)
-            }
+            Shape::Obj { .. } | Shape::Ply { .. } => return Err(MeshError::NoTriangles),
             Shape::UvSphere {
                 radius,
                 segments,
@@ -169,7 +171,11 @@ fn uv_sphere(radius: f32, segments: u32, rings: u32) -> TriangleMesh {
         let theta = PI * r as f32 / rings as f32;
         for s in 0..=segments {
             let phi = TAU * s as f32 / segments as f32;
-            let n = Vec3::new(theta.sin() * phi.cos(), theta.cos(), -theta.sin() * phi.sin());
+            let n = Vec3::new(
+                theta.sin() * phi.cos(),
+                theta.cos(),
+                -theta.sin() * phi.sin(),
+            );
             pos.push(n * radius);
             nrm.push(n);
         }
@@ -410,7 +416,10 @@ mod tests {
             segments: 64,
         };
         let v = volume(&s.build().unwrap());
-        assert!((v - exact).abs() / exact < 2e-3, "rounded box {v} vs {exact}");
+        assert!(
+            (v - exact).abs() / exact < 2e-3,
+            "rounded box {v} vs {exact}"
+        );
     }
 
     #[test]
@@ -449,7 +458,10 @@ mod tests {
             .sum();
         let expect = std::f64::consts::PI * 0.01 * len;
         let v = volume(&m);
-        assert!((v - expect).abs() / expect < 0.02, "knot volume {v} vs {expect}");
+        assert!(
+            (v - expect).abs() / expect < 0.02,
+            "knot volume {v} vs {expect}"
+        );
     }
 
     #[test]

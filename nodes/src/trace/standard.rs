@@ -7,8 +7,8 @@
 //! For the peer comparison (Mitsuba 3) the lead's script needs the same geometry and sky:
 //! [`write_standard_mesh_obj`] writes the knot (world space, with normals) as OBJ, and
 //! [`write_environment_exr`] writes an environment as EXR. Mitsuba 3's `envmap` reads an RGB
-//! EXR, so give it a 3-band environment (or a grey one), `fov_axis = "y"`, `max_depth` = ours
-//! + 1, `rr_depth` = 4 (our roulette starts after 3 bounces), and a `diffuse`/`roughplastic`
+//! EXR, so give it a 3-band environment (or a grey one), `fov_axis = "y"`, `max_depth` =
+//! ours + 1, `rr_depth` = 4 (our roulette starts after 3 bounces), and a `diffuse`/`roughplastic`
 //! (`alpha` = our roughness, `int_ior` = 1.5, `nonlinear = false`) BSDF.
 //!
 //! Benchmark (release build; prints samples/s for N = 3, 6, 12, 81 and 10k/100k/1M triangles):
@@ -88,10 +88,18 @@ pub fn synthetic_environment(n: usize, width: usize, height: usize) -> Image {
         let theta = PI * (y as f32 + 0.5) / height as f32;
         for x in 0..width {
             let phi = 2.0 * PI * (x as f32 + 0.5) / width as f32;
-            let d = glam::Vec3::new(theta.sin() * phi.sin(), theta.cos(), -theta.sin() * phi.cos());
+            let d = glam::Vec3::new(
+                theta.sin() * phi.sin(),
+                theta.cos(),
+                -theta.sin() * phi.cos(),
+            );
             let in_sun = d.dot(sun) > (3f32.to_radians()).cos();
             for b in 0..n {
-                let t = if n > 1 { b as f32 / (n - 1) as f32 } else { 0.5 };
+                let t = if n > 1 {
+                    b as f32 / (n - 1) as f32
+                } else {
+                    0.5
+                };
                 let v = if in_sun {
                     40.0
                 } else if d.y >= 0.0 {
@@ -111,7 +119,11 @@ pub fn synthetic_environment(n: usize, width: usize, height: usize) -> Image {
 pub fn synthetic_paint(n: usize) -> SampleSet {
     let data = (0..n)
         .map(|b| {
-            let t = if n > 1 { b as f64 / (n - 1) as f64 } else { 0.5 };
+            let t = if n > 1 {
+                b as f64 / (n - 1) as f64
+            } else {
+                0.5
+            };
             0.05 + 0.7 / (1.0 + (-(t - 0.6) * 12.0).exp())
         })
         .collect();
@@ -189,7 +201,15 @@ pub fn benchmark_scene(
     let paint = synthetic_paint(n);
     let desc = standard_scene_with(triangles, Reflectance::Sample("paint".into()));
     let t0 = Instant::now();
-    let scene = prepare(&desc, Path::new("."), &env, Some(&paint), width, height, layout)?;
+    let scene = prepare(
+        &desc,
+        Path::new("."),
+        &env,
+        Some(&paint),
+        width,
+        height,
+        layout,
+    )?;
     let build_seconds = t0.elapsed().as_secs_f64();
     let settings = RenderSettings {
         width,
