@@ -302,12 +302,19 @@ fn render_with<const C: usize>(
                 .map(move |x| (x, y))
         })
         .collect();
+    // A progress bar over tiles on an interactive terminal only; it never affects the pixels.
+    let progress = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        indicatif::ProgressBar::new(tiles.len() as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
     let results: Vec<Option<(Vec<f32>, Vec<f32>)>> = tiles
         .par_iter()
         .map(|&(x0, y0)| {
             if cancelled() {
                 return None;
             }
+            progress.inc(1);
             let tw = (x0 + TILE).min(settings.width) - x0;
             let th = (y0 + TILE).min(settings.height) - y0;
             let mut out = vec![0.0f32; (tw * th) as usize * n];
@@ -316,6 +323,7 @@ fn render_with<const C: usize>(
             Some((out, mask))
         })
         .collect();
+    progress.finish_and_clear();
     let mut image = vec![0.0f32; w * h * n];
     let mut mask = vec![0.0f32; w * h];
     for (&(x0, y0), r) in tiles.iter().zip(results) {
