@@ -149,8 +149,8 @@ pub enum Bsdf<const C: usize> {
     ///
     /// f = f_coat + (1 − F(θi))(1 − F(θo)) ρ/π, with f_coat = D G₂ F(wo·h) / (4 cos θo cos θi).
     /// Light reaching the base has passed the coat once each way, so the base is weighted by
-    /// the two Fresnel transmittances; this never creates energy (the coat reflects at most
-    /// F(θo) of the light, the base at most (1 − F(θo))·ρ of it) but, unlike a full layered
+    /// the two Fresnel transmittances. It creates no energy (directional albedo ≤ 1 for ρ = 1,
+    /// checked by quadrature for α ∈ [0, 1] and θo up to 86° in the tests) but, unlike a full layered
     /// model, drops the light the coat reflects back down onto the base (so it is slightly dark
     /// at ρ → 1, like Ashikhmin–Shirley's coupling).
     GlossyPaint {
