@@ -118,8 +118,11 @@ pub fn register_plugin(reg: &mut Registry, path: &Path) -> Result<Option<String>
     Ok(warning)
 }
 
+/// A plugin's node types, and a warning to print about it, if any.
+pub type LoadedNodes = (Vec<Arc<dyn NodeType>>, Option<String>);
+
 /// Load a plugin library and describe its nodes.
-pub fn load_plugin(path: &Path) -> Result<(Vec<Arc<dyn NodeType>>, Option<String>), PluginError> {
+pub fn load_plugin(path: &Path) -> Result<LoadedNodes, PluginError> {
     let path = path.to_path_buf();
     let meta = std::fs::metadata(&path).map_err(|e| PluginError::Open {
         path: path.clone(),

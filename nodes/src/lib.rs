@@ -7,6 +7,7 @@
 //! | [`estimation`] | virtual cameras, Wiener estimation, band projection; `sensitivity`, `wiener_matrix`, `wiener_estimate`, `band_project` |
 //! | [`colour`] | observers, XYZ, CIELAB, CCT, adaptation, ΔE; `to_xyz`, `illuminant_cct`, `delta_e` |
 //! | [`display`] | display profiles, the fused encode kernel; `display`, `chromaticity_plot` |
+//! | [`trace`] | the N-band path tracer (Step A's renderer); `nband_trace` |
 //! | [`io`] | atomic file writing, OpenEXR (spectral layout); `write_table`, `write_image` |
 
 pub mod capture;
@@ -15,6 +16,7 @@ pub mod display;
 pub mod estimation;
 pub mod io;
 pub mod spectral;
+pub mod trace;
 
 use specgraph_core::registry::DuplicateNodeType;
 use specgraph_core::Registry;
@@ -31,6 +33,7 @@ pub fn register_builtins(reg: &mut Registry) -> Result<(), DuplicateNodeType> {
     reg.register::<estimation::wiener_matrix::WienerMatrixNode>()?;
     reg.register::<estimation::wiener_estimate::WienerEstimate>()?;
     reg.register::<estimation::band_project::BandProject>()?;
+    reg.register::<trace::NBandTrace>()?;
     reg.register::<colour::illuminant_cct::IlluminantCct>()?;
     reg.register::<colour::delta_e::DeltaENode>()?;
     reg.register::<display::to_display::Display>()?;

@@ -203,11 +203,7 @@ impl Outputs {
         layout: Json,
         data: Vec<f32>,
     ) -> Self {
-        let channels = if width * height == 0 {
-            0
-        } else {
-            data.len() / (width * height)
-        };
+        let channels = data.len().checked_div(width * height).unwrap_or(0);
         self.values.push(OutValue {
             port: port.into(),
             kind: abi::KIND_IMAGE,
@@ -222,7 +218,7 @@ impl Outputs {
     /// A sample set: `names.len() × channels` values.
     pub fn samples(mut self, port: &str, names: Vec<String>, layout: Json, data: Vec<f64>) -> Self {
         let n = names.len();
-        let channels = if n == 0 { 0 } else { data.len() / n };
+        let channels = data.len().checked_div(n).unwrap_or(0);
         self.values.push(OutValue {
             port: port.into(),
             kind: abi::KIND_SAMPLES,
@@ -356,13 +352,16 @@ pub trait PluginNode: Default + Serialize + DeserializeOwned + 'static {
     fn evaluate(&self, cx: &Context, inputs: &Inputs) -> Result<Outputs, String>;
 }
 
+/// One output of [`evaluate_in_process`]: port, layout, values (as f64), shape.
+pub type TestOutput = (String, Json, Vec<f64>, [usize; 3]);
+
 /// Test a node in-process, without the C ABI: parse `params` as the host would and evaluate
 /// with no host services (parallel_for runs sequentially, logs go to stderr).
 pub fn evaluate_in_process<N: PluginNode>(
     params: &str,
     grid: Grid,
     inputs: Vec<(&str, InputValue<'_>)>,
-) -> Result<Vec<(String, Json, Vec<f64>, [usize; 3])>, String> {
+) -> Result<Vec<TestOutput>, String> {
     let node: N = ron::from_str(params).map_err(|e| e.to_string())?;
     node.check()?;
     let host = __private::standalone_host();
