@@ -24,6 +24,9 @@ pub fn register_builtins(reg: &mut Registry) -> Result<(), DuplicateNodeType> {
     reg.register::<colour::to_xyz::ToXyz>()?;
     reg.register::<io::write_table::WriteTable>()?;
     reg.register::<io::write_image::WriteImage>()?;
+    reg.register::<capture::load_exposures::LoadExposures>()?;
+    reg.register::<capture::hdr_merge::HdrMerge>()?;
+    reg.register::<capture::synthetic_capture::SyntheticCapture>()?;
     reg.register::<capture::load_image::LoadImage>()?;
     reg.register::<estimation::sensitivity::SensitivityNode>()?;
     reg.register::<estimation::wiener_matrix::WienerMatrixNode>()?;

@@ -3,4 +3,7 @@
 
 pub mod raster;
 
+pub mod hdr_merge;
+pub mod load_exposures;
 pub mod load_image;
+pub mod synthetic_capture;

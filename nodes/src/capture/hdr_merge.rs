@@ -1,0 +1,732 @@
+//! `hdr_merge` — merge bracketed exposures into a linear HDR camera-RGB image
+//! (Debevec & Malik 1997, "Recovering High Dynamic Range Radiance Maps from Photographs").
+//!
+//! | param | default | meaning |
+//! |---|---|---|
+//! | `response` | `Recover(lambda: 50.0, samples: 300)` | how code values map to exposure: `Recover(lambda, samples)` solves for the response (D&M §2.1); `Csv("path")` reads one (`code,R,G,B` of relative exposure, as `hdr_merge.response` and `synthetic_capture` write it); `Gamma(2.2)`: exposure = (Z/Zmax)^γ; `Linear` |
+//!
+//! Input `exposures` (from `load_exposures` or `synthetic_capture`). Outputs: `out`, the linear
+//! camera-RGB radiance map (`CameraRgb { camera }`; grey stacks give one channel `Y`), in relative
+//! units (with `Recover`, g(Zmid) = 0: the middle code at 1 s is 1); `response`, a Table
+//! `code,R,G,B` of the relative exposure e^g(Z) per code (256 rows; a 16-bit stack's codes are
+//! binned by 256 for `Recover`).
+//!
+//! The merge is D&M eq. 6, per pixel and channel:
+//! ln E = Σ_j w(Z_j) (g(Z_j) − ln Δt_j) / Σ_j w(Z_j), with the hat weight w(z) = z − Zmin for
+//! z ≤ Zmid, Zmax − z above. A pixel whose codes all have weight 0 is saturated (some code at
+//! Zmax: its value is taken from the shortest exposure, a lower bound) or black (from the longest,
+//! an upper bound); both are counted and reported as warnings, never NaN or 0.
+
+use std::path::PathBuf;
+
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+use specgraph_core::{
+    Cell, ChannelLayout, EvalContext, ExposureStack, Image, Inputs, Node, NodeError, Outputs,
+    PortSpec, PortType, Table, Value,
+};
+
+pub const DOC: &str = "Merges bracketed exposures into linear camera RGB (Debevec & Malik 1997): the \
+response is recovered (`Recover(lambda, samples)`: least squares with a smoothness term, hat weights, \
+deterministic well-spread samples), read (`Csv(path)`), or assumed (`Gamma(g)`, `Linear`); weighted \
+log-domain merge; pixels saturated or black in every exposure are counted and reported.";
+
+/// How code values relate to exposure.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Response {
+    /// Solve for g = ln f⁻¹ (D&M eq. 3) with smoothness weight `lambda` on `samples` pixels.
+    Recover { lambda: f64, samples: usize },
+    /// A table `code,<channel>…` of relative exposure per code (linear, not log).
+    Csv(PathBuf),
+    /// exposure = (Z / Zmax)^γ.
+    Gamma(f64),
+    /// exposure = Z / Zmax.
+    Linear,
+}
+
+impl Default for Response {
+    fn default() -> Self {
+        Response::Recover {
+            lambda: 50.0,
+            samples: 300,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default, deny_unknown_fields)]
+pub struct HdrMerge {
+    pub response: Response,
+}
+
+/// Number of response levels solved for by `Recover` (8-bit codes; 16-bit codes are binned).
+pub const LEVELS: usize = 256;
+
+/// The hat weight of D&M §2.1 on codes 0..=max.
+pub fn hat(z: u32, max: u32) -> f64 {
+    let z = z.min(max);
+    if 2 * z <= max {
+        f64::from(z)
+    } else {
+        f64::from(max - z)
+    }
+}
+
+fn level(z: u16, bit_depth: u32) -> usize {
+    if bit_depth == 8 {
+        usize::from(z).min(LEVELS - 1)
+    } else {
+        usize::from(z >> 8)
+    }
+}
+
+/// Deterministic, well-spread sample pixels for channel `c`: candidates on a regular grid
+/// (about 4096 of them), bucketed by their code in the middle exposure, then taken round-robin
+/// over the buckets in code order so every part of the response gets samples (D&M §2.1 asks for
+/// pixels spread over the range). Candidates with fewer than two usable (non-zero weight) codes
+/// are skipped: they would leave their ln E unconstrained.
+pub fn select_samples(stack: &ExposureStack, c: usize, n: usize) -> Vec<usize> {
+    let first = &stack.exposures[0];
+    let (w, h, ch) = (first.width, first.height, first.channels);
+    let max = u32::from(if first.bit_depth == 8 {
+        255u16
+    } else {
+        u16::MAX
+    });
+    let stride = (((w * h) as f64 / 4096.0).sqrt().floor() as usize).max(1);
+    let mid = &stack.exposures[stack.exposures.len() / 2];
+    let mut buckets: Vec<Vec<usize>> = vec![Vec::new(); LEVELS];
+    let mut y = stride / 2;
+    while y < h {
+        let mut x = stride / 2;
+        while x < w {
+            let p = y * w + x;
+            let usable = stack
+                .exposures
+                .iter()
+                .filter(|e| hat(u32::from(e.data[p * ch + c]), max) > 0.0)
+                .count();
+            if usable >= 2 {
+                buckets[level(mid.data[p * ch + c], first.bit_depth)].push(p);
+            }
+            x += stride;
+        }
+        y += stride;
+    }
+    let mut out = Vec::with_capacity(n);
+    let mut round = 0;
+    while out.len() < n {
+        let mut any = false;
+        for b in &buckets {
+            if let Some(&p) = b.get(round) {
+                any = true;
+                out.push(p);
+                if out.len() == n {
+                    break;
+                }
+            }
+        }
+        if !any {
+            break;
+        }
+        round += 1;
+    }
+    out
+}
+
+/// Solve D&M eq. 3 for one channel: minimise
+/// Σ_ij [w(Z_ij)(g(Z_ij) − ln E_i − ln Δt_j)]² + λ Σ_z [w(z) g''(z)]², with g(Zmid) = 0,
+/// by the normal equations (assembled from the sparse rows) and Cholesky, SVD as a fallback.
+/// Returns g on the [`LEVELS`] levels.
+pub fn recover_response(
+    stack: &ExposureStack,
+    c: usize,
+    lambda: f64,
+    samples: usize,
+) -> Result<Vec<f64>, String> {
+    let first = &stack.exposures[0];
+    let ch = first.channels;
+    let bit = first.bit_depth;
+    let pix = select_samples(stack, c, samples);
+    if pix.len() < 2 {
+        return Err(
+            "too few usable pixels to recover the response (the stack is flat or clipped)".into(),
+        );
+    }
+    let n = LEVELS;
+    let m = n + pix.len();
+    let mut ata = DMatrix::<f64>::zeros(m, m);
+    let mut atb = DVector::<f64>::zeros(m);
+    let mut add_row = |entries: &[(usize, f64)], rhs: f64| {
+        for &(i, vi) in entries {
+            atb[i] += vi * rhs;
+            for &(j, vj) in entries {
+                ata[(i, j)] += vi * vj;
+            }
+        }
+    };
+    let wl = |lv: usize| hat(lv as u32, (n - 1) as u32);
+    for (i, &p) in pix.iter().enumerate() {
+        for e in &stack.exposures {
+            let lv = level(e.data[p * ch + c], bit);
+            let wz = wl(lv);
+            if wz > 0.0 {
+                add_row(&[(lv, wz), (n + i, -wz)], wz * e.time.ln());
+            }
+        }
+    }
+    add_row(&[(n / 2, 1.0)], 0.0);
+    for z in 1..n - 1 {
+        let s = lambda * wl(z);
+        add_row(&[(z - 1, s), (z, -2.0 * s), (z + 1, s)], 0.0);
+    }
+    let x = match ata.clone().cholesky() {
+        Some(chol) => chol.solve(&atb),
+        None => {
+            let svd = ata.svd(true, true);
+            let tol = 1e-12 * svd.singular_values.max();
+            svd.solve(&atb, tol)
+                .map_err(|e| format!("cannot solve for the response: {e}"))?
+        }
+    };
+    let g: Vec<f64> = x.iter().take(n).copied().collect();
+    if g.iter().any(|v| !v.is_finite()) {
+        return Err("the recovered response is not finite".into());
+    }
+    Ok(g)
+}
+
+/// Per-channel g = ln(exposure) for every code 0..=max.
+struct Curves {
+    /// `g[c][z]`.
+    g: Vec<Vec<f64>>,
+}
+
+fn log_table(values: &[f64]) -> Vec<f64> {
+    // Non-positive exposures (code 0 of a linear table) are taken as half the smallest positive
+    // one, so ln stays finite; their hat weight is 0 anyway.
+    let floor = values
+        .iter()
+        .copied()
+        .filter(|v| *v > 0.0)
+        .fold(f64::INFINITY, f64::min);
+    let floor = if floor.is_finite() {
+        floor / 2.0
+    } else {
+        1e-12
+    };
+    values
+        .iter()
+        .map(|&v| if v > 0.0 { v.ln() } else { floor.ln() })
+        .collect()
+}
+
+/// Expand a per-level curve to every code of the bit depth (16-bit: linear in the level).
+fn expand_levels(g_levels: &[f64], bit_depth: u32) -> Vec<f64> {
+    if bit_depth == 8 {
+        return g_levels.to_vec();
+    }
+    let n = g_levels.len();
+    (0..=u16::MAX as usize)
+        .map(|z| {
+            let pos = z as f64 / 65535.0 * (n - 1) as f64;
+            let i = (pos.floor() as usize).min(n - 2);
+            let t = pos - i as f64;
+            g_levels[i] * (1.0 - t) + g_levels[i + 1] * t
+        })
+        .collect()
+}
+
+/// Read a response CSV: `code,<ch1>[,<ch2>,<ch3>]`, codes strictly increasing; exposures are
+/// linearly interpolated in ln between listed codes and held beyond them.
+fn read_response_csv(
+    path: &std::path::Path,
+    channels: usize,
+    max: usize,
+) -> Result<Vec<Vec<f64>>, NodeError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| NodeError::file(path, format!("cannot read: {e}")))?;
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let header = rdr
+        .headers()
+        .map_err(|e| NodeError::file(path, format!("bad header: {e}")))?
+        .clone();
+    let cols = header.len().saturating_sub(1);
+    if header.get(0) != Some("code") || !(cols == 1 || cols == channels) {
+        return Err(NodeError::file(
+            path,
+            format!(
+                "line 1: expected `code` then 1 or {channels} channel columns, found {:?}",
+                header.iter().collect::<Vec<_>>()
+            ),
+        ));
+    }
+    let mut codes: Vec<f64> = Vec::new();
+    let mut vals: Vec<Vec<f64>> = vec![Vec::new(); cols];
+    for (k, rec) in rdr.records().enumerate() {
+        let line = k + 2;
+        let rec = rec.map_err(|e| NodeError::file(path, format!("line {line}: {e}")))?;
+        if rec.len() != cols + 1 {
+            return Err(NodeError::file(
+                path,
+                format!(
+                    "line {line}: {} fields, the header has {}",
+                    rec.len(),
+                    cols + 1
+                ),
+            ));
+        }
+        for (j, f) in rec.iter().enumerate() {
+            let v: f64 = f.parse().map_err(|_| {
+                NodeError::file(
+                    path,
+                    format!("line {line}, column {}: `{f}` is not a number", j + 1),
+                )
+            })?;
+            if j == 0 {
+                if codes.last().is_some_and(|&p| v <= p) {
+                    return Err(NodeError::file(
+                        path,
+                        format!("line {line}, column 1: codes must increase"),
+                    ));
+                }
+                codes.push(v);
+            } else {
+                vals[j - 1].push(v);
+            }
+        }
+    }
+    if codes.len() < 2 {
+        return Err(NodeError::file(path, "needs at least 2 codes"));
+    }
+    let curves: Vec<Vec<f64>> = vals
+        .iter()
+        .map(|v| {
+            let lg = log_table(v);
+            (0..=max)
+                .map(|z| crate::spectral::resample::interp_linear(&codes, &lg, z as f64))
+                .collect()
+        })
+        .collect();
+    Ok(if cols == 1 {
+        vec![curves[0].clone(); channels]
+    } else {
+        curves
+    })
+}
+
+/// Counts of the pixels no exposure saw properly.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct MergeStats {
+    pub saturated: usize,
+    pub black: usize,
+}
+
+/// D&M eq. 6 per pixel and channel (module doc), deterministic for any thread count.
+fn merge(stack: &ExposureStack, curves: &Curves) -> (Vec<f32>, MergeStats) {
+    use rayon::prelude::*;
+    let first = &stack.exposures[0];
+    let (w, h, ch) = (first.width, first.height, first.channels);
+    let max = if first.bit_depth == 8 { 255u32 } else { 65535 };
+    let ln_t: Vec<f64> = stack.exposures.iter().map(|e| e.time.ln()).collect();
+    let (shortest, longest) = (0, stack.exposures.len() - 1);
+    let mut out = vec![0f32; w * h * ch];
+    let flags: Vec<(bool, bool)> = out
+        .par_chunks_mut(w * ch)
+        .enumerate()
+        .flat_map_iter(|(y, row)| {
+            let mut f = Vec::with_capacity(w);
+            for x in 0..w {
+                let p = y * w + x;
+                let (mut sat, mut blk) = (false, false);
+                for c in 0..ch {
+                    let (mut num, mut den) = (0.0, 0.0);
+                    let mut any_max = false;
+                    for (j, e) in stack.exposures.iter().enumerate() {
+                        let z = e.data[p * ch + c];
+                        any_max |= u32::from(z) >= max;
+                        let wz = hat(u32::from(z), max);
+                        num += wz * (curves.g[c][usize::from(z)] - ln_t[j]);
+                        den += wz;
+                    }
+                    let ln_e = if den > 0.0 {
+                        num / den
+                    } else if any_max {
+                        sat = true;
+                        let z = stack.exposures[shortest].data[p * ch + c];
+                        curves.g[c][usize::from(z)] - ln_t[shortest]
+                    } else {
+                        blk = true;
+                        let z = stack.exposures[longest].data[p * ch + c];
+                        curves.g[c][usize::from(z)] - ln_t[longest]
+                    };
+                    row[x * ch + c] = ln_e.exp() as f32;
+                }
+                f.push((sat, blk));
+            }
+            f
+        })
+        .collect();
+    let stats = MergeStats {
+        saturated: flags.iter().filter(|f| f.0).count(),
+        black: flags.iter().filter(|f| f.1 && !f.0).count(),
+    };
+    (out, stats)
+}
+
+/// Merge a stack with a response model; returns the image, the per-level response table and
+/// the counts. Shared by the node and the benchmark.
+pub fn merge_stack(
+    stack: &ExposureStack,
+    response: &Response,
+    base: &std::path::Path,
+) -> Result<(Image, Table, MergeStats), NodeError> {
+    let first = stack
+        .exposures
+        .first()
+        .ok_or_else(|| NodeError::invalid("the exposure stack is empty"))?;
+    if stack.exposures.len() < 2 {
+        return Err(NodeError::invalid(
+            "an HDR merge needs at least 2 exposures",
+        ));
+    }
+    let ch = first.channels;
+    for e in &stack.exposures {
+        if (e.width, e.height, e.channels, e.bit_depth)
+            != (first.width, first.height, ch, first.bit_depth)
+            || e.data.len() != e.width * e.height * ch
+        {
+            return Err(NodeError::file(
+                &e.path,
+                "does not match the first exposure's size, channels or bit depth",
+            ));
+        }
+        if !(e.time > 0.0 && e.time.is_finite()) {
+            return Err(NodeError::file(
+                &e.path,
+                format!("exposure time {} is not positive", e.time),
+            ));
+        }
+    }
+    let bit = first.bit_depth;
+    let max = if bit == 8 { 255usize } else { 65535 };
+    let g: Vec<Vec<f64>> = match response {
+        Response::Recover { lambda, samples } => {
+            if !(*lambda >= 0.0) || *samples < 2 {
+                return Err(NodeError::invalid(
+                    "Recover needs lambda ≥ 0 and samples ≥ 2",
+                ));
+            }
+            (0..ch)
+                .map(|c| {
+                    recover_response(stack, c, *lambda, *samples).map(|g| expand_levels(&g, bit))
+                })
+                .collect::<Result<_, _>>()
+                .map_err(NodeError::Invalid)?
+        }
+        Response::Csv(p) => {
+            read_response_csv(&specgraph_core::node::resolve_path(base, p), ch, max)?
+        }
+        Response::Gamma(gamma) if !(*gamma > 0.0) => {
+            return Err(NodeError::invalid(format!(
+                "Gamma must be positive, got {gamma}"
+            )))
+        }
+        Response::Gamma(_) | Response::Linear => {
+            let gamma = if let Response::Gamma(g) = response {
+                *g
+            } else {
+                1.0
+            };
+            let lin: Vec<f64> = (0..=max)
+                .map(|z| ((z as f64).max(0.5) / max as f64).powf(gamma))
+                .collect();
+            vec![log_table(&lin); ch]
+        }
+    };
+    let curves = Curves { g };
+    let (data, stats) = merge(stack, &curves);
+    let layout = if ch == 3 {
+        ChannelLayout::CameraRgb {
+            camera: stack.camera.clone(),
+        }
+    } else {
+        ChannelLayout::Named(vec!["Y".into()])
+    };
+    let mut img = Image::new(first.width, first.height, layout, data);
+    img.attrs.insert("source".into(), "hdr_merge".into());
+    let names: Vec<String> = if ch == 3 {
+        vec!["R".into(), "G".into(), "B".into()]
+    } else {
+        vec!["Y".into()]
+    };
+    let step = (max + 1) / LEVELS;
+    let table = Table {
+        columns: std::iter::once("code".to_string()).chain(names).collect(),
+        rows: (0..LEVELS)
+            .map(|lv| {
+                let z = lv * step;
+                std::iter::once(Cell::Num(z as f64))
+                    .chain((0..ch).map(|c| Cell::Num(curves.g[c][z].exp())))
+                    .collect()
+            })
+            .collect(),
+    };
+    Ok((img, table, stats))
+}
+
+impl Node for HdrMerge {
+    const TYPE: &'static str = "hdr_merge";
+    const VERSION: u32 = 1;
+    const DOC: &'static str = DOC;
+
+    fn inputs() -> Vec<PortSpec> {
+        vec![PortSpec::input(
+            "exposures",
+            PortType::Exposures,
+            "the bracketed exposures",
+        )]
+    }
+    fn outputs() -> Vec<PortSpec> {
+        vec![
+            PortSpec::output(
+                "out",
+                PortType::Image,
+                "linear camera RGB (relative radiance)",
+            ),
+            PortSpec::output(
+                "response",
+                PortType::Table,
+                "code,R,G,B: relative exposure per code",
+            ),
+        ]
+    }
+    fn check(&self) -> Result<(), String> {
+        match &self.response {
+            Response::Recover { lambda, samples } if !(*lambda >= 0.0) || *samples < 2 => Err(
+                format!("Recover needs lambda ≥ 0 and samples ≥ 2 (got {lambda}, {samples})"),
+            ),
+            Response::Gamma(g) if !(*g > 0.0) => Err(format!("Gamma must be positive, got {g}")),
+            _ => Ok(()),
+        }
+    }
+    fn files(&self) -> Vec<PathBuf> {
+        match &self.response {
+            Response::Csv(p) => vec![p.clone()],
+            _ => Vec::new(),
+        }
+    }
+    fn evaluate(&self, ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError> {
+        let stack = inputs.exposures("exposures")?;
+        let (img, table, stats) = merge_stack(stack, &self.response, &ctx.base_dir)?;
+        if stats.saturated > 0 {
+            ctx.warn(format!(
+                "{} pixel(s) saturated in every exposure: their radiance is a lower bound (shortest exposure)",
+                stats.saturated
+            ));
+        }
+        if stats.black > 0 {
+            ctx.warn(format!(
+                "{} pixel(s) black in every exposure: their radiance is an upper bound (longest exposure)",
+                stats.black
+            ));
+        }
+        Ok(Outputs::one("out", Value::Image(img)).with("response", Value::Table(table)))
+    }
+}
+
+/// Relative errors after one global scale s = median(truth / estimate), over every pixel and
+/// channel with positive truth: (median, p95). The scale is what `Recover`'s arbitrary units need.
+pub fn relative_errors(estimate: &[f32], truth: &[f32]) -> (f64, f64) {
+    let ratios: Vec<f64> = truth
+        .iter()
+        .zip(estimate)
+        .filter(|(t, e)| **t > 0.0 && **e > 0.0)
+        .map(|(t, e)| f64::from(*t) / f64::from(*e))
+        .collect();
+    let mut sorted = ratios.clone();
+    sorted.sort_by(f64::total_cmp);
+    let s = sorted.get(sorted.len() / 2).copied().unwrap_or(1.0);
+    let mut errs: Vec<f64> = truth
+        .iter()
+        .zip(estimate)
+        .filter(|(t, _)| **t > 0.0)
+        .map(|(t, e)| (f64::from(*e) * s - f64::from(*t)).abs() / f64::from(*t))
+        .collect();
+    errs.sort_by(f64::total_cmp);
+    let q = |f: f64| {
+        errs.get(((errs.len() as f64 - 1.0) * f).round() as usize)
+            .copied()
+            .unwrap_or(f64::NAN)
+    };
+    (q(0.5), q(0.95))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::capture::synthetic_capture::{table_csv, SyntheticCapture};
+    use specgraph_core::{Exposure, SpectralGrid};
+
+    fn capture(dir: &std::path::Path, w: usize, noise: bool) -> (ExposureStack, Image, Table) {
+        let ctx = EvalContext::standalone(SpectralGrid::DEFAULT, dir);
+        let mut node = SyntheticCapture {
+            width: w,
+            height: w / 2,
+            folder: "".into(),
+            spectral_truth: false,
+            ..Default::default()
+        };
+        if !noise {
+            node.full_well = 1e15;
+            node.read_noise = 0.0;
+        }
+        let mut o = node.evaluate(&ctx, &Inputs::new()).unwrap();
+        let (Some(Value::Exposures(s)), Some(Value::Image(t)), Some(Value::Table(r))) = (
+            o.take("exposures"),
+            o.take("camera_rgb"),
+            o.take("response"),
+        ) else {
+            panic!()
+        };
+        (s, t, r)
+    }
+
+    #[test]
+    fn recover_meets_the_issue_bounds_on_synthetic_brackets() {
+        // Issue 4 acceptance: 7 exposures, 2 stops apart, knee response, shot + read noise; after
+        // one global scale, median relative error ≤ 1.5 % and p95 ≤ 5 % with Recover. Ground
+        // truth: synthetic_capture's camera_rgb. The true response (Csv) meets them too.
+        let dir = tempfile::tempdir().unwrap();
+        let (stack, truth, resp) = capture(dir.path(), 256, true);
+        assert_eq!(stack.exposures.len(), 7);
+        let (rec, _, stats) = merge_stack(&stack, &Response::default(), dir.path()).unwrap();
+        let (med, p95) = relative_errors(&rec.data, &truth.data);
+        assert!(
+            med <= 0.015 && p95 <= 0.05,
+            "Recover: median {med}, p95 {p95}"
+        );
+        assert_eq!(stats, MergeStats::default());
+        std::fs::write(dir.path().join("true.csv"), table_csv(&resp)).unwrap();
+        let (csv, _, _) =
+            merge_stack(&stack, &Response::Csv("true.csv".into()), dir.path()).unwrap();
+        let (cmed, cp95) = relative_errors(&csv.data, &truth.data);
+        assert!(
+            cmed <= 0.015 && cp95 <= 0.05,
+            "Csv: median {cmed}, p95 {cp95}"
+        );
+        // Assuming the wrong model (linear) is far worse: the check can fail.
+        let (lin, _, _) = merge_stack(&stack, &Response::Linear, dir.path()).unwrap();
+        assert!(relative_errors(&lin.data, &truth.data).0 > 0.05);
+    }
+
+    #[test]
+    fn without_sensor_noise_the_true_response_beats_the_recovered_one() {
+        // With only 8-bit quantisation left, f⁻¹ at the code centres is the exact inverse of the
+        // camera, so merging through it (Csv) must beat any curve fitted from samples. (With
+        // sensor noise the two are within noise of each other: Recover fits E[ln x | Z], which
+        // absorbs the noise's bias at low codes.)
+        let dir = tempfile::tempdir().unwrap();
+        let (stack, truth, resp) = capture(dir.path(), 256, false);
+        let (rec, _, _) = merge_stack(&stack, &Response::default(), dir.path()).unwrap();
+        let (med, p95) = relative_errors(&rec.data, &truth.data);
+        std::fs::write(dir.path().join("true.csv"), table_csv(&resp)).unwrap();
+        let (csv, _, _) =
+            merge_stack(&stack, &Response::Csv("true.csv".into()), dir.path()).unwrap();
+        let (cmed, cp95) = relative_errors(&csv.data, &truth.data);
+        assert!(
+            cmed < med && cp95 < p95,
+            "Csv median {cmed} p95 {cp95} vs Recover {med} {p95}"
+        );
+    }
+
+    #[test]
+    fn the_recovered_curve_matches_the_true_response_up_to_scale() {
+        // D&M recover g up to an additive constant: compare g(z) − g(128) with the truth's.
+        let dir = tempfile::tempdir().unwrap();
+        let (stack, _, resp) = capture(dir.path(), 128, true);
+        let g = recover_response(&stack, 1, 50.0, 300).unwrap();
+        let truth: Vec<f64> = resp
+            .rows
+            .iter()
+            .map(|r| {
+                if let Cell::Num(v) = r[2] {
+                    v.ln()
+                } else {
+                    f64::NAN
+                }
+            })
+            .collect();
+        for z in (40..=230).step_by(10) {
+            let d = (g[z] - g[128]) - (truth[z] - truth[128]);
+            assert!(d.abs() < 0.05, "code {z}: {d}");
+        }
+    }
+
+    #[test]
+    fn pixels_clipped_in_every_exposure_are_counted_not_nan() {
+        // Two 2×1 grey exposures: pixel 0 is 255 in both, pixel 1 is 0 in both.
+        let ex = |t: f64| Exposure {
+            path: format!("{t}.png").into(),
+            time: t,
+            width: 2,
+            height: 1,
+            channels: 1,
+            bit_depth: 8,
+            data: vec![255, 0],
+        };
+        let stack = ExposureStack {
+            exposures: vec![ex(0.5), ex(1.0)],
+            camera: "c".into(),
+        };
+        let (img, _, stats) =
+            merge_stack(&stack, &Response::Gamma(2.2), std::path::Path::new(".")).unwrap();
+        assert_eq!(
+            stats,
+            MergeStats {
+                saturated: 1,
+                black: 1
+            }
+        );
+        // Saturated: from the shortest exposure, (255/255)^2.2 / 0.5 = 2 (analytic).
+        assert!((img.data[0] - 2.0).abs() < 1e-6, "{}", img.data[0]);
+        // Black: half a code in the longest exposure, (0.5/255)^2.2 / 1.
+        assert!((f64::from(img.data[1]) - (0.5f64 / 255.0).powf(2.2)).abs() < 1e-9);
+        let ctx = EvalContext::standalone(SpectralGrid::DEFAULT, std::path::Path::new("."));
+        let node = HdrMerge {
+            response: Response::Linear,
+        };
+        node.evaluate(
+            &ctx,
+            &Inputs::new().with("exposures", Value::Exposures(stack)),
+        )
+        .unwrap();
+        assert_eq!(ctx.take_warnings().len(), 2);
+    }
+
+    #[test]
+    fn a_bad_response_csv_names_the_file_and_line() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("r.csv"), "code,R,G,B\n0,0,0,0\n1,x,1,1\n").unwrap();
+        let ex = |t: f64| Exposure {
+            path: "e.png".into(),
+            time: t,
+            width: 1,
+            height: 1,
+            channels: 3,
+            bit_depth: 8,
+            data: vec![10, 20, 30],
+        };
+        let stack = ExposureStack {
+            exposures: vec![ex(1.0), ex(2.0)],
+            camera: "c".into(),
+        };
+        let e = merge_stack(&stack, &Response::Csv("r.csv".into()), dir.path())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("r.csv") && e.contains("line 3"), "{e}");
+    }
+}
