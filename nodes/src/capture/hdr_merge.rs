@@ -415,7 +415,7 @@ pub fn merge_stack(
     let max = if bit == 8 { 255usize } else { 65535 };
     let g: Vec<Vec<f64>> = match response {
         Response::Recover { lambda, samples } => {
-            if !(*lambda >= 0.0) || *samples < 2 {
+            if !lambda.is_finite() || *lambda < 0.0 || *samples < 2 {
                 return Err(NodeError::invalid(
                     "Recover needs lambda ≥ 0 and samples ≥ 2",
                 ));
@@ -430,7 +430,7 @@ pub fn merge_stack(
         Response::Csv(p) => {
             read_response_csv(&specgraph_core::node::resolve_path(base, p), ch, max)?
         }
-        Response::Gamma(gamma) if !(*gamma > 0.0) => {
+        Response::Gamma(gamma) if !(gamma.is_finite() && *gamma > 0.0) => {
             return Err(NodeError::invalid(format!(
                 "Gamma must be positive, got {gamma}"
             )))
@@ -506,10 +506,16 @@ impl Node for HdrMerge {
     }
     fn check(&self) -> Result<(), String> {
         match &self.response {
-            Response::Recover { lambda, samples } if !(*lambda >= 0.0) || *samples < 2 => Err(
-                format!("Recover needs lambda ≥ 0 and samples ≥ 2 (got {lambda}, {samples})"),
-            ),
-            Response::Gamma(g) if !(*g > 0.0) => Err(format!("Gamma must be positive, got {g}")),
+            Response::Recover { lambda, samples }
+                if !lambda.is_finite() || *lambda < 0.0 || *samples < 2 =>
+            {
+                Err(format!(
+                    "Recover needs lambda ≥ 0 and samples ≥ 2 (got {lambda}, {samples})"
+                ))
+            }
+            Response::Gamma(g) if !(g.is_finite() && *g > 0.0) => {
+                Err(format!("Gamma must be positive, got {g}"))
+            }
             _ => Ok(()),
         }
     }

@@ -358,11 +358,13 @@ impl Node for SyntheticCapture {
         if self.times.len() < 2 || self.times.iter().any(|t| !(*t > 0.0 && t.is_finite())) {
             return Err("`times` needs at least 2 positive exposure times".into());
         }
-        if !(self.gamma > 0.0)
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        if !positive(self.gamma)
             || !(0.0..1.0).contains(&self.knee)
-            || !(self.full_well > 0.0)
-            || !(self.read_noise >= 0.0)
-            || !(self.sun > 0.0)
+            || !positive(self.full_well)
+            || !self.read_noise.is_finite()
+            || self.read_noise < 0.0
+            || !positive(self.sun)
         {
             return Err(
                 "gamma, full_well and sun must be positive, knee in [0, 1), read_noise ≥ 0".into(),

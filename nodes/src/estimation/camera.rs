@@ -252,7 +252,7 @@ fn virtual_bands(
     let mut data = Vec::with_capacity(rows.len() * grid.len());
     for (row, c) in rows.iter().zip(&centres) {
         let s: f64 = row.iter().sum();
-        if !(s > 1e-12) {
+        if !(s.is_finite() && s > 1e-12) {
             return Err(bad(
                 spec,
                 format!("the band centred at {c} nm has no weight on the grid {grid}"),
@@ -294,7 +294,7 @@ fn measured(t: &SpectralTable, name: &str, grid: &SpectralGrid) -> Result<Sensit
     let max_row: f64 = (0..c)
         .map(|j| data[j * l..(j + 1) * l].iter().sum::<f64>())
         .fold(0.0, f64::max);
-    if !(max_row > 0.0) {
+    if !(max_row.is_finite() && max_row > 0.0) {
         return Err(format!(
             "{}: the sensitivity is zero on the grid {grid}",
             t.source

@@ -281,9 +281,9 @@ impl WienerMatrix {
                 let mut names = self.input.channel_names();
                 names.push(HOMOGENEOUS_CHANNEL.into());
                 let mut data = Vec::with_capacity(l * (c + 1));
-                for i in 0..l {
-                    data.extend_from_slice(&self.w[i * c..(i + 1) * c]);
-                    data.push(b[i]);
+                for (row, bi) in self.w.chunks_exact(c).zip(b) {
+                    data.extend_from_slice(row);
+                    data.push(*bi);
                 }
                 LinearMap {
                     input: ChannelLayout::Named(names),
@@ -526,8 +526,8 @@ mod tests {
             .collect();
         let set = SampleSet::new(s.output.clone(), vec!["p".into()], cam.to_vec());
         let est = apply_to_samples(&map, &set);
-        for i in 0..81 {
-            assert!((est.data[i] - by_hand[i]).abs() < 1e-12);
+        for (e, h) in est.data.iter().zip(&by_hand) {
+            assert!((e - h).abs() < 1e-12);
         }
         // Image path: stored values are 2× the camera values, with a pending ×0.5 map.
         let stored = ChannelLayout::Named(vec!["x".into(), "y".into(), "z".into()]);
@@ -546,8 +546,8 @@ mod tests {
         assert_eq!(out.stored_channels(), 4);
         assert_eq!(out.channels(), 81);
         let mat = out.materialize();
-        for i in 0..81 {
-            assert!((f64::from(mat.data[i]) - by_hand[i]).abs() < 1e-5, "{i}");
+        for (i, (m, h)) in mat.data.iter().zip(&by_hand).enumerate() {
+            assert!((f64::from(*m) - h).abs() < 1e-5, "{i}");
         }
     }
 
