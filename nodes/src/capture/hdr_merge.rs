@@ -714,6 +714,25 @@ mod tests {
     }
 
     #[test]
+    fn capture_merge_and_exr_bytes_are_identical_for_any_thread_count() {
+        // Rule: bit-identical output whatever the thread count (noise is counter-based, the
+        // merge is per pixel, EXR chunks are written in increasing order).
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let dir = tempfile::tempdir().unwrap();
+                let (stack, _, _) = capture(dir.path(), 128, true);
+                let (img, _, _) = merge_stack(&stack, &Response::default(), dir.path()).unwrap();
+                crate::io::exr::encode(&img, crate::io::exr::ExrCompression::Zip).unwrap()
+            })
+        };
+        assert_eq!(run(1), run(3));
+    }
+
+    #[test]
     fn a_bad_response_csv_names_the_file_and_line() {
         let dir = tempfile::tempdir().unwrap();
         std::fs::write(dir.path().join("r.csv"), "code,R,G,B\n0,0,0,0\n1,x,1,1\n").unwrap();
