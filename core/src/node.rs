@@ -325,9 +325,10 @@ pub trait NodeType: Send + Sync {
 pub trait NodeInstance: Send + Sync {
     /// The params re-serialized with every default filled in: the cache key's view of them.
     fn canonical_params(&self) -> String;
-    /// Files (relative to the graph folder, or absolute) whose *content* the result depends on;
-    /// the scheduler hashes them into the cache key.
-    fn file_dependencies(&self) -> Vec<PathBuf> {
+    /// Files (relative to `base_dir`, the graph folder, or absolute) whose *content* the result
+    /// depends on; the scheduler hashes them into the cache key. A node may read small files
+    /// here to find the files they name (a scene file's meshes, a glob's matches).
+    fn file_dependencies(&self, _base_dir: &Path) -> Vec<PathBuf> {
         Vec::new()
     }
     fn evaluate(&self, ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError>;
@@ -348,7 +349,7 @@ pub trait Node: Serialize + DeserializeOwned + Default + Send + Sync + 'static {
         Ok(())
     }
     /// See [`NodeInstance::file_dependencies`].
-    fn files(&self) -> Vec<PathBuf> {
+    fn files(&self, _base_dir: &Path) -> Vec<PathBuf> {
         Vec::new()
     }
     fn evaluate(&self, ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError>;
@@ -406,8 +407,8 @@ impl<N: Node> NodeInstance for TypedInstance<N> {
     fn canonical_params(&self) -> String {
         to_ron(&self.0)
     }
-    fn file_dependencies(&self) -> Vec<PathBuf> {
-        self.0.files()
+    fn file_dependencies(&self, base_dir: &Path) -> Vec<PathBuf> {
+        self.0.files(base_dir)
     }
     fn evaluate(&self, ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError> {
         self.0.evaluate(ctx, inputs)

@@ -413,7 +413,7 @@ impl NodeRef {
                 None => field("absent", b""),
             }
         }
-        for f in self.instance.file_dependencies() {
+        for f in self.instance.file_dependencies(&self.base_dir) {
             let p = resolve_path(&self.base_dir, &f);
             field("file", p.to_string_lossy().as_bytes());
             match std::fs::read(&p) {

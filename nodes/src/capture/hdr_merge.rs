@@ -519,7 +519,7 @@ impl Node for HdrMerge {
             _ => Ok(()),
         }
     }
-    fn files(&self) -> Vec<PathBuf> {
+    fn files(&self, _base_dir: &std::path::Path) -> Vec<PathBuf> {
         match &self.response {
             Response::Csv(p) => vec![p.clone()],
             _ => Vec::new(),

@@ -103,7 +103,7 @@ impl Node for LoadExposures {
         }
         Ok(())
     }
-    fn files(&self) -> Vec<PathBuf> {
+    fn files(&self, _base_dir: &std::path::Path) -> Vec<PathBuf> {
         // Patterns are expanded at run time; their matches cannot be listed without the graph's
         // folder, so only plain paths are declared.
         self.paths

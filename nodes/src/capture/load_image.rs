@@ -96,7 +96,7 @@ impl Node for LoadImage {
         }
         Ok(())
     }
-    fn files(&self) -> Vec<PathBuf> {
+    fn files(&self, _base_dir: &std::path::Path) -> Vec<PathBuf> {
         vec![self.path.clone()]
     }
 

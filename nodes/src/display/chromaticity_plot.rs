@@ -303,7 +303,7 @@ impl Node for ChromaticityPlot {
         }
         Ok(())
     }
-    fn files(&self) -> Vec<PathBuf> {
+    fn files(&self, _base_dir: &std::path::Path) -> Vec<PathBuf> {
         self.profiles
             .iter()
             .flat_map(|p| DisplayProfile::files(p, ""))

@@ -214,7 +214,7 @@ impl Node for Display {
         }
         Ok(())
     }
-    fn files(&self) -> Vec<std::path::PathBuf> {
+    fn files(&self, _base_dir: &std::path::Path) -> Vec<std::path::PathBuf> {
         DisplayProfile::files(&self.profile, &self.transfer)
     }
 

@@ -53,7 +53,7 @@ impl Node for SensitivityNode {
     fn check(&self) -> Result<(), String> {
         CameraSpec::parse(&self.camera).map(|_| ())
     }
-    fn files(&self) -> Vec<PathBuf> {
+    fn files(&self, _base_dir: &std::path::Path) -> Vec<PathBuf> {
         CameraSpec::parse(&self.camera)
             .ok()
             .and_then(|s| s.file().map(|p| p.to_path_buf()))
@@ -89,7 +89,7 @@ mod tests {
         let node = SensitivityNode {
             camera: "csv:cam.csv".into(),
         };
-        assert_eq!(node.files(), vec![PathBuf::from("cam.csv")]);
+        assert_eq!(node.files(std::path::Path::new(".")), vec![PathBuf::from("cam.csv")]);
         let mut out = node.evaluate(&ctx, &Inputs::new()).unwrap();
         let Some(Value::Sensitivity(s)) = out.take("out") else {
             panic!()

@@ -91,7 +91,7 @@ impl Node for WriteTable {
         }
         Ok(())
     }
-    fn files(&self) -> Vec<PathBuf> {
+    fn files(&self, _base_dir: &std::path::Path) -> Vec<PathBuf> {
         self.profiles
             .iter()
             .flat_map(|p| DisplayProfile::files(p, ""))

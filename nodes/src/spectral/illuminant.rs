@@ -66,7 +66,7 @@ impl Node for Illuminant {
             .map(|_| ())
             .map_err(|e| e.to_string())
     }
-    fn files(&self) -> Vec<PathBuf> {
+    fn files(&self, _base_dir: &std::path::Path) -> Vec<PathBuf> {
         IlluminantSpec::parse(&self.spec)
             .ok()
             .and_then(|s| s.file(Path::new("")))

@@ -91,7 +91,7 @@ impl Node for Spectra {
     fn check(&self) -> Result<(), String> {
         parse_source(&self.source).map(|_| ())
     }
-    fn files(&self) -> Vec<PathBuf> {
+    fn files(&self, _base_dir: &std::path::Path) -> Vec<PathBuf> {
         match parse_source(&self.source) {
             Ok(Source::Csv(p)) => vec![p],
             _ => Vec::new(),

@@ -153,7 +153,7 @@ outputs: image (N-band, env's layout), mask (object coverage)";
         Ok(())
     }
 
-    fn files(&self) -> Vec<PathBuf> {
+    fn files(&self, _base_dir: &std::path::Path) -> Vec<PathBuf> {
         match &self.scene {
             // Meshes named inside a scene file are not listed: finding them needs the graph's
             // folder, which `files` is not given (see the report's gaps).
