@@ -1,10 +1,11 @@
 //! `specgraph-bench [SECTION…]`: prints every benchmark figure the issues ask for, each with the
 //! baseline it is compared to, measured in the same run (the machines are shared and noisy, so
-//! a ratio is the figure that means something). Sections: `engine` (default: all).
+//! a ratio is the figure that means something). Sections: `engine`, `plugin` (default: all).
 //!
 //! Run with `cargo run --release -p specgraph-bench -- [engine]`.
 
 mod engine;
+mod plugin;
 mod timing;
 
 fn main() {
@@ -16,8 +17,12 @@ fn main() {
         engine::run();
         ran = true;
     }
+    if want("plugin") {
+        plugin::run();
+        ran = true;
+    }
     if !ran {
-        eprintln!("unknown section(s) {args:?}; sections: engine, all");
+        eprintln!("unknown section(s) {args:?}; sections: engine, plugin, all");
         std::process::exit(2);
     }
 }

@@ -562,3 +562,50 @@ impl Hash {
         Hash(*h.finalize().as_bytes())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::node::{NodeError, Outputs};
+
+    struct Fixed;
+    impl crate::node::NodeInstance for Fixed {
+        fn canonical_params(&self) -> String {
+            "(gain:1.0)".into()
+        }
+        fn evaluate(&self, _: &EvalContext, _: &Inputs) -> Result<Outputs, NodeError> {
+            Ok(Outputs::default())
+        }
+    }
+
+    fn node(origin: NodeOrigin) -> NodeRef {
+        NodeRef {
+            id: "n".into(),
+            type_name: "gain".into(),
+            version: 1,
+            origin,
+            sink: false,
+            instance: Arc::new(Fixed),
+            grid: crate::grid::SpectralGrid::DEFAULT,
+            base_dir: PathBuf::from("."),
+        }
+    }
+
+    fn plugin(name: &str, version: &str, path: &str) -> NodeOrigin {
+        NodeOrigin::Plugin {
+            plugin: name.into(),
+            version: version.into(),
+            path: path.into(),
+        }
+    }
+
+    #[test]
+    fn a_plugin_nodes_key_includes_plugin_name_and_version_but_not_its_path() {
+        let k = |o| node(o).key(&[]);
+        let base = k(plugin("filmic", "0.1.0", "/a/libfilmic.so"));
+        assert_eq!(base, k(plugin("filmic", "0.1.0", "/elsewhere/copy.so")));
+        assert_ne!(base, k(plugin("filmic", "0.1.1", "/a/libfilmic.so")));
+        assert_ne!(base, k(plugin("other", "0.1.0", "/a/libfilmic.so")));
+        assert_ne!(base, k(NodeOrigin::Builtin));
+    }
+}
