@@ -10,6 +10,7 @@ mod diagnostics;
 mod nodes_cmd;
 mod progress;
 mod run_cmd;
+mod sweep_cmd;
 mod watch_cmd;
 
 use std::path::PathBuf;
@@ -64,6 +65,10 @@ pub struct RunArgs {
     /// Recompute every cache hit and compare (catches a node whose key misses an input).
     #[arg(long)]
     pub checked: bool,
+    /// Run once per value: `id.param=v1,v2,…`. Every file a sink writes gets the value as a
+    /// suffix, and each PNG sink also gets a labelled contact sheet `<name>_sweep.png`.
+    #[arg(long, value_name = "ID.PARAM=V1,V2,…")]
+    pub sweep: Option<String>,
 }
 
 #[derive(Subcommand)]

@@ -144,6 +144,9 @@ pub fn run(args: &RunArgs) -> u8 {
         Ok(r) => r,
         Err(c) => return c,
     };
+    if let Some(sweep) = &args.sweep {
+        return crate::sweep_cmd::sweep(args, &reg, sweep);
+    }
     let graph = match load(&args.graph, &reg) {
         Ok(g) => g,
         Err(c) => return c,

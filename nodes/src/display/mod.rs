@@ -6,4 +6,5 @@ pub mod png;
 pub mod profile;
 
 pub mod chromaticity_plot;
+pub mod contact_sheet;
 pub mod to_display;
