@@ -1,9 +1,12 @@
 //! `specgraph-bench [SECTION…]`: prints every benchmark figure the issues ask for, each with the
 //! baseline it is compared to, measured in the same run (the machines are shared and noisy, so
-//! a ratio is the figure that means something). Sections: `engine` (default: all).
+//! a ratio is the figure that means something). Sections: `engine`, `colour`, `capture`
+//! (default: all).
 //!
-//! Run with `cargo run --release -p specgraph-bench -- [engine]`.
+//! Run with `cargo run --release -p specgraph-bench -- [engine|colour|capture]`.
 
+mod capture;
+mod colour;
 mod engine;
 mod timing;
 
@@ -16,8 +19,16 @@ fn main() {
         engine::run();
         ran = true;
     }
+    if want("colour") {
+        colour::run();
+        ran = true;
+    }
+    if want("capture") {
+        capture::run();
+        ran = true;
+    }
     if !ran {
-        eprintln!("unknown section(s) {args:?}; sections: engine, all");
+        eprintln!("unknown section(s) {args:?}; sections: engine, colour, capture, all");
         std::process::exit(2);
     }
 }

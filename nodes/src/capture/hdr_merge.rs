@@ -3,13 +3,14 @@
 //!
 //! | param | default | meaning |
 //! |---|---|---|
+//! | `white` | `None` | exposure normalisation: `None` keeps the response's relative units; `Patch(x: .., y: .., width: .., height: .., reflectance: ..)` scales the whole image (one factor, all channels, so the camera's white balance is kept) so that the mean of the brightest channel over that pixel rectangle (row 0 at the top) equals `reflectance` — photograph a white or grey card of known reflectance; then a perfect white reflector reads 1 in the brightest channel, as `wiener_matrix` expects |
 //! | `response` | `Recover(lambda: 50.0, samples: 300)` | how code values map to exposure: `Recover(lambda, samples)` solves for the response (D&M §2.1); `Csv("path")` reads one (`code,R,G,B` of relative exposure, as `hdr_merge.response` and `synthetic_capture` write it); `Gamma(2.2)`: exposure = (Z/Zmax)^γ; `Linear` |
 //!
 //! Input `exposures` (from `load_exposures` or `synthetic_capture`). Outputs: `out`, the linear
 //! camera-RGB radiance map (`CameraRgb { camera }`; grey stacks give one channel `Y`), in relative
 //! units (with `Recover`, g(Zmid) = 0: the middle code at 1 s is 1); `response`, a Table
 //! `code,R,G,B` of the relative exposure e^g(Z) per code (256 rows; a 16-bit stack's codes are
-//! binned by 256 for `Recover`).
+//! binned by 256 for `Recover`). The response table is not affected by `white`.
 //!
 //! The merge is D&M eq. 6, per pixel and channel:
 //! ln E = Σ_j w(Z_j) (g(Z_j) − ln Δt_j) / Σ_j w(Z_j), with the hat weight w(z) = z − Zmin for
@@ -53,10 +54,92 @@ impl Default for Response {
     }
 }
 
+/// Exposure normalisation after the merge.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+pub enum White {
+    /// Relative units of the response (with `Recover`: g(Zmid) = 0).
+    #[default]
+    None,
+    /// One global factor so the brightest channel's mean over the rectangle is `reflectance`.
+    Patch {
+        x: usize,
+        y: usize,
+        width: usize,
+        height: usize,
+        reflectance: f64,
+    },
+}
+
+impl White {
+    fn check(&self) -> Result<(), String> {
+        match self {
+            White::None => Ok(()),
+            White::Patch {
+                width,
+                height,
+                reflectance,
+                ..
+            } => {
+                if *width == 0 || *height == 0 {
+                    Err("white: the Patch is empty (width and height must be ≥ 1)".into())
+                } else if !(reflectance.is_finite() && *reflectance > 0.0) {
+                    Err(format!(
+                        "white: reflectance must be positive, got {reflectance}"
+                    ))
+                } else {
+                    Ok(())
+                }
+            }
+        }
+    }
+
+    /// The factor that maps `img` to the reference scale (1 for `None`).
+    pub fn factor(&self, img: &Image) -> Result<f64, String> {
+        let White::Patch {
+            x,
+            y,
+            width,
+            height,
+            reflectance,
+        } = self
+        else {
+            return Ok(1.0);
+        };
+        self.check()?;
+        let (x1, y1) = (x.saturating_add(*width), y.saturating_add(*height));
+        if x1 > img.width || y1 > img.height {
+            return Err(format!(
+                "white: Patch x {x}..{x1}, y {y}..{y1} is outside the {}×{} image",
+                img.width, img.height
+            ));
+        }
+        let ch = img.stored_channels();
+        // Per-channel sums in f64, sequentially: deterministic for any thread count.
+        let mut sums = vec![0.0f64; ch];
+        for row in *y..y1 {
+            for col in *x..x1 {
+                let p = (row * img.width + col) * ch;
+                for (c, s) in sums.iter_mut().enumerate() {
+                    *s += f64::from(img.data[p + c]);
+                }
+            }
+        }
+        let n = (width * height) as f64;
+        let brightest = sums.iter().map(|s| s / n).fold(0.0, f64::max);
+        if !(brightest.is_finite() && brightest > 0.0) {
+            return Err(format!(
+                "white: the Patch at x {x}, y {y} is black ({brightest}); it cannot set the scale"
+            ));
+        }
+        Ok(reflectance / brightest)
+    }
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(default, deny_unknown_fields)]
 pub struct HdrMerge {
     pub response: Response,
+    pub white: White,
 }
 
 /// Number of response levels solved for by `Recover` (8-bit codes; 16-bit codes are binned).
@@ -480,7 +563,7 @@ pub fn merge_stack(
 
 impl Node for HdrMerge {
     const TYPE: &'static str = "hdr_merge";
-    const VERSION: u32 = 1;
+    const VERSION: u32 = 2;
     const DOC: &'static str = DOC;
 
     fn inputs() -> Vec<PortSpec> {
@@ -516,7 +599,7 @@ impl Node for HdrMerge {
             Response::Gamma(g) if !(g.is_finite() && *g > 0.0) => {
                 Err(format!("Gamma must be positive, got {g}"))
             }
-            _ => Ok(()),
+            _ => self.white.check(),
         }
     }
     fn files(&self, _base_dir: &std::path::Path) -> Vec<PathBuf> {
@@ -527,7 +610,15 @@ impl Node for HdrMerge {
     }
     fn evaluate(&self, ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError> {
         let stack = inputs.exposures("exposures")?;
-        let (img, table, stats) = merge_stack(stack, &self.response, &ctx.base_dir)?;
+        let (mut img, table, stats) = merge_stack(stack, &self.response, &ctx.base_dir)?;
+        let k = self.white.factor(&img).map_err(NodeError::invalid)?;
+        if k != 1.0 {
+            let k = k as f32;
+            let data: Vec<f32> = img.data.iter().map(|v| v * k).collect();
+            img.data = std::sync::Arc::new(data);
+            img.attrs
+                .insert("exposure_scale".into(), format!("{k:e} (white patch)"));
+        }
         if stats.saturated > 0 {
             ctx.warn(format!(
                 "{} pixel(s) saturated in every exposure: their radiance is a lower bound (shortest exposure)",
@@ -630,6 +721,87 @@ mod tests {
     }
 
     #[test]
+    fn a_white_patch_puts_the_recovered_merge_on_the_absolute_scale() {
+        // The scene's wall at 100 % light has the ColorChecker's `white 9.5` at azimuth
+        // 0.8–9.2°, elevation −4.4–1.9° (synthetic_capture::scene_texel): pixels x 1..7,
+        // y 63..67 of a 256×128 image. Its true camera RGB, brightest channel, is A·r of that
+        // patch; telling `hdr_merge` that value must give the truth's absolute scale with no
+        // fitted factor (median and p95 relative error within the bounds + 0.5 %).
+        let dir = tempfile::tempdir().unwrap();
+        let (stack, truth, _) = capture(dir.path(), 256, true);
+        let patch = |reflectance| White::Patch {
+            x: 1,
+            y: 63,
+            width: 6,
+            height: 4,
+            reflectance,
+        };
+        let true_white = {
+            let mut m: f64 = 0.0;
+            for c in 0..3 {
+                let mut s = 0.0;
+                for y in 63..67 {
+                    for x in 1..7 {
+                        s += f64::from(truth.data[(y * 256 + x) * 3 + c]);
+                    }
+                }
+                m = m.max(s / 24.0);
+            }
+            m
+        };
+        assert!((0.8..0.95).contains(&true_white), "{true_white}");
+        let node = HdrMerge {
+            white: patch(true_white),
+            ..Default::default()
+        };
+        let ctx = EvalContext::standalone(SpectralGrid::DEFAULT, dir.path());
+        let mut o = node
+            .evaluate(
+                &ctx,
+                &Inputs::new().with("exposures", Value::Exposures(stack.clone())),
+            )
+            .unwrap();
+        let Some(Value::Image(img)) = o.take("out") else {
+            panic!()
+        };
+        let mut errs: Vec<f64> = truth
+            .data
+            .iter()
+            .zip(img.data.iter())
+            .filter(|(t, _)| **t > 0.0)
+            .map(|(t, e)| f64::from((e - t).abs() / t))
+            .collect();
+        errs.sort_by(f64::total_cmp);
+        let (med, p95) = (errs[errs.len() / 2], errs[errs.len() * 95 / 100]);
+        assert!(med <= 0.02 && p95 <= 0.055, "median {med}, p95 {p95}");
+        // Outside the image, or on a black region, is an error, not a silent scale.
+        let bad = HdrMerge {
+            white: White::Patch {
+                x: 250,
+                y: 0,
+                width: 10,
+                height: 1,
+                reflectance: 0.9,
+            },
+            ..Default::default()
+        };
+        let e = bad
+            .evaluate(
+                &ctx,
+                &Inputs::new().with("exposures", Value::Exposures(stack)),
+            )
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("outside the 256×128 image"), "{e}");
+        assert!(HdrMerge {
+            white: patch(0.0),
+            ..Default::default()
+        }
+        .check()
+        .is_err());
+    }
+
+    #[test]
     fn without_sensor_noise_the_true_response_beats_the_recovered_one() {
         // With only 8-bit quantisation left, f⁻¹ at the code centres is the exact inverse of the
         // camera, so merging through it (Csv) must beat any curve fitted from samples. (With
@@ -704,6 +876,7 @@ mod tests {
         let ctx = EvalContext::standalone(SpectralGrid::DEFAULT, std::path::Path::new("."));
         let node = HdrMerge {
             response: Response::Linear,
+            ..Default::default()
         };
         node.evaluate(
             &ctx,

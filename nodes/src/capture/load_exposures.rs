@@ -54,9 +54,14 @@ fn is_pattern(s: &str) -> bool {
 impl LoadExposures {
     /// The files in order: plain paths as given, patterns expanded in name order.
     pub fn expand(&self, ctx: &EvalContext) -> Result<Vec<PathBuf>, NodeError> {
+        self.expand_in(&ctx.base_dir)
+    }
+
+    /// [`Self::expand`] relative to the graph folder `base`.
+    pub fn expand_in(&self, base: &std::path::Path) -> Result<Vec<PathBuf>, NodeError> {
         let mut out = Vec::new();
         for p in &self.paths {
-            let full = ctx.resolve(p);
+            let full = specgraph_core::node::resolve_path(base, std::path::Path::new(p));
             if is_pattern(p) {
                 let pattern = full.to_string_lossy().to_string();
                 let mut matches: Vec<PathBuf> = glob::glob(&pattern)
@@ -103,14 +108,26 @@ impl Node for LoadExposures {
         }
         Ok(())
     }
-    fn files(&self, _base_dir: &std::path::Path) -> Vec<PathBuf> {
-        // Patterns are expanded at run time; their matches cannot be listed without the graph's
-        // folder, so only plain paths are declared.
-        self.paths
-            .iter()
-            .filter(|p| !is_pattern(p))
-            .map(PathBuf::from)
-            .collect()
+    fn files(&self, base_dir: &std::path::Path) -> Vec<PathBuf> {
+        // Every matched file enters the cache key, so editing, adding or removing a file a
+        // pattern matches re-runs the node. A pattern that matches nothing (or is malformed) is
+        // declared as itself: the key then records it missing and `evaluate` reports the error.
+        let mut out = Vec::new();
+        for p in &self.paths {
+            if !is_pattern(p) {
+                out.push(PathBuf::from(p));
+                continue;
+            }
+            let one = LoadExposures {
+                paths: vec![p.clone()],
+                ..Default::default()
+            };
+            match one.expand_in(base_dir) {
+                Ok(files) => out.extend(files),
+                Err(_) => out.push(PathBuf::from(p)),
+            }
+        }
+        out
     }
 
     fn evaluate(&self, ctx: &EvalContext, _inputs: &Inputs) -> Result<Outputs, NodeError> {
@@ -291,6 +308,37 @@ mod tests {
         assert_eq!(names, ["b2.png", "b3.png", "b1.png"]);
         assert_eq!(s.exposures[0].data[0], 50);
         assert_eq!(s.exposures[0].bit_depth, 8);
+    }
+
+    #[test]
+    fn glob_matches_are_declared_files_so_editing_one_changes_the_key() {
+        // The cache key hashes the content of every declared file (core::exec), so each file a
+        // pattern matches must be listed, in the order `evaluate` reads them.
+        let dir = tempfile::tempdir().unwrap();
+        for i in 1..=3 {
+            png(
+                &dir.path().join(format!("b{i}.png")),
+                2,
+                2,
+                false,
+                10 * i as u8,
+            );
+        }
+        let node = LoadExposures {
+            paths: vec!["b*.png".into(), "extra.png".into()],
+            ..Default::default()
+        };
+        let files = node.files(dir.path());
+        let names: Vec<_> = files
+            .iter()
+            .map(|f| f.file_name().unwrap().to_str().unwrap().to_string())
+            .collect();
+        assert_eq!(names, ["b1.png", "b2.png", "b3.png", "extra.png"]);
+        let none = LoadExposures {
+            paths: vec!["zz*.png".into()],
+            ..Default::default()
+        };
+        assert_eq!(none.files(dir.path()), vec![PathBuf::from("zz*.png")]);
     }
 
     #[test]

@@ -2,8 +2,8 @@
 //! Wiener estimation of the ColorChecker from simulated camera RGB, the N-band table, and the
 //! speed of Wiener + band projection on a large image.
 //!
-//! ΔE00 is computed by a private CIEDE2000 ([`ciede2000`], Sharma, Wu & Dalal 2005) until the
-//! colour module ships one; its test checks it against pairs published in that paper.
+//! ΔE00 is `colour::difference::delta_e_ciede2000` (tested there on all 34 pairs of Sharma, Wu &
+//! Dalal 2005).
 
 use std::path::Path;
 
@@ -13,79 +13,12 @@ use specgraph_core::{
 
 use super::camera::CameraSpec;
 use super::wiener::{apply_to_image, apply_to_samples, solve, system_matrix, Noise, Prior};
+use crate::colour::difference::delta_e_ciede2000;
 use crate::colour::lab::xyz_to_lab;
 use crate::colour::observer::Observer;
 use crate::colour::xyz::TristimulusWeights;
 use crate::spectral::illuminants::IlluminantSpec;
 use crate::spectral::spectra::Spectra;
-
-/// CIEDE2000 colour difference (CIE 142-2001; the formulation and test data of Sharma, Wu &
-/// Dalal 2005, "The CIEDE2000 color-difference formula", Color Res. Appl. 30(1)), kL = kC = kH = 1.
-pub fn ciede2000(lab1: [f64; 3], lab2: [f64; 3]) -> f64 {
-    use std::f64::consts::PI;
-    let [l1, a1, b1] = lab1;
-    let [l2, a2, b2] = lab2;
-    let c1 = a1.hypot(b1);
-    let c2 = a2.hypot(b2);
-    let cbar = (c1 + c2) / 2.0;
-    let g = 0.5 * (1.0 - (cbar.powi(7) / (cbar.powi(7) + 25f64.powi(7))).sqrt());
-    let a1p = (1.0 + g) * a1;
-    let a2p = (1.0 + g) * a2;
-    let c1p = a1p.hypot(b1);
-    let c2p = a2p.hypot(b2);
-    let hue = |b: f64, a: f64| {
-        if b == 0.0 && a == 0.0 {
-            0.0
-        } else {
-            let h = b.atan2(a).to_degrees();
-            if h < 0.0 {
-                h + 360.0
-            } else {
-                h
-            }
-        }
-    };
-    let h1p = hue(b1, a1p);
-    let h2p = hue(b2, a2p);
-    let dlp = l2 - l1;
-    let dcp = c2p - c1p;
-    let dhp = if c1p * c2p == 0.0 {
-        0.0
-    } else if (h2p - h1p).abs() <= 180.0 {
-        h2p - h1p
-    } else if h2p - h1p > 180.0 {
-        h2p - h1p - 360.0
-    } else {
-        h2p - h1p + 360.0
-    };
-    let dhp_big = 2.0 * (c1p * c2p).sqrt() * (dhp.to_radians() / 2.0).sin();
-    let lbarp = (l1 + l2) / 2.0;
-    let cbarp = (c1p + c2p) / 2.0;
-    let hbarp = if c1p * c2p == 0.0 {
-        h1p + h2p
-    } else if (h1p - h2p).abs() <= 180.0 {
-        (h1p + h2p) / 2.0
-    } else if h1p + h2p < 360.0 {
-        (h1p + h2p + 360.0) / 2.0
-    } else {
-        (h1p + h2p - 360.0) / 2.0
-    };
-    let t = 1.0 - 0.17 * (hbarp - 30.0).to_radians().cos()
-        + 0.24 * (2.0 * hbarp).to_radians().cos()
-        + 0.32 * (3.0 * hbarp + 6.0).to_radians().cos()
-        - 0.20 * (4.0 * hbarp - 63.0).to_radians().cos();
-    let dtheta = 30.0 * (-((hbarp - 275.0) / 25.0).powi(2)).exp();
-    let rc = 2.0 * (cbarp.powi(7) / (cbarp.powi(7) + 25f64.powi(7))).sqrt();
-    let sl = 1.0 + 0.015 * (lbarp - 50.0).powi(2) / (20.0 + (lbarp - 50.0).powi(2)).sqrt();
-    let sc = 1.0 + 0.045 * cbarp;
-    let sh = 1.0 + 0.015 * cbarp * t;
-    let rt = -(2.0 * dtheta * PI / 180.0).sin() * rc;
-    ((dlp / sl).powi(2)
-        + (dcp / sc).powi(2)
-        + (dhp_big / sh).powi(2)
-        + rt * (dcp / sc) * (dhp_big / sh))
-        .sqrt()
-}
 
 /// Spectral RMSE and ΔE00 statistics of estimated spectra against the truth.
 #[derive(Clone, Debug, PartialEq)]
@@ -118,7 +51,7 @@ pub fn colour_errors(
         let (t, r) = (truth.row(i), est.row(i));
         se += t.iter().zip(r).map(|(a, b)| (a - b) * (a - b)).sum::<f64>();
         n += t.len();
-        let de = ciede2000(
+        let de = delta_e_ciede2000(
             xyz_to_lab(tw.xyz(t), tw.white),
             xyz_to_lab(tw.xyz(r), tw.white),
         );
@@ -450,32 +383,6 @@ pub fn projection_benchmark(width: usize, height: usize) -> Result<ProjectionBen
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn ciede2000_matches_sharma_2005_test_pairs() {
-        // Sharma, Wu & Dalal 2005, Table 1: pairs 1, 7, 13, 17, 25 and 34.
-        let pairs = [
-            ([50.0, 2.6772, -79.7751], [50.0, 0.0, -82.7485], 2.0425),
-            ([50.0, 0.0, 0.0], [50.0, -1.0, 2.0], 2.3669),
-            ([50.0, 2.4900, -0.0010], [50.0, -2.4900, 0.0011], 7.2195),
-            ([50.0, 2.5, 0.0], [73.0, 25.0, -18.0], 27.1492),
-            (
-                [60.2574, -34.0099, 36.2677],
-                [60.4626, -34.1751, 39.4387],
-                1.2644,
-            ),
-            (
-                [2.0776, 0.0795, -1.1350],
-                [0.9033, -0.0636, -0.5514],
-                0.9082,
-            ),
-        ];
-        for (a, b, expect) in pairs {
-            let d = ciede2000(a, b);
-            assert!((d - expect).abs() < 5e-5, "{a:?} {b:?}: {d} vs {expect}");
-            assert!((ciede2000(b, a) - d).abs() < 1e-12);
-        }
-    }
 
     #[test]
     fn wiener_estimation_of_the_colorchecker_from_nikon_rgb_meets_1_2_de00_under_d65() {

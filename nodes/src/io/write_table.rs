@@ -1,4 +1,4 @@
-//! `write_table` — a CSV of colorimetric values per sample.
+//! `write_table` — a CSV of colorimetric values per sample, or of any table.
 //!
 //! | param | default | meaning |
 //! |---|---|---|
@@ -7,7 +7,12 @@
 //! | `adaptation` | `None` | chromatic adaptation to each display's white (`None`, `VonKries`, `Bradford`, `Cat02`, `Cat16`) |
 //! | `cct` | `false` | add `CCT,Duv` of each row's chromaticity (Ohno 2013; meaningful for light sources) |
 //!
-//! Input `colours`: Samples with an XYZ layout (from `to_xyz`). Columns:
+//! Input `colours` (port type Any): Samples with an XYZ layout (from `to_xyz`), or a Table
+//! (`hdr_merge.response`, `illuminant_cct`, `delta_e` statistics…), which is written as is: its
+//! column names as the header, numbers in Rust's shortest round-trip form, text quoted when it
+//! needs to be (RFC 4180); `profiles`, `adaptation` and `cct` apply to XYZ samples only.
+//!
+//! Columns for XYZ samples:
 //! `name,X,Y,Z,x,y,L,a,b` — XYZ on the Y(white) = 100 scale, chromaticity x, y, and CIELAB
 //! relative to the white the XYZ carry (the illuminant's perfect diffuser) — then
 //! `u_prime,v_prime` (CIE 1976 UCS), then per profile `<id>_R_lin,<id>_G_lin,<id>_B_lin`
@@ -20,7 +25,8 @@ use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 use specgraph_core::{
-    ChannelLayout, EvalContext, Inputs, Node, NodeError, Outputs, PortSpec, PortType, Value,
+    Cell, ChannelLayout, EvalContext, Inputs, Node, NodeError, Outputs, PortSpec, PortType, Table,
+    Value,
 };
 
 use crate::colour::adaptation::{mat3_vec, Cat};
@@ -32,7 +38,8 @@ use crate::display::profile::DisplayProfile;
 
 pub const DOC: &str = "Writes a CSV `name,X,Y,Z,x,y,L,a,b,u_prime,v_prime` of XYZ samples (CIELAB \
 relative to the illuminant's white), then per display profile linear RGB, 8-bit codes and an \
-in-gamut flag, optionally CCT and Duv. Params: path, profiles, adaptation, cct. Written atomically.";
+in-gamut flag, optionally CCT and Duv; or any Table (e.g. `hdr_merge.response`) as is. Params: path, \
+profiles, adaptation, cct. Written atomically.";
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -70,14 +77,50 @@ pub fn field(s: &str) -> String {
     }
 }
 
+/// A Table as CSV: the header, then one line per row. Rows must have one cell per column.
+pub fn table_csv(t: &Table) -> Result<String, String> {
+    let mut s = t
+        .columns
+        .iter()
+        .map(|c| field(c))
+        .collect::<Vec<_>>()
+        .join(",");
+    s.push('\n');
+    for (i, row) in t.rows.iter().enumerate() {
+        if row.len() != t.columns.len() {
+            return Err(format!(
+                "table row {} has {} cells for {} columns",
+                i + 1,
+                row.len(),
+                t.columns.len()
+            ));
+        }
+        let cells: Vec<String> = row
+            .iter()
+            .map(|c| match c {
+                Cell::Num(v) => v.to_string(),
+                Cell::Text(t) => field(t),
+                Cell::Bool(b) => b.to_string(),
+            })
+            .collect();
+        s.push_str(&cells.join(","));
+        s.push('\n');
+    }
+    Ok(s)
+}
+
 impl Node for WriteTable {
     const TYPE: &'static str = "write_table";
-    const VERSION: u32 = 2;
+    const VERSION: u32 = 3;
     const DOC: &'static str = DOC;
     const SINK: bool = true;
 
     fn inputs() -> Vec<PortSpec> {
-        vec![PortSpec::input("colours", PortType::Samples, "XYZ samples")]
+        vec![PortSpec::input(
+            "colours",
+            PortType::Any,
+            "XYZ samples (to_xyz), or any Table",
+        )]
     }
     fn outputs() -> Vec<PortSpec> {
         vec![PortSpec::output("out", PortType::Files, "the written CSV")]
@@ -99,7 +142,25 @@ impl Node for WriteTable {
     }
 
     fn evaluate(&self, ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError> {
-        let colours = inputs.samples("colours")?;
+        let colours = match inputs.get("colours") {
+            Some(Value::Table(t)) => {
+                let csv = table_csv(t).map_err(NodeError::invalid)?;
+                let rec = super::write_atomic(&ctx.resolve(&self.path), csv.as_bytes())?;
+                return Ok(Outputs::one("out", Value::Files(vec![rec])));
+            }
+            Some(Value::Samples(s)) => s,
+            Some(other) => {
+                return Err(NodeError::invalid(format!(
+                    "input `colours` must be XYZ samples or a Table, got {}",
+                    other.port_type().name()
+                )))
+            }
+            None => {
+                return Err(NodeError::MissingInput {
+                    port: "colours".into(),
+                })
+            }
+        };
         let ChannelLayout::Xyz { white, .. } = &colours.layout else {
             return Err(NodeError::invalid(format!(
                 "input `colours` must be XYZ, got {}",
@@ -166,5 +227,85 @@ impl Node for WriteTable {
         }
         let rec = super::write_atomic(&ctx.resolve(&self.path), csv.as_bytes())?;
         Ok(Outputs::one("out", Value::Files(vec![rec])))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use specgraph_core::{SampleSet, SpectralGrid};
+
+    fn write(dir: &std::path::Path, v: Value) -> Result<String, NodeError> {
+        let ctx = EvalContext::standalone(SpectralGrid::DEFAULT, dir);
+        let node = WriteTable {
+            path: "t.csv".into(),
+            ..Default::default()
+        };
+        node.evaluate(&ctx, &Inputs::new().with("colours", v))?;
+        Ok(std::fs::read_to_string(dir.join("t.csv")).unwrap())
+    }
+
+    #[test]
+    fn a_table_is_written_as_is_and_reads_back_exactly() {
+        // Round trip: every number is written in shortest round-trip form, so parsing the CSV
+        // gives back the same f64 bits; a text cell with a comma is quoted (RFC 4180).
+        let dir = tempfile::tempdir().unwrap();
+        let vals = [0.0, 1.0 / 3.0, 2.5e-9, 123456.789];
+        let t = Table {
+            columns: vec!["code".into(), "R".into(), "note".into(), "ok".into()],
+            rows: vals
+                .iter()
+                .enumerate()
+                .map(|(i, v)| {
+                    vec![
+                        Cell::Num(i as f64),
+                        Cell::Num(*v),
+                        Cell::Text(format!("a,{i}")),
+                        Cell::Bool(i % 2 == 0),
+                    ]
+                })
+                .collect(),
+        };
+        let text = write(dir.path(), Value::Table(t)).unwrap();
+        let mut rdr = csv::Reader::from_reader(text.as_bytes());
+        assert_eq!(rdr.headers().unwrap(), vec!["code", "R", "note", "ok"]);
+        for (i, rec) in rdr.records().enumerate() {
+            let rec = rec.unwrap();
+            assert_eq!(rec[1].parse::<f64>().unwrap().to_bits(), vals[i].to_bits());
+            assert_eq!(&rec[2], format!("a,{i}"));
+            assert_eq!(&rec[3], if i % 2 == 0 { "true" } else { "false" });
+        }
+    }
+
+    #[test]
+    fn xyz_samples_keep_the_header_contract_and_other_values_are_errors() {
+        // The engine issue's contract: the first columns are name,X,Y,Z,x,y,L,a,b. A sample
+        // equal to the white has x, y of the white and L* = 100, a* = b* = 0 (CIE 015 eq. 8.1).
+        let dir = tempfile::tempdir().unwrap();
+        let white = [95.047, 100.0, 108.883];
+        let s = SampleSet::new(
+            ChannelLayout::Xyz {
+                white,
+                observer: "CIE 1931 2°".into(),
+            },
+            vec!["white".into()],
+            white.to_vec(),
+        );
+        let text = write(dir.path(), Value::Samples(s)).unwrap();
+        let mut lines = text.lines();
+        assert!(lines
+            .next()
+            .unwrap()
+            .starts_with("name,X,Y,Z,x,y,L,a,b,u_prime,v_prime,srgb_R_lin"));
+        let row: Vec<&str> = lines.next().unwrap().split(',').collect();
+        assert_eq!(row[0], "white");
+        assert!((row[6].parse::<f64>().unwrap() - 100.0).abs() < 1e-6);
+        assert!(row[7].parse::<f64>().unwrap().abs() < 1e-6);
+        let img =
+            specgraph_core::Image::new(1, 1, ChannelLayout::Named(vec!["a".into()]), vec![0.0]);
+        let e = write(dir.path(), Value::Image(img))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("XYZ samples or a Table"), "{e}");
     }
 }
