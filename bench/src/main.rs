@@ -1,9 +1,11 @@
 //! `specgraph-bench [SECTION…]`: prints every benchmark figure the issues ask for, each with the
 //! baseline it is compared to, measured in the same run (the machines are shared and noisy, so
-//! a ratio is the figure that means something). Sections: `engine`, `plugin` (default: all).
+//! a ratio is the figure that means something). Sections: `engine`, `colour`, `capture`, `plugin` (default: all).
 //!
-//! Run with `cargo run --release -p specgraph-bench -- [engine]`.
+//! Run with `cargo run --release -p specgraph-bench -- [SECTION…]`.
 
+mod capture;
+mod colour;
 mod engine;
 mod plugin;
 mod timing;
@@ -17,12 +19,20 @@ fn main() {
         engine::run();
         ran = true;
     }
+    if want("colour") {
+        colour::run();
+        ran = true;
+    }
+    if want("capture") {
+        capture::run();
+        ran = true;
+    }
     if want("plugin") {
         plugin::run();
         ran = true;
     }
     if !ran {
-        eprintln!("unknown section(s) {args:?}; sections: engine, plugin, all");
+        eprintln!("unknown section(s) {args:?}; sections: engine, colour, capture, plugin, all");
         std::process::exit(2);
     }
 }
