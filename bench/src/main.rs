@@ -1,10 +1,11 @@
 //! `specgraph-bench [SECTION…]`: prints every benchmark figure the issues ask for, each with the
 //! baseline it is compared to, measured in the same run (the machines are shared and noisy, so
-//! a ratio is the figure that means something). Sections: `engine` (default: all).
+//! a ratio is the figure that means something). Sections: `engine`, `relight` (default: all).
 //!
 //! Run with `cargo run --release -p specgraph-bench -- [engine]`.
 
 mod engine;
+mod relight;
 mod timing;
 
 fn main() {
@@ -16,8 +17,17 @@ fn main() {
         engine::run();
         ran = true;
     }
+    if want("relight") {
+        relight::run();
+        ran = true;
+    }
+    // Hidden: the child process of `relight` that measures the pipeline's peak memory alone.
+    if args.iter().any(|a| a == "relight-memory") {
+        relight::memory();
+        ran = true;
+    }
     if !ran {
-        eprintln!("unknown section(s) {args:?}; sections: engine, all");
+        eprintln!("unknown section(s) {args:?}; sections: engine, relight, all");
         std::process::exit(2);
     }
 }

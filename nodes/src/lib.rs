@@ -5,8 +5,8 @@
 //! | [`spectral`] | shipped tables, CSV spectra, resampling; `spectra`, `illuminant` |
 //! | [`capture`] | exposures, HDR merge, synthetic capture; `load_exposures`, `hdr_merge`, `synthetic_capture`, `load_image` |
 //! | [`estimation`] | virtual cameras, Wiener estimation, band projection; `sensitivity`, `wiener_matrix`, `wiener_estimate`, `band_project` |
-//! | [`colour`] | observers, XYZ, CIELAB, CCT, adaptation, ΔE; `to_xyz`, `illuminant_cct`, `delta_e` |
-//! | [`display`] | display profiles, the fused encode kernel; `display`, `chromaticity_plot` |
+//! | [`colour`] | observers, XYZ, CIELAB, CCT, adaptation, ΔE; `to_xyz`, `illuminant_multiply`, `illuminant_cct`, `delta_e` |
+//! | [`display`] | display profiles, the fused encode kernel, deferred display images, relighting files (`relight`); `display`, `chromaticity_plot` |
 //! | [`trace`] | the N-band path tracer (Step A's renderer); `nband_trace` |
 //! | [`io`] | atomic file writing, OpenEXR (spectral layout); `write_table`, `write_image` |
 
@@ -26,6 +26,7 @@ pub fn register_builtins(reg: &mut Registry) -> Result<(), DuplicateNodeType> {
     reg.register::<spectral::spectra::Spectra>()?;
     reg.register::<spectral::illuminant::Illuminant>()?;
     reg.register::<colour::to_xyz::ToXyz>()?;
+    reg.register::<colour::illuminant_multiply::IlluminantMultiply>()?;
     reg.register::<io::write_table::WriteTable>()?;
     reg.register::<io::write_image::WriteImage>()?;
     reg.register::<capture::load_exposures::LoadExposures>()?;

@@ -1,5 +1,5 @@
 //! Colorimetry: observers (CMFs), tristimulus integration, CIELAB, CCT, chromatic adaptation,
-//! colour differences, and the nodes `to_xyz`, `illuminant_cct`, `delta_e`.
+//! colour differences, and the nodes `to_xyz`, `illuminant_multiply`, `illuminant_cct`, `delta_e`.
 
 pub mod adaptation;
 pub mod cct;
@@ -10,4 +10,5 @@ pub mod xyz;
 
 pub mod delta_e;
 pub mod illuminant_cct;
+pub mod illuminant_multiply;
 pub mod to_xyz;

@@ -5,9 +5,19 @@
 //! | `observer` | `CIE1931_2` | `CIE1931_2`, `CIE1964_10`, `CIE2015_2`, `CIE2015_10` |
 //! | `integration` | `Fine` | `Fine`: sum at ≤ 1 nm with the SPD at its source resolution and the reflectance Sprague-interpolated (exact for spiky SPDs on coarse grids); `Grid`: plain sum on the run grid |
 //!
-//! Inputs: `spectra` (Samples, spectral layout), `illuminant`. Output `out`: Samples with an
+//! Inputs: `spectra` — spectral Samples **or an Image** (its logical layout spectral, e.g.
+//! `wiener_estimate` → `illuminant_multiply`); `illuminant`. Output `out`: the same kind with an
 //! XYZ layout carrying the white (the XYZ of the perfect reflecting diffuser), so that CIELAB
 //! downstream is relative to the illuminant's own white. CIE 015:2018 eq. 7.1–7.3.
+//!
+//! A **reflective** input (the default) is weighted by k E(λ) x̄(λ); an **emissive** one (attr
+//! `spectral_kind = emissive`, from `illuminant_multiply`: already F·E) by k x̄(λ) only, with
+//! the same k = 100 / Σ E ȳ, so both routes give Y = 100 for the perfect diffuser
+//! (`TristimulusWeights::for_radiance`).
+//!
+//! On an image the 3×L weights are composed into the pending per-pixel map (design.md §3.3):
+//! nothing is computed per pixel and no L-band image exists; after `wiener_estimate` the image
+//! is one 3×N map on its N-band pixels.
 
 use serde::{Deserialize, Serialize};
 use specgraph_core::{
@@ -15,13 +25,16 @@ use specgraph_core::{
     Value,
 };
 
+use crate::io::exr::SpectralKind;
+
 use super::observer::Observer;
 use super::xyz::{Integration, TristimulusWeights};
 
 pub const DOC: &str = "Spectra × illuminant × CIE observer → XYZ, normalised so the perfect \
 reflecting diffuser has Y = 100 (CIE 015:2018 eq. 7.1–7.3). `integration: Fine` (default) sums at \
 1 nm with the SPD at its source resolution, so FL-type lines survive a 10 nm grid; `Grid` sums on \
-the run grid. Params: `observer` (CIE1931_2, CIE1964_10, CIE2015_2, CIE2015_10), `integration`.";
+the run grid. Accepts spectral Samples or Images (composed into the pending per-pixel map); \
+emissive inputs (from `illuminant_multiply`) are weighted by the CMFs only. Params: `observer` (CIE1931_2, CIE1964_10, CIE2015_2, CIE2015_10), `integration`.";
 
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -32,26 +45,49 @@ pub struct ToXyz {
 
 impl Node for ToXyz {
     const TYPE: &'static str = "to_xyz";
-    const VERSION: u32 = 2;
+    const VERSION: u32 = 3;
     const DOC: &'static str = DOC;
 
     fn inputs() -> Vec<PortSpec> {
         vec![
-            PortSpec::input("spectra", PortType::Samples, "reflectance spectra"),
+            PortSpec::input(
+                "spectra",
+                PortType::Any,
+                "spectra: Samples or an Image (reflective, or emissive after illuminant_multiply)",
+            ),
             PortSpec::input("illuminant", PortType::Illuminant, "E(λ)"),
         ]
     }
     fn outputs() -> Vec<PortSpec> {
-        vec![PortSpec::output("out", PortType::Samples, "XYZ per sample")]
+        vec![PortSpec::output(
+            "out",
+            PortType::Any,
+            "XYZ (Samples or Image, as the input)",
+        )]
     }
 
     fn evaluate(&self, ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError> {
-        let spectra = inputs.samples("spectra")?;
         let illum = inputs.illuminant("illuminant")?;
-        let ChannelLayout::Spectral(grid) = &spectra.layout else {
+        let input = inputs
+            .get("spectra")
+            .ok_or_else(|| NodeError::MissingInput {
+                port: "spectra".into(),
+            })?;
+        let (layout, attrs) = match input {
+            Value::Samples(s) => (&s.layout, &s.attrs),
+            Value::Image(i) => (i.logical_layout(), &i.attrs),
+            other => {
+                return Err(NodeError::InputType {
+                    port: "spectra".into(),
+                    expected: "Samples or Image".into(),
+                    found: other.port_type().name().into(),
+                })
+            }
+        };
+        let ChannelLayout::Spectral(grid) = layout else {
             return Err(NodeError::invalid(format!(
                 "input `spectra` must be spectral, got {}",
-                spectra.layout.describe()
+                layout.describe()
             )));
         };
         if *grid != illum.grid || *grid != ctx.grid {
@@ -60,27 +96,47 @@ impl Node for ToXyz {
                 illum.grid
             )));
         }
-        let w = TristimulusWeights::for_illuminant(
-            self.observer,
-            illum,
-            &ctx.base_dir,
-            self.integration,
-        )
-        .map_err(NodeError::invalid)?;
-        let mut data = Vec::with_capacity(spectra.len() * 3);
-        for i in 0..spectra.len() {
-            data.extend(w.xyz(spectra.row(i)));
+        let emissive = attrs.get(SpectralKind::ATTR).map(String::as_str) == Some("emissive");
+        let w = if emissive {
+            TristimulusWeights::for_radiance(self.observer, illum, &ctx.base_dir, self.integration)
+        } else {
+            TristimulusWeights::for_illuminant(
+                self.observer,
+                illum,
+                &ctx.base_dir,
+                self.integration,
+            )
         }
-        let mut out = SampleSet::new(
-            ChannelLayout::Xyz {
-                observer: self.observer.name().into(),
-                white: w.white,
-            },
-            spectra.names.clone(),
-            data,
-        );
-        out.attrs = spectra.attrs.clone();
-        out.attrs.insert("illuminant".into(), illum.name.clone());
-        Ok(Outputs::one("out", Value::Samples(out)))
+        .map_err(NodeError::invalid)?;
+        let out = match input {
+            Value::Image(img) => {
+                let mut o = img.then_linear(&w.linear_map(self.observer));
+                o.attrs.remove(SpectralKind::ATTR);
+                o.attrs
+                    .entry("illuminant".into())
+                    .or_insert_with(|| illum.name.clone());
+                Value::Image(o)
+            }
+            Value::Samples(spectra) => {
+                let mut data = Vec::with_capacity(spectra.len() * 3);
+                for i in 0..spectra.len() {
+                    data.extend(w.xyz(spectra.row(i)));
+                }
+                let mut out = SampleSet::new(
+                    ChannelLayout::Xyz {
+                        observer: self.observer.name().into(),
+                        white: w.white,
+                    },
+                    spectra.names.clone(),
+                    data,
+                );
+                out.attrs = spectra.attrs.clone();
+                out.attrs.remove(SpectralKind::ATTR);
+                out.attrs.insert("illuminant".into(), illum.name.clone());
+                Value::Samples(out)
+            }
+            _ => unreachable!("checked above"),
+        };
+        Ok(Outputs::one("out", out))
     }
 }

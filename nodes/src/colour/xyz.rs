@@ -129,6 +129,60 @@ impl TristimulusWeights {
         }
     }
 
+    /// Weights for **radiances** I(λ) = E(λ) r(λ) already multiplied by the illuminant (the
+    /// output of `illuminant_multiply`): X = k Σ I(λ) x̄(λ), k = 100 / Σ E(λ) ȳ(λ), so the
+    /// perfect diffuser under `illum` still has Y = 100 and the white is the same as for
+    /// [`for_illuminant`](Self::for_illuminant). With `Grid` the two routes agree exactly
+    /// (k E x̄ · r = k x̄ · E r); with `Fine` the radiance is Sprague-interpolated as a whole,
+    /// which is as good as the grid's sampling of E (a 5 nm grid keeps the CIE tables' 5 nm lines;
+    /// the reflectance route, which re-evaluates E at 1 nm, is preferable on coarse grids).
+    pub fn for_radiance(
+        observer: Observer,
+        illum: &Illuminant,
+        base: &Path,
+        how: Integration,
+    ) -> Result<TristimulusWeights, TableError> {
+        let grid = illum.grid;
+        let (fine, cmfs, spd) = match how {
+            Integration::Grid => (grid, observer.cmfs(&grid)?, illum.values.clone()),
+            Integration::Fine => {
+                let fine = fine_grid(&grid);
+                let cmfs = observer.cmfs(&fine)?;
+                let (spd, _) = fine_spd(illum, base, &fine);
+                (fine, cmfs, spd)
+            }
+        };
+        let f = fine.len();
+        let norm: f64 = (0..f).map(|j| spd[j] * cmfs.y[j]).sum();
+        let k = if norm > 0.0 { 100.0 / norm } else { 0.0 };
+        let white =
+            [&cmfs.x, &cmfs.y, &cmfs.z].map(|bar| (0..f).map(|j| k * spd[j] * bar[j]).sum());
+        let l = grid.len();
+        let mut w = vec![0.0; 3 * l];
+        if fine == grid {
+            for (c, bar) in [&cmfs.x, &cmfs.y, &cmfs.z].iter().enumerate() {
+                for i in 0..l {
+                    w[c * l + i] = k * bar[i];
+                }
+            }
+        } else {
+            let p = interpolation_matrix(&grid, &fine, Interpolation::Sprague);
+            for (c, bar) in [&cmfs.x, &cmfs.y, &cmfs.z].iter().enumerate() {
+                for j in 0..f {
+                    let sj = k * bar[j];
+                    if sj == 0.0 {
+                        continue;
+                    }
+                    let row = &p[j * l..(j + 1) * l];
+                    for (wi, pi) in w[c * l..(c + 1) * l].iter_mut().zip(row) {
+                        *wi += sj * pi;
+                    }
+                }
+            }
+        }
+        Ok(TristimulusWeights { grid, w, white })
+    }
+
     /// XYZ of a reflectance sampled on the same grid.
     pub fn xyz(&self, r: &[f64]) -> [f64; 3] {
         let l = r.len();

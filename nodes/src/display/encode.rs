@@ -64,7 +64,112 @@ pub fn map_gamut<T: Copy + Into<f64>>(rgb: [f64; 3], lum: [T; 3], gamut: Gamut) 
     }
 }
 
-const BUCKETS: usize = 4096;
+/// Buckets of the 8-bit table, indexed by the **bit pattern** of the linear value: the f32
+/// exponent and the top 8 mantissa bits, i.e. buckets of constant *relative* width 2⁻⁸ from
+/// 2⁻³² to 1 (32 octaves × 256; everything below 2⁻³² is bucket 0, 1.0 the last). Display
+/// curves are power laws, whose code density per relative step, 255 · v · encode′(v), is at most
+/// 255/γ ≈ 116 codes per unit of ln v at white (sRGB: 112) and falls towards black, so a bucket
+/// spans at most ≈ 0.45 code: every bucket holds at most one decision threshold and ONE
+/// comparison finishes the lookup — exact, with no float → int conversion and no branch.
+/// (A uniform table on linear v cannot do this: a pure γ curve is infinitely steep at 0.)
+pub const BUCKETS: usize = 32 * 256 + 1;
+/// First exponent/mantissa prefix of bucket 1: (127 − 32) · 256, i.e. the value 2⁻³².
+const BUCKET_BIAS: u32 = (127 - 32) << 8;
+/// Storage of the bucket table: a power of two ≥ [`BUCKETS`], so that an index masked with
+/// `STORE - 1` is provably in bounds (no check in the pixel loop); the tail is never read.
+const STORE: usize = 16384;
+
+/// One channel's 8-bit quantiser: code(v) = #{k ∈ 1..=255 : v ≥ t_k}, t_k = EOTF((k − ½)/255),
+/// which for a monotone curve equals round(255 · encode(v)) exactly: the table introduces no
+/// error at all (its only job is to say where to start counting; tested against the closed-form
+/// curve). Thresholds are rounded up to the next f32 so the f32 comparison is exact.
+#[derive(Clone, Debug)]
+pub struct CodeTable {
+    /// t[k] for k = 1..=255; t[0] = −∞ (unused), t[256] = +∞ (sentinel: code never exceeds 255).
+    thresholds: [f32; 257],
+    /// Code at the start of each bucket.
+    bucket: Box<[u8; STORE]>,
+    /// Every bucket holds at most one threshold (true for every power-law curve; a measured LUT
+    /// steeper than ~116 codes per unit of ln v falls back to a short scan).
+    single: bool,
+}
+
+/// 2⁻³², the start of bucket 1.
+const TINY: f32 = 2.328_306_4e-10;
+
+/// The bucket of a value already clamped to [0, 1]: clamping once more to [2⁻³², 1] (float
+/// max, which also turns −0.0 positive) puts the bit prefix in range, so the index needs no
+/// integer clamps. Values below 2⁻³² all land in bucket 0 = [0, 2⁻³²] as they should.
+#[inline(always)]
+fn bucket_of(v: f32) -> usize {
+    let i = (v.max(TINY).to_bits() >> 15) - BUCKET_BIAS;
+    i as usize & (STORE - 1)
+}
+
+impl CodeTable {
+    fn new(transfer: &Transfer, c: usize) -> CodeTable {
+        let mut thresholds = [0.0f32; 257];
+        thresholds[0] = f32::NEG_INFINITY;
+        thresholds[256] = f32::INFINITY;
+        for (k, th) in thresholds.iter_mut().enumerate().take(256).skip(1) {
+            let t = transfer.decode(c, (k as f64 - 0.5) / 255.0).max(0.0);
+            *th = f32_at_or_above(t);
+        }
+        // Monotone curves give increasing thresholds; enforce it so the scan terminates on a
+        // pathological LUT too.
+        for k in 2..256 {
+            if thresholds[k] < thresholds[k - 1] {
+                thresholds[k] = thresholds[k - 1];
+            }
+        }
+        let count = |v: f32| thresholds[1..256].iter().take_while(|&&t| v >= t).count();
+        let mut bucket = Box::new([0u8; STORE]);
+        let mut single = true;
+        for (i, e) in bucket.iter_mut().take(BUCKETS).enumerate() {
+            let i = i as u32;
+            // The values v ≥ 0 with bucket_of(v) = i: [lo, hi].
+            let lo = if i == 0 {
+                0.0
+            } else {
+                f32::from_bits((i + BUCKET_BIAS) << 15)
+            };
+            let hi = if i as usize == BUCKETS - 1 {
+                1.0
+            } else {
+                f32::from_bits(((i + 1 + BUCKET_BIAS) << 15) - 1)
+            };
+            let (a, b) = (count(lo), count(hi));
+            single &= b <= a + 1;
+            *e = a as u8;
+        }
+        CodeTable {
+            thresholds,
+            bucket,
+            single,
+        }
+    }
+
+    /// Whether one comparison after the table lookup is always enough (see the field).
+    pub fn is_single(&self) -> bool {
+        self.single
+    }
+
+    /// 8-bit code of a linear value: clamped to [0, 1], NaN → 0.
+    #[inline(always)]
+    pub fn code(&self, v: f32) -> u8 {
+        // f32::max returns the non-NaN operand, so NaN → 0; −0.0 fails every threshold
+        // comparison and `bucket_of` makes it positive, so it gives 0.
+        let v = v.max(0.0).min(1.0);
+        let base = self.bucket[bucket_of(v)];
+        let mut code = base as usize + (v >= self.thresholds[base as usize + 1]) as usize;
+        if !self.single {
+            while code < 255 && v >= self.thresholds[code + 1] {
+                code += 1;
+            }
+        }
+        code as u8
+    }
+}
 
 /// Everything the kernel needs besides the matrix: the per-channel 8-bit tables, the transfer
 /// for the 16-bit and float paths, the gamut mode and the luminance row.
@@ -73,10 +178,10 @@ pub struct DisplayEncoder {
     pub transfer: Transfer,
     pub gamut: Gamut,
     pub luminance: [f32; 3],
-    /// thresholds[c][k] for k = 1..=255: code ≥ k iff v ≥ thresholds[c][k]. Index 0 unused.
-    thresholds: [[f32; 256]; 3],
-    /// Code at the start of each bucket [b/4096, (b+1)/4096).
-    bucket_code: [Vec<u8>; 3],
+    /// One table per channel; curves that do not depend on the channel share one table (the
+    /// kernel's working set stays in L1).
+    tables: Vec<CodeTable>,
+    table_of: [usize; 3],
 }
 
 /// Smallest f32 ≥ x (x finite and ≥ 0).
@@ -91,56 +196,33 @@ fn f32_at_or_above(x: f64) -> f32 {
 
 impl DisplayEncoder {
     pub fn new(transfer: Transfer, gamut: Gamut, luminance: [f64; 3]) -> DisplayEncoder {
-        let mut thresholds = [[0.0f32; 256]; 3];
-        let mut bucket_code: [Vec<u8>; 3] = Default::default();
-        for c in 0..3 {
-            for (k, th) in thresholds[c].iter_mut().enumerate().skip(1) {
-                let t = transfer.decode(c, (k as f64 - 0.5) / 255.0).max(0.0);
-                *th = f32_at_or_above(t);
-            }
-            // Monotone curves give increasing thresholds; enforce it so the scan terminates
-            // on a pathological LUT too.
-            for k in 2..256 {
-                if thresholds[c][k] < thresholds[c][k - 1] {
-                    thresholds[c][k] = thresholds[c][k - 1];
-                }
-            }
-            let mut code = 0usize;
-            bucket_code[c] = (0..BUCKETS)
-                .map(|b| {
-                    let v = (b as f64 / BUCKETS as f64) as f32;
-                    while code < 255 && v >= thresholds[c][code + 1] {
-                        code += 1;
-                    }
-                    code as u8
-                })
-                .collect();
-        }
+        let (tables, table_of) = if matches!(transfer, Transfer::Lut(_)) {
+            (
+                (0..3).map(|c| CodeTable::new(&transfer, c)).collect(),
+                [0, 1, 2],
+            )
+        } else {
+            (vec![CodeTable::new(&transfer, 0)], [0, 0, 0])
+        };
         DisplayEncoder {
             transfer,
             gamut,
             luminance: luminance.map(|v| v as f32),
-            thresholds,
-            bucket_code,
+            tables,
+            table_of,
         }
     }
 
-    /// 8-bit code of a linear value already in [0, 1] (anything else is clamped; NaN → 0).
+    /// The 8-bit table of channel `c` (0, 1, 2).
+    #[inline(always)]
+    pub fn table(&self, c: usize) -> &CodeTable {
+        &self.tables[self.table_of[c.min(2)]]
+    }
+
+    /// 8-bit code of a linear value (clamped to [0, 1]; NaN → 0).
     #[inline(always)]
     pub fn code_u8(&self, c: usize, v: f32) -> u8 {
-        if v.is_nan() || v <= 0.0 {
-            return 0;
-        }
-        if v >= 1.0 {
-            return 255;
-        }
-        let b = ((v * BUCKETS as f32) as usize).min(BUCKETS - 1);
-        let th = &self.thresholds[c];
-        let mut code = self.bucket_code[c][b] as usize;
-        while code < 255 && v >= th[code + 1] {
-            code += 1;
-        }
-        code as u8
+        self.table(c).code(v)
     }
 
     /// Linear RGB → gamut-mapped linear RGB (f64, for sample sets).
@@ -183,51 +265,170 @@ fn check_shapes(
 }
 
 /// Pixels per parallel chunk: fixed, so the split never depends on the thread count.
-const CHUNK: usize = 8192;
-
-#[inline(always)]
-fn linear_rgb<const N: usize>(m: &[f32], p: &[f32]) -> [f32; 3] {
-    let mut o = [0.0f32; 3];
-    for (r, out) in o.iter_mut().enumerate() {
-        let row = &m[r * N..(r + 1) * N];
-        let mut acc = 0.0f32;
-        for k in 0..N {
-            acc += row[k] * p[k];
-        }
-        *out = acc;
-    }
-    o
-}
+const CHUNK: usize = 16384;
 
 #[inline(always)]
 fn linear_rgb_dyn(m: &[f32], p: &[f32], n: usize) -> [f32; 3] {
     let mut o = [0.0f32; 3];
     for (r, out) in o.iter_mut().enumerate() {
         let row = &m[r * n..(r + 1) * n];
-        *out = row.iter().zip(p).map(|(a, b)| a * b).sum();
+        let mut acc = 0.0f32;
+        for (a, b) in row.iter().zip(p) {
+            acc += a * b;
+        }
+        *out = acc;
     }
     o
 }
 
+/// Whether a linear RGB is out of gamut (NaN counts): branch-free, the comparisons are false
+/// for NaN.
+#[inline(always)]
+fn outside(rgb: [f32; 3]) -> bool {
+    let (lo, hi) = (-(GAMUT_EPS as f32), 1.0 + GAMUT_EPS as f32);
+    !((rgb[0] >= lo) & (rgb[0] <= hi) & (rgb[1] >= lo) & (rgb[1] <= hi))
+        | !((rgb[2] >= lo) & (rgb[2] <= hi))
+}
+
 #[inline(always)]
 fn gamut_f32(rgb: [f32; 3], enc: &DisplayEncoder) -> ([f32; 3], bool) {
-    let eps = GAMUT_EPS as f32;
-    let out = rgb
-        .iter()
-        .any(|&c| c.is_nan() || !(-eps..=1.0 + eps).contains(&c));
+    let out = outside(rgb);
     if enc.gamut == Gamut::Clip || !out {
-        // Clipping is done by the quantisers themselves (`code_u8`, `Transfer::encode` clamp
-        // to [0, 1] and send NaN to 0), so the common path does no f64 work.
+        // Clipping is done by the quantisers themselves (`CodeTable::code`, `Transfer::encode`
+        // clamp to [0, 1] and send NaN to 0), so the common path does no f64 work.
         return (rgb, out);
     }
     let m = map_gamut(rgb.map(f64::from), enc.luminance, enc.gamut);
     (m.map(|v| v as f32), out)
 }
 
+/// The 8-bit kernel for C stored channels known at compile time: the 3×C matrix lives in
+/// registers, the pixel is a fixed-size array (no bounds checks), each channel is one table
+/// lookup and one comparison. Accumulation order is k = 0..C, the same as [`linear_rgb_dyn`],
+/// so every specialisation gives the same bits.
+/// Pixels per block of the 8-bit kernel: the block's linear RGB is kept in small stack arrays
+/// (structure of arrays, in registers / L1 — not an image-sized buffer) so that the gamut test,
+/// the clamps and the table indices run 4 lanes at a time; only the table lookups are scalar.
+const BLOCK: usize = 16;
+
+#[inline(always)]
+fn u8_chunk<const C: usize>(m: &[f32], s: &[f32], o: &mut [u8], enc: &DisplayEncoder) -> usize {
+    // Column-major with a zero fourth lane: rgb = Σ_k col_k · p_k is then a 4-wide multiply-add
+    // per stored channel (the compiler packs the lanes), and each lane still sums k = 0..C in
+    // order, so the bits equal the row-by-row dot products of `linear_rgb_dyn`.
+    let mut col = [[0.0f32; 4]; C];
+    for (k, c) in col.iter_mut().enumerate() {
+        for r in 0..3 {
+            c[r] = m[r * C + k];
+        }
+    }
+    let (t0, t1, t2) = (enc.table(0), enc.table(1), enc.table(2));
+    let (b0, b1, b2) = (&*t0.bucket, &*t1.bucket, &*t2.bucket);
+    let (h0, h1, h2) = (&t0.thresholds, &t1.thresholds, &t2.thresholds);
+    let clip = enc.gamut == Gamut::Clip;
+    let mut n = 0usize;
+    let linear = |p: &[f32; C]| {
+        let mut acc = [0.0f32; 4];
+        for k in 0..C {
+            let x = p[k];
+            for r in 0..4 {
+                acc[r] += col[k][r] * x;
+            }
+        }
+        [acc[0], acc[1], acc[2]]
+    };
+    let mut blocks_o = o.chunks_exact_mut(3 * BLOCK);
+    let mut blocks_s = s.chunks_exact(C * BLOCK);
+    for (ob, sb) in (&mut blocks_o).zip(&mut blocks_s) {
+        let mut rgb = [[0.0f32; BLOCK]; 3];
+        for (p, sp) in sb.chunks_exact(C).enumerate() {
+            if let Ok(px) = <&[f32; C]>::try_from(sp) {
+                let v = linear(px);
+                rgb[0][p] = v[0];
+                rgb[1][p] = v[1];
+                rgb[2][p] = v[2];
+            }
+        }
+        let mut any = false;
+        for p in 0..BLOCK {
+            let out = outside([rgb[0][p], rgb[1][p], rgb[2][p]]);
+            n += out as usize;
+            any |= out;
+        }
+        if any && !clip {
+            for p in 0..BLOCK {
+                let v = [rgb[0][p], rgb[1][p], rgb[2][p]];
+                if outside(v) {
+                    let g = map_gamut(v.map(f64::from), enc.luminance, enc.gamut);
+                    for c in 0..3 {
+                        rgb[c][p] = g[c] as f32;
+                    }
+                }
+            }
+        }
+        let mut idx = [[0usize; BLOCK]; 3];
+        for c in 0..3 {
+            for p in 0..BLOCK {
+                let v = rgb[c][p].max(0.0).min(1.0);
+                rgb[c][p] = v;
+                idx[c][p] = bucket_of(v);
+            }
+        }
+        for (p, op) in ob.chunks_exact_mut(3).enumerate() {
+            let (base0, base1, base2) = (b0[idx[0][p]], b1[idx[1][p]], b2[idx[2][p]]);
+            op[0] = base0 + (rgb[0][p] >= h0[base0 as usize + 1]) as u8;
+            op[1] = base1 + (rgb[1][p] >= h1[base1 as usize + 1]) as u8;
+            op[2] = base2 + (rgb[2][p] >= h2[base2 as usize + 1]) as u8;
+        }
+    }
+    // The last partial block, pixel by pixel (same arithmetic).
+    for (op, sp) in blocks_o
+        .into_remainder()
+        .chunks_exact_mut(3)
+        .zip(blocks_s.remainder().chunks_exact(C))
+    {
+        let Ok(px) = <&[f32; C]>::try_from(sp) else {
+            continue;
+        };
+        let mut rgb = linear(px);
+        let out = outside(rgb);
+        n += out as usize;
+        if out && !clip {
+            rgb = map_gamut(rgb.map(f64::from), enc.luminance, enc.gamut).map(|v| v as f32);
+        }
+        op[0] = single_code(b0, h0, rgb[0]);
+        op[1] = single_code(b1, h1, rgb[1]);
+        op[2] = single_code(b2, h2, rgb[2]);
+    }
+    n
+}
+
+/// [`CodeTable::code`] for a table whose buckets hold at most one threshold, on the table's
+/// arrays hoisted out of the pixel loop.
+#[inline(always)]
+fn single_code(bucket: &[u8; STORE], th: &[f32; 257], v: f32) -> u8 {
+    let v = v.max(0.0).min(1.0);
+    let base = bucket[bucket_of(v)];
+    base + (v >= th[base as usize + 1]) as u8
+}
+
+fn u8_chunk_dyn(m: &[f32], s: &[f32], o: &mut [u8], c: usize, enc: &DisplayEncoder) -> usize {
+    let mut n = 0;
+    for (op, sp) in o.chunks_exact_mut(3).zip(s.chunks_exact(c)) {
+        let (rgb, out) = gamut_f32(linear_rgb_dyn(m, sp, c), enc);
+        n += out as usize;
+        op[0] = enc.code_u8(0, rgb[0]);
+        op[1] = enc.code_u8(1, rgb[1]);
+        op[2] = enc.code_u8(2, rgb[2]);
+    }
+    n
+}
+
 /// The fused Step B display kernel, 8-bit: `out[3p..3p+3] = quantise(transfer(gamut(M · src_p)))`
 /// for every pixel p of `src` (interleaved, `channels` per pixel). `matrix` is row-major
-/// 3 × channels and already holds everything linear (XYZ→RGB, adaptation, 1/Y_white, the
-/// image's pending map). Returns the number of pixels whose linear RGB was out of gamut.
+/// 3 × channels and already holds everything linear (reconstruction, × E(λ), CMFs,
+/// XYZ → RGB, adaptation, 1/Y_white: the image's whole pending map). Writes the codes directly,
+/// no intermediate buffer. Returns the number of pixels whose linear RGB was out of gamut.
 pub fn encode_image_u8(
     src: &[f32],
     channels: usize,
@@ -240,24 +441,42 @@ pub fn encode_image_u8(
         .par_chunks_mut(CHUNK * 3)
         .zip(src.par_chunks(CHUNK * channels))
         .map(|(o, s)| {
-            let mut n = 0;
-            macro_rules! body {
-                ($lin:expr) => {
-                    for (op, sp) in o.chunks_exact_mut(3).zip(s.chunks_exact(channels)) {
-                        let (rgb, oog) = gamut_f32($lin(sp), enc);
-                        n += oog as usize;
-                        op[0] = enc.code_u8(0, rgb[0]);
-                        op[1] = enc.code_u8(1, rgb[1]);
-                        op[2] = enc.code_u8(2, rgb[2]);
+            if !enc.tables.iter().all(CodeTable::is_single) {
+                return u8_chunk_dyn(matrix, s, o, channels, enc);
+            }
+            macro_rules! dispatch {
+                ($($c:literal)*) => {
+                    match channels {
+                        $($c => u8_chunk::<$c>(matrix, s, o, enc),)*
+                        _ => u8_chunk_dyn(matrix, s, o, channels, enc),
                     }
                 };
             }
-            match channels {
-                3 => body!(|p: &[f32]| linear_rgb::<3>(matrix, p)),
-                6 => body!(|p: &[f32]| linear_rgb::<6>(matrix, p)),
-                _ => body!(|p: &[f32]| linear_rgb_dyn(matrix, p, channels)),
-            }
-            n
+            dispatch!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17)
+        })
+        .collect();
+    Ok(counts.iter().sum())
+}
+
+/// The number of pixels whose linear RGB `M · src_p` is out of gamut (the `display` node's
+/// `gamut` report for a deferred image): one read-only pass, integer counts per fixed chunk.
+pub fn count_out_of_gamut(
+    src: &[f32],
+    channels: usize,
+    matrix: &[f32],
+) -> Result<usize, EncodeError> {
+    check_shapes(
+        src.len(),
+        channels,
+        matrix.len(),
+        src.len() / channels.max(1) * 3,
+    )?;
+    let counts: Vec<usize> = src
+        .par_chunks(CHUNK * channels)
+        .map(|s| {
+            s.chunks_exact(channels)
+                .filter(|p| outside(linear_rgb_dyn(matrix, p, channels)))
+                .count()
         })
         .collect();
     Ok(counts.iter().sum())

@@ -11,10 +11,22 @@
 //! | `observer` | `CIE1931_2` | for spectral inputs |
 //!
 //! Inputs: `colours` — Samples or an Image, XYZ or spectral (a spectral input is a reflectance
-//! and needs `illuminant`; a spectral image's pending map is composed, not materialised);
-//! `illuminant` (optional). Outputs: `out` — the same kind with a DisplayRgb layout; U8/U16
-//! values are code/255 or code/65535, so a file writer recovers the codes exactly; `gamut` — a
-//! Table `count,out_of_gamut,fraction`.
+//! and needs `illuminant`; an emissive spectral input — after `illuminant_multiply` — is a
+//! radiance, integrated with the CMFs only); `illuminant` (optional). Outputs: `out`, `gamut` —
+//! a Table `count,out_of_gamut,fraction`.
+//!
+//! **Samples** are encoded here: the output has an encoded DisplayRgb layout; U8/U16 values are
+//! code/255 or code/65535, so a file writer recovers the codes exactly.
+//!
+//! **Images are deferred** (design.md §3.3; see `display::deferred`): the display's linear part
+//! is composed into the image's pending map — after `wiener_estimate → illuminant_multiply →
+//! to_xyz` that makes ONE 3×N (3×(N+1) affine) map on the stored N-band pixels — and the output
+//! layout is `DisplayRgb { encoded: false }` (linear, un-gamut-mapped RGB is what its pixels
+//! mean). The transfer curve, gamut mode and encoding travel in the image attr
+//! `display_encoding` (JSON, LUTs embedded); `write_image` to a `.png` applies map + gamut +
+//! curve + quantisation in one fused pass (`encode::encode_image_u8`). The `gamut` table is
+//! counted with one read-only pass over the stored pixels. `display::deferred::encoded_image`
+//! gives the encoded values as an image for consumers that want numbers.
 
 use serde::{Deserialize, Serialize};
 use specgraph_core::{
@@ -22,8 +34,10 @@ use specgraph_core::{
     PortType, SampleSet, Table, Value,
 };
 
+use super::deferred::{DisplayEncoding, TransferData, ATTR as DISPLAY_ENCODING};
 use super::encode::{
-    encode_image_f32, encode_image_u16, encode_image_u8, out_of_gamut, DisplayEncoder, Gamut,
+    count_out_of_gamut, encode_image_f32, encode_image_u16, encode_image_u8, out_of_gamut,
+    DisplayEncoder, Gamut,
 };
 use super::profile::{DisplayProfile, Transfer};
 use crate::colour::adaptation::Cat;
@@ -89,6 +103,18 @@ impl Display {
         layout: &ChannelLayout,
         illuminant: Option<&specgraph_core::Illuminant>,
     ) -> Result<DisplayChain, NodeError> {
+        self.chain_for(ctx, layout, illuminant, false)
+    }
+
+    /// As [`chain`](Self::chain); `emissive` says a spectral input is a radiance F·E (from
+    /// `illuminant_multiply`), integrated with the CMFs only.
+    pub fn chain_for(
+        &self,
+        ctx: &EvalContext,
+        layout: &ChannelLayout,
+        illuminant: Option<&specgraph_core::Illuminant>,
+        emissive: bool,
+    ) -> Result<DisplayChain, NodeError> {
         let profile = DisplayProfile::parse(&self.profile, &self.transfer, &ctx.base_dir)
             .map_err(NodeError::invalid)?;
         let transfer = match self.encoding {
@@ -108,12 +134,21 @@ impl Display {
                         illum.grid
                     )));
                 }
-                let w = TristimulusWeights::for_illuminant(
-                    self.observer,
-                    illum,
-                    &ctx.base_dir,
-                    Integration::Fine,
-                )
+                let w = if emissive {
+                    TristimulusWeights::for_radiance(
+                        self.observer,
+                        illum,
+                        &ctx.base_dir,
+                        Integration::Fine,
+                    )
+                } else {
+                    TristimulusWeights::for_illuminant(
+                        self.observer,
+                        illum,
+                        &ctx.base_dir,
+                        Integration::Fine,
+                    )
+                }
                 .map_err(NodeError::invalid)?;
                 (Some(w.linear_map(self.observer)), w.white)
             }
@@ -171,6 +206,13 @@ impl Display {
     }
 }
 
+fn is_emissive(attrs: &std::collections::BTreeMap<String, String>) -> bool {
+    attrs
+        .get(crate::io::exr::SpectralKind::ATTR)
+        .map(String::as_str)
+        == Some("emissive")
+}
+
 fn gamut_table(count: usize, out: usize) -> Table {
     Table {
         columns: vec!["count".into(), "out_of_gamut".into(), "fraction".into()],
@@ -188,7 +230,7 @@ fn gamut_table(count: usize, out: usize) -> Table {
 
 impl Node for Display {
     const TYPE: &'static str = "display";
-    const VERSION: u32 = 1;
+    const VERSION: u32 = 2;
     const DOC: &'static str = DOC;
 
     fn inputs() -> Vec<PortSpec> {
@@ -222,7 +264,7 @@ impl Node for Display {
         let illum = inputs.illuminant_opt("illuminant")?;
         match inputs.get("colours") {
             Some(Value::Samples(s)) => {
-                let chain = self.chain(ctx, &s.layout, illum)?;
+                let chain = self.chain_for(ctx, &s.layout, illum, is_emissive(&s.attrs))?;
                 let mut data = Vec::with_capacity(s.len() * 3);
                 let mut oog = 0;
                 let mut lin = [0.0; 3];
@@ -240,8 +282,9 @@ impl Node for Display {
                     .with("gamut", Value::Table(gamut_table(s.len(), oog))))
             }
             Some(Value::Image(img)) => {
-                let chain = self.chain(ctx, img.logical_layout(), illum)?;
-                let (out, oog) = self.encode_image(img, &chain)?;
+                let chain =
+                    self.chain_for(ctx, img.logical_layout(), illum, is_emissive(&img.attrs))?;
+                let (out, oog) = self.defer_image(img, &chain)?;
                 Ok(Outputs::one("out", Value::Image(out))
                     .with("gamut", Value::Table(gamut_table(img.pixels(), oog))))
             }
@@ -258,6 +301,35 @@ impl Node for Display {
 }
 
 impl Display {
+    /// The deferred display image (module doc): the chain's linear part composed into the
+    /// pending map, the non-linear part in the `display_encoding` attr. Also returns the
+    /// out-of-gamut pixel count (one read-only pass).
+    pub fn defer_image(
+        &self,
+        img: &Image,
+        chain: &DisplayChain,
+    ) -> Result<(Image, usize), NodeError> {
+        let mut out = img.then_linear(&chain.map);
+        let full = out
+            .pending
+            .as_ref()
+            .ok_or_else(|| NodeError::invalid("display: no pending map after composing"))?;
+        let matrix: Vec<f32> = full.data.iter().map(|&v| v as f32).collect();
+        let oog = count_out_of_gamut(&out.data, out.stored_channels(), &matrix)
+            .map_err(NodeError::invalid)?;
+        let enc = DisplayEncoding {
+            profile: chain.profile.id.clone(),
+            transfer: TransferData::from(&chain.profile.transfer),
+            gamut: self.gamut,
+            luminance: chain.profile.luminance(),
+            encoding: self.encoding,
+        };
+        out.attrs
+            .insert("display_profile".into(), chain.profile.name.clone());
+        out.attrs.insert(DISPLAY_ENCODING.into(), enc.to_json());
+        Ok((out, oog))
+    }
+
     /// Fuse the image's pending map with the display's linear part and run the kernel once.
     pub fn encode_image(
         &self,

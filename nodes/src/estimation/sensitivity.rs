@@ -89,7 +89,10 @@ mod tests {
         let node = SensitivityNode {
             camera: "csv:cam.csv".into(),
         };
-        assert_eq!(node.files(std::path::Path::new(".")), vec![PathBuf::from("cam.csv")]);
+        assert_eq!(
+            node.files(std::path::Path::new(".")),
+            vec![PathBuf::from("cam.csv")]
+        );
         let mut out = node.evaluate(&ctx, &Inputs::new()).unwrap();
         let Some(Value::Sensitivity(s)) = out.take("out") else {
             panic!()

@@ -4,15 +4,26 @@
 //! |---|---|---|
 //! | `path` | `"out/image.exr"` | output file, relative to the graph's folder; `.exr` or `.png` |
 //! | `compression` | `Zip` | EXR only: `Zip`, `Piz` (both lossless) or `None` |
-//! | `bits` | `16` | PNG only: 8 or 16 bits per channel |
+//! | `bits` | `0` | PNG only: 0 = automatic (a `display` image: its encoding's depth, U8 → 8; anything else: 16), or 8 / 16 |
+//!
+//! Inputs: `image`; optional `reconstruction` — the Wiener matrix W_v (LinearMap, bands →
+//! spectra) recorded in the EXR header as `specgraph.reconstruction`, so the file can be
+//! relit without the graph (`specgraph relight`; `display::relight`).
 //!
 //! EXR: f32 channels of any layout. Spectral images use the OpenEXR spectral layout of Fichet et
 //! al. 2021 (`T.550,000000nm` for reflectances, `S0.…` for radiance, chosen by the image's
-//! `spectral_kind` attr); N-band images carry their virtual camera (and the reconstruction
-//! Wiener matrix when `band_project` was given it) as `specgraph.*` header attributes; see
-//! `io::exr`. PNG: 1, 3 or 4 channels, values clamped to 0..1 and scaled to the code range as
-//! they are — no transfer curve is applied here (a display node encodes). A pending linear map
-//! is applied once, while writing.
+//! `spectral_kind` attr); N-band images carry their virtual camera (band names, centres, grid
+//! and the N×L sensitivity S_v, in `specgraph.layout`) and the reconstruction matrix
+//! (`specgraph.reconstruction`: a JSON `LinearMap` whose input layout is the bands, or — for an
+//! affine estimate — `Named([bands…, "1"])`, the last input being the constant 1, see
+//! `estimation::wiener`) as `specgraph.*` header attributes; see `io::exr`. A pending linear
+//! map is applied once, while writing.
+//!
+//! PNG of a **display image** (the deferred output of `display`, see `display::deferred`): the
+//! pending map (the whole Step B chain, 3×N on the N-band pixels), gamut handling, the display's
+//! transfer curve and the quantisation run in one fused pass, writing 8-bit codes directly.
+//! PNG of any other image: 1, 3 or 4 channels, values clamped to 0..1 and scaled to the code
+//! range as they are — no transfer curve is applied.
 
 use std::path::{Path, PathBuf};
 
@@ -22,11 +33,14 @@ use specgraph_core::{
 };
 
 use super::exr::{self as exr_io, ExrCompression};
+use crate::display::deferred::{png_bytes, DisplayEncoding};
 
 pub const DOC: &str =
     "Writes an image to OpenEXR (f32; ZIP/PIZ/none; spectral images in the Fichet \
 et al. 2021 layout, N-band images with their virtual camera in the header) or PNG (8/16-bit, \
-values clamped to 0..1, no transfer curve). Written atomically.";
+values clamped to 0..1; a `display` image is encoded with its transfer curve in one fused pass). \
+Optional `reconstruction` input: the Wiener matrix recorded in the EXR header for `specgraph \
+relight`. Written atomically.";
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -41,10 +55,14 @@ impl Default for WriteImage {
         WriteImage {
             path: "out/image.exr".into(),
             compression: ExrCompression::Zip,
-            bits: 16,
+            bits: 0,
         }
     }
 }
+
+/// The image attr (EXR header `specgraph.reconstruction`) holding the Wiener matrix W_v as a
+/// JSON `LinearMap` (also set by `band_project` when given its `reconstruction` input).
+pub const RECONSTRUCTION_ATTR: &str = "reconstruction";
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Format {
@@ -68,9 +86,16 @@ fn format_of(path: &Path) -> Result<Format, String> {
     }
 }
 
-/// Encode an image as PNG bytes (8 or 16 bits), values clamped to 0..1.
+/// Encode an image as PNG bytes: a deferred display image through its display encoding (fused
+/// kernel), any other image with values clamped to 0..1 at `bits` (0 = 16).
 pub fn encode_png(image: &Image, bits: u32) -> Result<Vec<u8>, String> {
     use image::{ColorType, ImageEncoder};
+    if let Some(enc) = DisplayEncoding::of(image).map_err(|e| e.to_string())? {
+        return png_bytes(image, &enc, bits)
+            .map(|(b, _)| b)
+            .map_err(|e| e.to_string());
+    }
+    let bits = if bits == 0 { 16 } else { bits };
     let img = image.materialize();
     let c = img.stored_channels();
     let color = match (c, bits) {
@@ -113,24 +138,30 @@ pub fn encode_png(image: &Image, bits: u32) -> Result<Vec<u8>, String> {
 
 impl Node for WriteImage {
     const TYPE: &'static str = "write_image";
-    const VERSION: u32 = 1;
+    const VERSION: u32 = 2;
     const DOC: &'static str = DOC;
     const SINK: bool = true;
 
     fn inputs() -> Vec<PortSpec> {
-        vec![PortSpec::input(
-            "image",
-            PortType::Image,
-            "the image to write",
-        )]
+        vec![
+            PortSpec::input("image", PortType::Image, "the image to write"),
+            PortSpec::optional(
+                "reconstruction",
+                PortType::LinearMap,
+                "W_v (bands → spectra), recorded in the EXR header for `specgraph relight`",
+            ),
+        ]
     }
     fn outputs() -> Vec<PortSpec> {
         vec![PortSpec::output("out", PortType::Files, "the written file")]
     }
     fn check(&self) -> Result<(), String> {
         let f = format_of(&self.path)?;
-        if f == Format::Png && !matches!(self.bits, 8 | 16) {
-            return Err(format!("bits must be 8 or 16, not {}", self.bits));
+        if f == Format::Png && !matches!(self.bits, 0 | 8 | 16) {
+            return Err(format!(
+                "bits must be 0 (automatic), 8 or 16, not {}",
+                self.bits
+            ));
         }
         Ok(())
     }
@@ -138,7 +169,23 @@ impl Node for WriteImage {
     fn evaluate(&self, ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError> {
         let image = inputs.image("image")?;
         let path = ctx.resolve(&self.path);
-        let record = match format_of(&self.path).map_err(NodeError::Invalid)? {
+        let format = format_of(&self.path).map_err(NodeError::Invalid)?;
+        let with_matrix;
+        let image = match inputs.linear_map_opt("reconstruction")? {
+            Some(w) => {
+                if format == Format::Png {
+                    ctx.warn("`reconstruction` is only recorded in EXR files; ignored for a PNG");
+                }
+                let json = serde_json::to_string(w)
+                    .map_err(|e| NodeError::invalid(format!("cannot serialise the matrix: {e}")))?;
+                let mut i = image.clone();
+                i.attrs.insert(RECONSTRUCTION_ATTR.into(), json);
+                with_matrix = i;
+                &with_matrix
+            }
+            None => image,
+        };
+        let record = match format {
             Format::Exr => exr_io::write(&path, image, self.compression)?,
             Format::Png => {
                 let bytes = encode_png(image, self.bits).map_err(|e| NodeError::file(&path, e))?;

@@ -75,6 +75,9 @@ impl Node for Illuminant {
     }
     fn evaluate(&self, ctx: &EvalContext, _inputs: &Inputs) -> Result<Outputs, NodeError> {
         let spec = IlluminantSpec::parse(&self.spec).map_err(NodeError::invalid)?;
+        if let Some(w) = spec.range_warning() {
+            ctx.warn(w);
+        }
         let mut values = spec
             .spd(&ctx.grid, &ctx.base_dir)
             .map_err(NodeError::invalid)?;

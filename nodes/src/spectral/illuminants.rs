@@ -5,9 +5,13 @@
 //!   `FL1`…`FL12`), `FL3.1`…`FL3.15`, `HP1`…`HP5`, `LED-B1`…`LED-B5`, `LED-BH1`, `LED-RGB1`,
 //!   `LED-V1`, `LED-V2` (case-insensitive);
 //! - `E`: the equal-energy illuminant;
-//! - `daylight:<K>`: CIE D-series of correlated colour temperature K (4000–25000 K), with M1, M2
-//!   rounded to three decimals as CIE 015:2018 §4.1.2 prescribes; `daylight:<K>:unrounded`
-//!   keeps them exact;
+//! - `daylight:<K>`: CIE D-series of correlated colour temperature K, with M1, M2 rounded to
+//!   three decimals as CIE 015:2018 §4.1.2 prescribes; `daylight:<K>:unrounded` keeps them
+//!   exact. The CIE defines the series for 4000–25000 K; 2500–4000 K is accepted as an
+//!   **extrapolation outside the CIE's range** (the 4000–7000 K branch of the x_D polynomial
+//!   continued below 4000 K, as colour-science's `CCT_to_xy_CIE_D` does), for the early-evening
+//!   daylights of the seed paper; the `illuminant` node warns when it is used
+//!   ([`DAYLIGHT_CIE_MIN_K`]);
 //! - `blackbody:<K>`: Planckian radiator;
 //! - `csv:<path>[#column]`: a user's table, first column unless one is named.
 //!
@@ -123,7 +127,7 @@ impl IlluminantSpec {
                 None => (k, true),
             };
             return Ok(IlluminantSpec::Daylight {
-                cct: parse_kelvin(spec, k, 4000.0, 25000.0)?,
+                cct: parse_kelvin(spec, k, DAYLIGHT_MIN_K, DAYLIGHT_MAX_K)?,
                 round,
             });
         }
@@ -202,8 +206,27 @@ impl IlluminantSpec {
     }
 }
 
+/// Lowest CCT of the CIE's definition of the D-series (CIE 015:2018 §4.1.2).
+pub const DAYLIGHT_CIE_MIN_K: f64 = 4000.0;
+/// Lowest CCT `daylight:<K>` accepts: below [`DAYLIGHT_CIE_MIN_K`] it is an extrapolation.
+pub const DAYLIGHT_MIN_K: f64 = 2500.0;
+pub const DAYLIGHT_MAX_K: f64 = 25000.0;
+
+impl IlluminantSpec {
+    /// A warning for specs outside the range their standard defines (daylight below 4000 K).
+    pub fn range_warning(&self) -> Option<String> {
+        match self {
+            IlluminantSpec::Daylight { cct, .. } if *cct < DAYLIGHT_CIE_MIN_K => Some(format!(
+                "daylight:{cct}: the CIE defines the D-series for {DAYLIGHT_CIE_MIN_K}–{DAYLIGHT_MAX_K} K; \
+                 below {DAYLIGHT_CIE_MIN_K} K the x_D polynomial of 4000–7000 K is extrapolated"
+            )),
+            _ => None,
+        }
+    }
+}
+
 /// Chromaticity of the CIE daylight locus at correlated colour temperature `t` (CIE 015:2018
-/// eq. 4.7–4.9; valid 4000–25000 K).
+/// eq. 4.7–4.9; defined 4000–25000 K; below 4000 K the 4000–7000 K branch is extrapolated).
 pub fn daylight_xy(t: f64) -> (f64, f64) {
     let x = if t <= 7000.0 {
         -4.6070e9 / t.powi(3) + 2.9678e6 / t.powi(2) + 0.09911e3 / t + 0.244063
@@ -345,7 +368,9 @@ mod tests {
         assert!(IlluminantSpec::parse("FL3.15").is_ok());
         let e = IlluminantSpec::parse("D56").unwrap_err().to_string();
         assert!(e.contains("unknown illuminant `D56`"), "{e}");
-        assert!(IlluminantSpec::parse("daylight:3000").is_err());
+        assert!(IlluminantSpec::parse("daylight:2400").is_err());
+        assert!(IlluminantSpec::parse("daylight:25001").is_err());
+        assert!(IlluminantSpec::parse("daylight:3000").is_ok());
         assert!(IlluminantSpec::parse("blackbody:abc").is_err());
     }
 
@@ -384,5 +409,35 @@ mod tests {
         for (x, y) in ours.iter().zip(&a) {
             assert!((x / y - 1.0).abs() < 1e-9, "{x} vs {y}");
         }
+    }
+
+    #[test]
+    fn daylight_below_4000_k_continues_the_cie_branch_and_is_flagged() {
+        // Continuity at 4000 K: the extrapolated branch is the same polynomial, so the SPD just
+        // below 4000 K tends to the one at 4000 K (difference O(ΔT)). colour-science's
+        // `CCT_to_xy_CIE_D` does the same (the T ≤ 7000 K branch, a domain warning only); its
+        // value at 3000 K is eq. 4.7 by hand: x = −4.607e9/3000³ + 2.9678e6/3000² + 99.11/3000
+        // + 0.244063 = −0.170630 + 0.329756 + 0.033037 + 0.244063 = 0.436226, and
+        // y = −3x² + 2.87x − 0.275 = 0.406089.
+        let g = SpectralGrid::DEFAULT;
+        let at = daylight_spd(4000.0, &g, false);
+        let below = daylight_spd(3999.999, &g, false);
+        for (a, b) in at.iter().zip(&below) {
+            assert!((a - b).abs() < 1e-3, "{a} vs {b}");
+        }
+        let (x, y) = daylight_xy(3000.0);
+        assert!(
+            (x - 0.436226).abs() < 2e-6 && (y - 0.406089).abs() < 2e-6,
+            "{x}, {y}"
+        );
+        let spec = IlluminantSpec::parse("daylight:2500").unwrap();
+        assert!(spec.range_warning().is_some());
+        assert!(IlluminantSpec::parse("daylight:4000")
+            .unwrap()
+            .range_warning()
+            .is_none());
+        // Still a positive, finite spectrum at the low end.
+        let e = spec.spd(&g, Path::new(".")).unwrap();
+        assert!(e.iter().all(|v| v.is_finite()));
     }
 }

@@ -1,0 +1,330 @@
+//! Step B figures (issue 6, "must show"):
+//! - the relight kernel, in process: a 1920×1080 N = 6 band render → 8-bit sRGB through the
+//!   whole composed Step B map (W_v, × E(λ), CMFs, XYZ → RGB: one 3×6 matrix) fused with gamut
+//!   clipping, the sRGB curve and quantisation, as a ratio to `memcpy` of the N-band image's
+//!   bytes (1920·1080·6·4 B) measured in the same run; also with an affine (mean-centred) Wiener
+//!   matrix (3×7 on 7 stored channels);
+//! - issue 3's encode: a 1920×1080 XYZ image → 8-bit sRGB, as a ratio to `memcpy` of its bytes;
+//! - peak memory (VmHWM) of the paper pipeline's fast path with a 4096×2048 environment
+//!   (synthetic capture → HDR merge → Wiener estimate → band project → N-band trace → Step B →
+//!   PNG, through the engine), beside the size of one 81-band image of that environment. Run in
+//!   a child process (`relight-memory`) so the figure is that pipeline's alone.
+//!
+//! The machine is shared: besides wall time (median), every figure is also given in CPU time
+//! (the sum over the process's threads of their on-CPU time, `/proc/self/task/*/schedstat`),
+//! which preemption by other processes does not inflate.
+
+use std::path::Path;
+use std::process::Command;
+use std::time::Instant;
+
+use specgraph_core::{ChannelLayout, EvalContext, Image, Inputs, Node, Value};
+use specgraph_nodes::display::deferred::{encode_u8, DisplayEncoding};
+use specgraph_nodes::display::encode::{encode_image_u8, DisplayEncoder, Gamut};
+use specgraph_nodes::display::profile::DisplayProfile;
+use specgraph_nodes::display::relight::{relight_image, RelightOptions};
+
+/// On-CPU nanoseconds of every thread of this process so far.
+fn cpu_ns() -> u64 {
+    let Ok(dir) = std::fs::read_dir("/proc/self/task") else {
+        return 0;
+    };
+    dir.filter_map(|e| e.ok())
+        .filter_map(|e| std::fs::read_to_string(e.path().join("schedstat")).ok())
+        .filter_map(|s| {
+            s.split_whitespace()
+                .next()
+                .and_then(|v| v.parse::<u64>().ok())
+        })
+        .sum()
+}
+
+/// (median wall ms, median CPU ms) of `reps` runs after one warm-up.
+fn measure(reps: usize, mut f: impl FnMut()) -> (f64, f64) {
+    f();
+    let mut wall = Vec::new();
+    let mut cpu = Vec::new();
+    for _ in 0..reps.max(1) {
+        let c0 = cpu_ns();
+        let t = Instant::now();
+        f();
+        wall.push(t.elapsed().as_secs_f64() * 1e3);
+        cpu.push((cpu_ns().saturating_sub(c0)) as f64 / 1e6);
+    }
+    let med = |v: &mut Vec<f64>| {
+        v.sort_by(|a, b| a.total_cmp(b));
+        v[v.len() / 2]
+    };
+    (med(&mut wall), med(&mut cpu))
+}
+
+fn memcpy_ms(src: &[f32], reps: usize) -> (f64, f64) {
+    let mut dst = vec![0f32; src.len()];
+    measure(reps, || {
+        dst.copy_from_slice(src);
+        std::hint::black_box(&dst);
+    })
+}
+
+fn node<N: Node>(n: &N, ctx: &EvalContext, inputs: Inputs) -> Value {
+    n.evaluate(ctx, &inputs)
+        .ok()
+        .and_then(|mut o| o.map.remove("out").or_else(|| o.map.into_values().next()))
+        .expect("node evaluates")
+}
+
+/// A 1920×1080 render in the 6 Gaussian bands of the paper's default virtual camera, its pixels
+/// mixtures of ColorChecker patches (band values of the patches, mixed linearly), carrying the
+/// reconstruction matrix as an EXR written by `write_image` would.
+pub fn band_render(width: usize, height: usize, centred: bool) -> Image {
+    use specgraph_nodes::estimation::{
+        band_project::BandProject, sensitivity::SensitivityNode, wiener::Prior,
+        wiener_matrix::WienerMatrixNode,
+    };
+    use specgraph_nodes::spectral::spectra::Spectra;
+    let grid = specgraph_core::SpectralGrid::DEFAULT;
+    let ctx = EvalContext::standalone(grid, Path::new("."));
+    let sens = node(
+        &SensitivityNode {
+            camera: "gaussian:6:420-680:60".into(),
+        },
+        &ctx,
+        Inputs::new(),
+    );
+    let training = node(
+        &Spectra {
+            source: "builtin:ces99".into(),
+            ..Default::default()
+        },
+        &ctx,
+        Inputs::new(),
+    );
+    let w = node(
+        &WienerMatrixNode {
+            prior: Prior::Training { centred },
+            ..Default::default()
+        },
+        &ctx,
+        Inputs::new()
+            .with("sensitivity", sens.clone())
+            .with("training", training),
+    );
+    let patches = node(
+        &Spectra {
+            source: "builtin:colorchecker_n_ohta".into(),
+            ..Default::default()
+        },
+        &ctx,
+        Inputs::new(),
+    );
+    let bands = node(
+        &BandProject {},
+        &ctx,
+        Inputs::new()
+            .with("image", patches)
+            .with("sensitivity", sens),
+    );
+    let Value::Samples(b) = bands else {
+        panic!("band values of the patches")
+    };
+    let n = b.channels();
+    let k = b.len();
+    let mut data = vec![0f32; width * height * n];
+    for (p, px) in data.chunks_exact_mut(n).enumerate() {
+        let (x, y) = (p % width, p / width);
+        let (a, c) = ((x * 7 + y * 3) % k, (x / 5 + y / 7) % k);
+        let t = ((x + 2 * y) % 97) as f64 / 96.0;
+        // Highlights above 1 exercise the clip path, as a glossy render does.
+        let gain = if (x * 31 + y * 17) % 53 == 0 {
+            2.5
+        } else {
+            1.0
+        };
+        for ch in 0..n {
+            px[ch] = (gain * ((1.0 - t) * b.row(a)[ch] + t * b.row(c)[ch])) as f32;
+        }
+    }
+    let mut img = Image::new(width, height, b.layout.clone(), data);
+    if let Value::LinearMap(w) = w {
+        img.attrs.insert(
+            "reconstruction".into(),
+            serde_json::to_string(&w).expect("matrix serialises"),
+        );
+    }
+    img
+}
+
+pub fn run() {
+    println!("== relight (Step B) ==");
+    println!(
+        "threads: {}, load average: {}",
+        rayon::current_num_threads(),
+        std::fs::read_to_string("/proc/loadavg")
+            .unwrap_or_default()
+            .split_whitespace()
+            .take(3)
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
+    let (w, h) = (1920usize, 1080usize);
+    let reps = 15;
+    for centred in [false, true] {
+        let render = band_render(w, h, centred);
+        let (deferred, _) = relight_image(
+            &render,
+            &RelightOptions {
+                illuminant: "A".into(),
+                ..Default::default()
+            },
+            Path::new("."),
+        )
+        .expect("Step B composes");
+        let enc = DisplayEncoding::of(&deferred)
+            .expect("attr parses")
+            .expect("deferred display");
+        let pending = deferred.pending.as_ref().expect("one pending map");
+        let stored = deferred.stored_channels();
+        let (kw, kc) = measure(reps, || {
+            std::hint::black_box(encode_u8(&deferred, &enc).expect("kernel runs"));
+        });
+        let (mw, mc) = memcpy_ms(&render.data, reps);
+        println!(
+            "relight kernel {w}x{h}, N = 6 ({}: {}x{} map on {stored} stored channels) -> sRGB u8: \
+             {kw:.2} ms wall, {kc:.2} ms CPU; memcpy of the N-band image ({:.1} MB): {mw:.2} ms wall, \
+             {mc:.2} ms CPU; ratio {:.2} wall, {:.2} CPU (must be <= 2.0)",
+            if centred { "affine Wiener" } else { "linear Wiener" },
+            pending.rows(),
+            pending.cols(),
+            render.byte_size() as f64 / 1e6,
+            kw / mw,
+            kc / mc,
+        );
+    }
+
+    // Issue 3's figure: XYZ → sRGB u8 of a 1920×1080 XYZ image.
+    let px = w * h;
+    let xyz: Vec<f32> = (0..px * 3)
+        .map(|i| ((i * 2654435761usize) % 1000) as f32 / 1000.0)
+        .collect();
+    let profile = DisplayProfile::builtin("srgb").expect("srgb is built in");
+    let m: Vec<f32> = profile
+        .xyz_to_rgb
+        .iter()
+        .flatten()
+        .map(|&v| v as f32)
+        .collect();
+    let encoder = DisplayEncoder::new(profile.transfer.clone(), Gamut::Clip, profile.luminance());
+    let mut out = vec![0u8; px * 3];
+    let (ew, ec) = measure(reps, || {
+        std::hint::black_box(encode_image_u8(&xyz, 3, &m, &encoder, &mut out).expect("encodes"));
+    });
+    let (mw, mc) = memcpy_ms(&xyz, reps);
+    println!(
+        "encode {w}x{h} XYZ f32 -> sRGB u8: {ew:.2} ms wall, {ec:.2} ms CPU; memcpy of the same \
+         {:.1} MB: {mw:.2} ms wall, {mc:.2} ms CPU; ratio {:.2} wall, {:.2} CPU",
+        (px * 12) as f64 / 1e6,
+        ew / mw,
+        ec / mc
+    );
+
+    match std::env::current_exe() {
+        Ok(exe) => match Command::new(exe).arg("relight-memory").output() {
+            Ok(o) => print!("{}", String::from_utf8_lossy(&o.stdout)),
+            Err(e) => println!("peak memory: cannot start the child process: {e}"),
+        },
+        Err(e) => println!("peak memory: {e}"),
+    }
+}
+
+fn vm_hwm_kb() -> u64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1).and_then(|v| v.parse().ok()))
+        })
+        .unwrap_or(0)
+}
+
+/// The paper pipeline's fast path at a 4096×2048 environment, through the engine, in this
+/// (child) process; prints the peak RSS beside one 81-band image of the environment.
+pub fn memory() {
+    use specgraph_core::exec::{Engine, Quiet, RunOptions};
+    let (ew, eh) = (4096usize, 2048usize);
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let graph = format!(
+        r#"(
+    grid: (start: 380, end: 780, step: 5),
+    nodes: [
+        (id: "capture", type: "synthetic_capture",
+         params: (width: {ew}, height: {eh}, folder: "", spectral_truth: false)),
+        (id: "merge", type: "hdr_merge", inputs: {{"exposures": "capture.exposures"}}),
+        (id: "camera", type: "sensitivity", params: (camera: "builtin:nikon_d5100")),
+        (id: "daylight", type: "illuminant", params: (spec: "D65")),
+        (id: "training", type: "spectra", params: (source: "builtin:ces99")),
+        (id: "wiener", type: "wiener_matrix",
+         inputs: {{"sensitivity": "camera", "illuminant": "daylight", "training": "training"}}),
+        (id: "estimate", type: "wiener_estimate", inputs: {{"image": "merge", "matrix": "wiener"}}),
+        (id: "virtual", type: "sensitivity", params: (camera: "gaussian:6:420-680:60")),
+        (id: "virtual_wiener", type: "wiener_matrix",
+         inputs: {{"sensitivity": "virtual", "training": "training"}}),
+        (id: "env", type: "band_project",
+         inputs: {{"image": "estimate", "sensitivity": "virtual", "reconstruction": "virtual_wiener"}}),
+        (id: "patches", type: "spectra", params: (source: "builtin:colorchecker_n_ohta")),
+        (id: "paint", type: "band_project", inputs: {{"image": "patches", "sensitivity": "virtual"}}),
+        (id: "trace", type: "nband_trace", params: (width: 320, height: 240, spp: 4),
+         inputs: {{"env": "env", "materials": "paint"}}),
+        (id: "illuminant", type: "illuminant", params: (spec: "A")),
+        (id: "reconstruct", type: "wiener_estimate",
+         inputs: {{"image": "trace.image", "matrix": "virtual_wiener"}}),
+        (id: "radiance", type: "illuminant_multiply",
+         inputs: {{"image": "reconstruct", "illuminant": "illuminant"}}),
+        (id: "xyz", type: "to_xyz", inputs: {{"spectra": "radiance", "illuminant": "illuminant"}}),
+        (id: "display", type: "display", inputs: {{"colours": "xyz"}}),
+        (id: "output", type: "write_image", params: (path: "out/paper.png"),
+         inputs: {{"image": "display"}}),
+    ],
+)"#
+    );
+    let gpath = tmp.path().join("memory.ron");
+    std::fs::write(&gpath, graph).expect("graph written");
+    let reg = specgraph_nodes::builtin_registry();
+    let g = match specgraph_core::graph::load_file(&gpath, &reg, &[]) {
+        Ok(g) => g,
+        Err(e) => {
+            println!("peak memory: the pipeline graph does not load: {e:?}");
+            return;
+        }
+    };
+    let t = Instant::now();
+    let report = Engine::new(None).run(&g, &RunOptions::default(), &Quiet);
+    let secs = t.elapsed().as_secs_f64();
+    let hwm = vm_hwm_kb() as f64 * 1024.0;
+    let one81 = (ew * eh * 81 * 4) as f64;
+    match report {
+        Ok(r) => {
+            let failed: Vec<_> = r
+                .nodes
+                .iter()
+                .filter(|n| !matches!(n.status.word(), "computed" | "cached"))
+                .map(|n| n.id.clone())
+                .collect();
+            println!(
+                "peak memory (VmHWM) of the paper pipeline, {ew}x{eh} environment -> 320x240 render -> \
+                 Step B -> PNG ({secs:.1} s{}): {:.2} GB; one 81-band image of the environment: {:.2} GB; \
+                 ratio {:.2} (must be < 1)",
+                if failed.is_empty() {
+                    String::new()
+                } else {
+                    format!(", FAILED: {failed:?}")
+                },
+                hwm / 1e9,
+                one81 / 1e9,
+                hwm / one81
+            );
+        }
+        Err(e) => println!("peak memory: the pipeline failed: {e:?}"),
+    }
+    let _ = ChannelLayout::Mask;
+}
