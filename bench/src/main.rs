@@ -1,6 +1,6 @@
 //! `specgraph-bench [SECTION…]`: prints every benchmark figure the issues ask for, each with the
 //! baseline it is compared to, measured in the same run (the machines are shared and noisy, so
-//! a ratio is the figure that means something). Sections: `engine`, `colour`, `capture`, `plugin` (default: all).
+//! a ratio is the figure that means something). Sections: `engine`, `colour`, `capture`, `relight`, `plugin` (default: all).
 //!
 //! Run with `cargo run --release -p specgraph-bench -- [SECTION…]`.
 
@@ -8,6 +8,7 @@ mod capture;
 mod colour;
 mod engine;
 mod plugin;
+mod relight;
 mod timing;
 
 fn main() {
@@ -27,12 +28,16 @@ fn main() {
         capture::run();
         ran = true;
     }
+    if want("relight") {
+        relight::run();
+        ran = true;
+    }
     if want("plugin") {
         plugin::run();
         ran = true;
     }
     if !ran {
-        eprintln!("unknown section(s) {args:?}; sections: engine, colour, capture, plugin, all");
+        eprintln!("unknown section(s) {args:?}; sections: engine, colour, capture, relight, plugin, all");
         std::process::exit(2);
     }
 }
