@@ -8,12 +8,14 @@
 //! | [`colour`] | observers, XYZ, CIELAB, CCT, adaptation, ΔE; `to_xyz`, `illuminant_cct`, `delta_e` |
 //! | [`display`] | display profiles, the fused encode kernel; `display`, `chromaticity_plot` |
 //! | [`trace`] | the N-band path tracer (Step A's renderer); `nband_trace` |
+//! | [`evaluation`] | the quantitative colour evaluation; `relight_delta_e`, `camera_albedo`, `rgb_relight_matrix`, `evaluation_report` |
 //! | [`io`] | atomic file writing, OpenEXR (spectral layout); `write_table`, `write_image` |
 
 pub mod capture;
 pub mod colour;
 pub mod display;
 pub mod estimation;
+pub mod evaluation;
 pub mod io;
 pub mod spectral;
 pub mod trace;
@@ -41,6 +43,10 @@ pub fn register_builtins(reg: &mut Registry) -> Result<(), DuplicateNodeType> {
     reg.register::<colour::delta_e::DeltaENode>()?;
     reg.register::<display::to_display::Display>()?;
     reg.register::<display::chromaticity_plot::ChromaticityPlot>()?;
+    reg.register::<evaluation::relight_delta_e::RelightDeltaE>()?;
+    reg.register::<evaluation::camera_albedo::CameraAlbedo>()?;
+    reg.register::<evaluation::rgb_relight_matrix::RgbRelightMatrix>()?;
+    reg.register::<evaluation::evaluation_report::EvaluationReport>()?;
     Ok(())
 }
 

@@ -100,7 +100,7 @@ fn white_of(layout: &ChannelLayout, port: &str) -> Result<[f64; 3], NodeError> {
 
 /// Heat-map colour of t ∈ [0, 1]: black → red → yellow → white (a "hot" ramp, monotone in
 /// luminance so that it reads in greyscale too).
-fn hot(t: f64) -> [u8; 3] {
+pub(crate) fn hot(t: f64) -> [u8; 3] {
     let t = if t.is_nan() { 1.0 } else { t.clamp(0.0, 1.0) };
     let ch = |x: f64| (x.clamp(0.0, 1.0) * 255.0).round() as u8;
     [ch(3.0 * t), ch(3.0 * t - 1.0), ch(3.0 * t - 2.0)]

@@ -16,6 +16,10 @@
 //! - `box:<N>:<start>-<end>`: N adjacent boxes of equal width tiling `start`–`end` nm; each grid
 //!   sample is weighted by the fraction of its cell [λ − Δλ/2, λ + Δλ/2] inside the box, so the
 //!   boxes partition the spectrum exactly.
+//! - `identity`: L bands, one per grid sample (S_v = I, band b = the reflectance at λ_b). With
+//!   it `band_project` is the identity and `nband_trace` is a full-spectral renderer (design.md
+//!   §1: the ground truth the N-band approximation is measured against). Its exact
+//!   reconstruction is the identity, so Step B needs no Wiener matrix for it.
 //!
 //! **Virtual band normalisation:** each band's weights sum to 1 over the grid, so a flat
 //! reflectance 1 gives 1 in every band, and a band value is a weighted mean reflectance.
@@ -54,6 +58,8 @@ pub enum CameraSpec {
         start: f64,
         end: f64,
     },
+    /// One band per grid sample: S_v = I (L×L).
+    Identity,
 }
 
 /// Largest number of virtual bands accepted.
@@ -139,6 +145,9 @@ impl CameraSpec {
                 fwhm,
             });
         }
+        if s == "identity" {
+            return Ok(CameraSpec::Identity);
+        }
         if let Some(rest) = s.strip_prefix("box:") {
             let parts: Vec<&str> = rest.split(':').collect();
             let [n, range] = parts[..] else {
@@ -150,7 +159,7 @@ impl CameraSpec {
         }
         Err(bad(
             spec,
-            "expected `builtin:<camera>`, `csv:<path>`, `gaussian:<N>:<start>-<end>:<fwhm>` or `box:<N>:<start>-<end>`",
+            "expected `builtin:<camera>`, `csv:<path>`, `gaussian:<N>:<start>-<end>:<fwhm>`, `box:<N>:<start>-<end>` or `identity`",
         ))
     }
 
@@ -220,8 +229,27 @@ impl CameraSpec {
                     .collect();
                 virtual_bands(spec, grid, centres, rows)
             }
+            CameraSpec::Identity => {
+                let l = grid.len();
+                let rows: Vec<Vec<f64>> = (0..l)
+                    .map(|i| (0..l).map(|j| if i == j { 1.0 } else { 0.0 }).collect())
+                    .collect();
+                virtual_bands(spec, grid, grid.wavelengths(), rows)
+            }
         }
     }
+}
+
+/// Whether a sensitivity is the identity on its grid (the `identity` virtual camera): its band
+/// values are then the spectrum itself.
+pub fn is_identity(s: &Sensitivity) -> bool {
+    let l = s.grid.len();
+    s.channels() == l
+        && s.data.len() == l * l
+        && s.data
+            .iter()
+            .enumerate()
+            .all(|(k, &v)| v == if k / l == k % l { 1.0 } else { 0.0 })
 }
 
 fn centres(n: usize, start: f64, end: f64) -> Vec<f64> {
@@ -410,6 +438,34 @@ mod tests {
         let g = nikon.row(1);
         let peak = (0..81).max_by(|&a, &b| g[a].total_cmp(&g[b])).unwrap();
         assert!((515.0..=545.0).contains(&SpectralGrid::DEFAULT.wavelength(peak)));
+    }
+
+    #[test]
+    fn identity_camera_is_one_band_per_grid_sample() {
+        // S_v = I by definition: L bands, band b = the sample at λ_b, so a projection through
+        // it returns the spectrum bit for bit (each output is 1·r_b plus exact zeros).
+        for grid in [
+            SpectralGrid::DEFAULT,
+            SpectralGrid::new(400.0, 700.0, 10.0).unwrap(),
+        ] {
+            let s = sens("identity", &grid);
+            assert_eq!(s.channels(), grid.len());
+            assert!(is_identity(&s));
+            let ChannelLayout::Bands(b) = &s.output else {
+                panic!("identity must give virtual bands")
+            };
+            assert_eq!(b.centres_nm, grid.wavelengths());
+            assert_eq!(b.names[0], format!("B01_{}nm", grid.start));
+            let r: Vec<f64> = (0..grid.len()).map(|i| 0.1 + 0.013 * i as f64).collect();
+            for (band, want) in r.iter().enumerate() {
+                let got: f64 = s.row(band).iter().zip(&r).map(|(a, b)| a * b).sum();
+                assert_eq!(got, *want);
+            }
+        }
+        assert!(!is_identity(&sens(
+            "gaussian:6:420-680:60",
+            &SpectralGrid::DEFAULT
+        )));
     }
 
     #[test]

@@ -2,7 +2,7 @@
 //!
 //! | param | default | meaning |
 //! |---|---|---|
-//! | `camera` | `"builtin:nikon_d5100"` | `builtin:nikon_d5100`, `builtin:canon_5d_mark_ii`, `builtin:sigma_sd_merrill`, `csv:<path>`, `gaussian:<N>:<start>-<end>:<fwhm>`, `box:<N>:<start>-<end>` |
+//! | `camera` | `"builtin:nikon_d5100"` | `builtin:nikon_d5100`, `builtin:canon_5d_mark_ii`, `builtin:sigma_sd_merrill`, `csv:<path>`, `gaussian:<N>:<start>-<end>:<fwhm>`, `box:<N>:<start>-<end>`, `identity` (one band per grid sample, S_v = I: full-spectral) |
 //!
 //! Output `out`: a C×L Sensitivity whose output layout is `CameraRgb { camera }` for a measured
 //! camera or `Bands(BandSet)` for a virtual one. Normalisation: each virtual band's weights sum
@@ -19,7 +19,8 @@ use super::camera::CameraSpec;
 
 pub const DOC: &str = "The spectral sensitivity of a camera on the graph's grid: measured \
 (`builtin:nikon_d5100`, `builtin:canon_5d_mark_ii`, `builtin:sigma_sd_merrill`, `csv:<path>`) or \
-virtual (`gaussian:<N>:<start>-<end>:<fwhm>`, `box:<N>:<start>-<end>`; each band sums to 1).";
+virtual (`gaussian:<N>:<start>-<end>:<fwhm>`, `box:<N>:<start>-<end>`, `identity` = one band \
+per grid sample; each band sums to 1).";
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -89,7 +90,10 @@ mod tests {
         let node = SensitivityNode {
             camera: "csv:cam.csv".into(),
         };
-        assert_eq!(node.files(std::path::Path::new(".")), vec![PathBuf::from("cam.csv")]);
+        assert_eq!(
+            node.files(std::path::Path::new(".")),
+            vec![PathBuf::from("cam.csv")]
+        );
         let mut out = node.evaluate(&ctx, &Inputs::new()).unwrap();
         let Some(Value::Sensitivity(s)) = out.take("out") else {
             panic!()
