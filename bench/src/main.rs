@@ -1,10 +1,13 @@
 //! `specgraph-bench [SECTION…]`: prints every benchmark figure the issues ask for, each with the
 //! baseline it is compared to, measured in the same run (the machines are shared and noisy, so
-//! a ratio is the figure that means something). Sections: `engine` (default: all).
+//! a ratio is the figure that means something). Sections: `engine`, `evaluate` (regenerates the
+//! colour evaluation and its docs; `evaluate --check` compares a fresh run with the docs) —
+//! default: all (`evaluate` without `--check` is not part of `all`: it rewrites files).
 //!
 //! Run with `cargo run --release -p specgraph-bench -- [engine]`.
 
 mod engine;
+mod evaluate;
 mod timing;
 
 fn main() {
@@ -16,8 +19,12 @@ fn main() {
         engine::run();
         ran = true;
     }
+    if args.iter().any(|a| a == "evaluate") {
+        evaluate::run(args.iter().any(|a| a == "--check"));
+        ran = true;
+    }
     if !ran {
-        eprintln!("unknown section(s) {args:?}; sections: engine, all");
+        eprintln!("unknown section(s) {args:?}; sections: engine, evaluate [--check], all");
         std::process::exit(2);
     }
 }

@@ -404,3 +404,254 @@ impl Node for RelightDeltaE {
             .with("files", Value::Files(files)))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::estimation::camera::CameraSpec;
+    use crate::estimation::evaluation::{builtin_set, ciede2000};
+    use crate::estimation::wiener::{solve, Noise, Prior};
+    use specgraph_core::{Illuminant, SpectralGrid};
+    use std::path::Path;
+
+    const GRID: SpectralGrid = SpectralGrid::DEFAULT;
+
+    fn illuminant(spec: &str) -> Illuminant {
+        let values = crate::spectral::illuminants::IlluminantSpec::parse(spec)
+            .unwrap()
+            .spd(&GRID, Path::new("."))
+            .unwrap();
+        Illuminant {
+            name: spec.into(),
+            grid: GRID,
+            values,
+        }
+    }
+
+    /// The 24 ColorChecker spectra as a 6×4 spectral image, scaled per pixel by `gain` (a render
+    /// is reflectance × light, not a reflectance).
+    fn chart_image(gain: impl Fn(usize) -> f64) -> Image {
+        let cc = builtin_set("colorchecker_n_ohta", GRID).unwrap();
+        let data = (0..24)
+            .flat_map(|i| {
+                cc.row(i)
+                    .iter()
+                    .map(|v| (v * gain(i)) as f32)
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        Image::new(6, 4, ChannelLayout::Spectral(GRID), data)
+    }
+
+    fn run(node: &RelightDeltaE, inputs: Inputs) -> Result<(Table, Image), NodeError> {
+        let dir = tempfile::tempdir().unwrap();
+        let ctx = EvalContext::standalone(GRID, dir.path());
+        let mut out = node.evaluate(&ctx, &inputs)?;
+        let (Some(Value::Table(t)), Some(Value::Image(m))) = (out.take("stats"), out.take("map"))
+        else {
+            panic!("missing outputs")
+        };
+        Ok((t, m))
+    }
+
+    fn inputs(reference: Image, test: Image, matrix: Option<LinearMap>, ill: &str) -> Inputs {
+        let mask = Image::new(6, 4, ChannelLayout::Mask, vec![1.0; 24]);
+        let mut i = Inputs::new()
+            .with("reference", Value::Image(reference))
+            .with("test", Value::Image(test))
+            .with("mask", Value::Image(mask))
+            .with("illuminant", Value::Illuminant(illuminant(ill)));
+        if let Some(m) = matrix {
+            i = i.with("test_matrix", Value::LinearMap(m));
+        }
+        i
+    }
+
+    #[test]
+    fn a_render_against_itself_is_exactly_zero() {
+        // Identical inputs through identical f64 arithmetic give identical CIELAB, and
+        // CIEDE2000 of a colour with itself is 0 (every term of Sharma et al. eq. 21 vanishes).
+        let img = chart_image(|i| 0.5 + i as f64 * 0.1);
+        for ill in ["D65", "A", "FL11"] {
+            let (t, map) = run(
+                &RelightDeltaE::default(),
+                inputs(img.clone(), img.clone(), None, ill),
+            )
+            .unwrap();
+            assert_eq!(t.rows[0][3], Cell::Num(24.0));
+            for col in 4..8 {
+                assert_eq!(t.rows[0][col], Cell::Num(0.0), "{ill} column {col}");
+            }
+            assert!(map.data.iter().all(|&v| v == 0.0));
+        }
+    }
+
+    #[test]
+    fn band_renders_match_an_independent_reconstruction_and_ciede2000() {
+        // A 6-band "render" of the chart (b = S_v r, scaled), reconstructed by the node through
+        // W_v, against the spectral chart. Expected ΔE per patch, computed here the long way:
+        // r̂ = W_v b as a spectrum, XYZ by `TristimulusWeights::xyz`, CIELAB, and the
+        // estimation module's own CIEDE2000 (a second implementation, tested against Sharma's
+        // published pairs).
+        let spec = "gaussian:6:420-670:50";
+        let s = CameraSpec::parse(spec)
+            .unwrap()
+            .sensitivity(spec, &GRID, Path::new("."))
+            .unwrap();
+        let training = builtin_set("ces99", GRID).unwrap();
+        let w = solve(
+            &s,
+            None,
+            &Prior::Training { centred: false },
+            Some(&training),
+            Noise::Snr(50.0),
+        )
+        .unwrap()
+        .to_linear_map();
+        let gain = |i: usize| 0.3 + 0.05 * i as f64;
+        let reference = chart_image(gain);
+        let l = GRID.len();
+        let bands: Vec<f32> = reference
+            .data
+            .chunks_exact(l)
+            .flat_map(|r| {
+                (0..6)
+                    .map(|b| {
+                        s.row(b)
+                            .iter()
+                            .zip(r)
+                            .map(|(x, y)| x * f64::from(*y))
+                            .sum::<f64>() as f32
+                    })
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        let test = Image::new(6, 4, s.output.clone(), bands.clone());
+        let (t, map) = run(
+            &RelightDeltaE {
+                case: "nband".into(),
+                ..Default::default()
+            },
+            inputs(reference.clone(), test, Some(w.clone()), "A"),
+        )
+        .unwrap();
+        let ill = illuminant("A");
+        let tw = TristimulusWeights::for_illuminant(
+            Observer::CIE1931_2,
+            &ill,
+            Path::new("."),
+            Integration::Fine,
+        )
+        .unwrap();
+        let mut expect = Vec::new();
+        for p in 0..24 {
+            let r: Vec<f64> = reference.data[p * l..(p + 1) * l]
+                .iter()
+                .map(|&v| f64::from(v))
+                .collect();
+            let b: Vec<f64> = bands[p * 6..(p + 1) * 6]
+                .iter()
+                .map(|&v| f64::from(v))
+                .collect();
+            let mut rhat = vec![0.0; l];
+            w.apply(&b, &mut rhat);
+            let de = ciede2000(
+                xyz_to_lab(tw.xyz(&r), tw.white),
+                xyz_to_lab(tw.xyz(&rhat), tw.white),
+            );
+            expect.push(de);
+            assert!(
+                (f64::from(map.data[p]) - de).abs() < 1e-4,
+                "patch {p}: {} vs {de}",
+                map.data[p]
+            );
+        }
+        let mean = expect.iter().sum::<f64>() / 24.0;
+        let Cell::Num(got) = t.rows[0][4] else {
+            panic!()
+        };
+        assert!((got - mean).abs() < 1e-9, "{got} vs {mean}");
+        assert_eq!(t.rows[0][0], Cell::Text("nband".into()));
+        assert_eq!(t.rows[0][1], Cell::Num(6.0));
+        assert_eq!(t.rows[0][2], Cell::Text("A".into()));
+        // Six bands do reconstruct the chart, but not perfectly: a non-trivial error.
+        assert!(mean > 0.05 && mean < 10.0, "{mean}");
+    }
+
+    #[test]
+    fn the_mask_selects_pixels_and_miswiring_is_an_error() {
+        let img = chart_image(|_| 1.0);
+        let mut half = inputs(img.clone(), img.clone(), None, "D65");
+        let cover: Vec<f32> = (0..24).map(|p| if p < 12 { 1.0 } else { 0.5 }).collect();
+        half = half.with(
+            "mask",
+            Value::Image(Image::new(6, 4, ChannelLayout::Mask, cover)),
+        );
+        let (t, _) = run(&RelightDeltaE::default(), half.clone()).unwrap();
+        assert_eq!(t.rows[0][3], Cell::Num(12.0), "only full coverage counts");
+        let (t, _) = run(
+            &RelightDeltaE {
+                mask_threshold: 0.5,
+                ..Default::default()
+            },
+            half,
+        )
+        .unwrap();
+        assert_eq!(t.rows[0][3], Cell::Num(24.0));
+
+        // A camera → XYZ map built for A used under D65.
+        let xyz_for_a = LinearMap {
+            input: ChannelLayout::Named(vec!["r".into(), "g".into(), "b".into()]),
+            output: ChannelLayout::Xyz {
+                observer: "CIE 1931 2°".into(),
+                white: [109.85, 100.0, 35.58],
+            },
+            data: vec![1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+        };
+        let rgb = Image::new(
+            6,
+            4,
+            ChannelLayout::Named(vec!["r".into(), "g".into(), "b".into()]),
+            vec![0.5; 72],
+        );
+        let e = run(
+            &RelightDeltaE::default(),
+            inputs(img.clone(), rgb.clone(), Some(xyz_for_a), "D65"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("built for another illuminant"), "{e}");
+        // Bands that are not the spectrum, with no matrix to reconstruct them.
+        let e = run(
+            &RelightDeltaE::default(),
+            inputs(img.clone(), rgb, None, "D65"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("connect `test_matrix`"), "{e}");
+        // Sizes must agree.
+        let small = Image::new(3, 2, ChannelLayout::Spectral(GRID), vec![0.5; 6 * 81]);
+        let e = run(
+            &RelightDeltaE::default(),
+            inputs(img.clone(), small, None, "D65"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("render them at one size"), "{e}");
+        // No object in view.
+        let none = inputs(img.clone(), img, None, "D65").with(
+            "mask",
+            Value::Image(Image::new(6, 4, ChannelLayout::Mask, vec![0.0; 24])),
+        );
+        let e = run(&RelightDeltaE::default(), none)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("not in view"), "{e}");
+        assert!(RelightDeltaE {
+            case: "a,b".into(),
+            ..Default::default()
+        }
+        .check()
+        .is_err());
+    }
+}
