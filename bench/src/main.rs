@@ -1,12 +1,13 @@
 //! `specgraph-bench [SECTION…]`: prints every benchmark figure the issues ask for, each with the
 //! baseline it is compared to, measured in the same run (the machines are shared and noisy, so
-//! a ratio is the figure that means something). Sections: `engine`, `colour`, `capture`, `relight`, `plugin` (default: all).
+//! a ratio is the figure that means something). Sections: `engine`, `colour`, `capture`, `relight`, `evaluate`, `plugin` (default: all).
 //!
 //! Run with `cargo run --release -p specgraph-bench -- [SECTION…]`.
 
 mod capture;
 mod colour;
 mod engine;
+mod evaluate;
 mod plugin;
 mod relight;
 mod timing;
@@ -32,12 +33,16 @@ fn main() {
         relight::run();
         ran = true;
     }
+    if want("evaluate") {
+        evaluate::run();
+        ran = true;
+    }
     if want("plugin") {
         plugin::run();
         ran = true;
     }
     if !ran {
-        eprintln!("unknown section(s) {args:?}; sections: engine, colour, capture, relight, plugin, all");
+        eprintln!("unknown section(s) {args:?}; sections: engine, colour, capture, relight, evaluate, plugin, all");
         std::process::exit(2);
     }
 }
