@@ -153,16 +153,26 @@ outputs: image (N-band, env's layout), mask (object coverage)";
         Ok(())
     }
 
-    fn files(&self, _base_dir: &std::path::Path) -> Vec<PathBuf> {
-        match &self.scene {
-            // Meshes named inside a scene file are not listed: finding them needs the graph's
-            // folder, which `files` is not given (see the report's gaps).
-            SceneSource::File(p) => vec![PathBuf::from(p)],
-            SceneSource::Inline(d) => d
-                .objects
+    fn files(&self, base_dir: &std::path::Path) -> Vec<PathBuf> {
+        let meshes = |d: &super::scene::SceneDesc, dir: &std::path::Path| -> Vec<PathBuf> {
+            d.objects
                 .iter()
-                .filter_map(|o| o.shape.file().map(PathBuf::from))
-                .collect(),
+                .filter_map(|o| o.shape.file())
+                .map(|p| specgraph_core::node::resolve_path(dir, std::path::Path::new(p)))
+                .collect()
+        };
+        match &self.scene {
+            // The scene file itself, and the meshes it names (relative to the scene file's own
+            // folder). A scene file that cannot be read or parsed here lists only itself: the
+            // evaluation then reports the error with the file's name.
+            SceneSource::File(p) => {
+                let mut out = vec![PathBuf::from(p)];
+                if let Ok((desc, dir)) = load_scene(&self.scene, base_dir) {
+                    out.extend(meshes(&desc, &dir));
+                }
+                out
+            }
+            SceneSource::Inline(d) => meshes(d, base_dir),
         }
     }
 
