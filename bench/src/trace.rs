@@ -1,0 +1,528 @@
+//! Tracer figures (issue 5), each beside its baseline measured in the same run:
+//!
+//! - **peer**: the standard scene (100k-triangle torus knot, glossy paint, synthetic sky) at
+//!   equal resolution, spp and depth in specgraph (6 bands per path) and in Mitsuba 3
+//!   (`llvm_ad_spectral`, `scalar_spectral`; 4 wavelengths per path), from the same OBJ and
+//!   environment EXR, via `bench/mitsuba_trace.py`: samples/s of each and the ratio; the mean
+//!   object radiance of a grey Lambertian knot under a grey sky in both (must agree to 1%);
+//! - **cost per illuminant**: 10 illuminants, Mitsuba re-rendering each, specgraph rendering
+//!   once and relighting 10 times (Step B: `wiener_estimate` with the virtual camera's Wiener
+//!   matrix, `illuminant`, `display` → 8-bit sRGB);
+//! - **scaling**: samples/s for N = 3, 6, 12, 81 bands and 10k, 100k, 1M triangles, as a ratio to
+//!   the N = 6, 100k row; also written to `docs/trace_scaling.md`.
+//!
+//! `cargo run --release -p specgraph-bench -- trace` (all three), `trace-peer`, `trace-scaling`.
+//! Files (meshes, EXRs, Mitsuba's images) go to `out/bench_trace/`. If Mitsuba cannot be
+//! installed the peer rows say why and the rest still runs.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+use specgraph_core::{EvalContext, Image, Inputs, Node, SampleSet, SpectralGrid, Value};
+use specgraph_nodes::colour::observer::Observer;
+use specgraph_nodes::colour::xyz::TristimulusWeights;
+use specgraph_nodes::display::to_display::Display;
+use specgraph_nodes::estimation::sensitivity::SensitivityNode;
+use specgraph_nodes::estimation::wiener_estimate::WienerEstimate;
+use specgraph_nodes::estimation::wiener_matrix::WienerMatrixNode;
+use specgraph_nodes::spectral::illuminant::Illuminant as IlluminantNode;
+use specgraph_nodes::spectral::spectra::Spectra;
+use specgraph_nodes::trace::accel::BvhLayout;
+use specgraph_nodes::trace::integrator::{render, RenderSettings, Rendered, Strategy};
+use specgraph_nodes::trace::prepare::prepare;
+use specgraph_nodes::trace::scene::{MaterialDesc, Reflectance, SceneDesc};
+use specgraph_nodes::trace::shapes::Shape;
+use specgraph_nodes::trace::standard::{
+    benchmark_scene, standard_scene_with, synthetic_environment, synthetic_paint,
+    write_environment_exr, write_standard_mesh_obj, BenchResult,
+};
+
+use crate::timing::repo;
+
+/// The peer comparison's settings: equal in both renderers.
+const W: u32 = 256;
+const H: u32 = 192;
+const SPP: u32 = 16;
+/// Surface bounces (Mitsuba's `max_depth` = 9).
+const DEPTH: u32 = 8;
+/// Mitsuba's scalar variant is far slower; fewer samples keep the run short (samples/s is
+/// per sample, so the figure is comparable).
+const SCALAR_SPP: u32 = 4;
+/// The agreement renders (grey sky, grey Lambertian knot): enough samples for a 0.1% mean.
+const AGREE_SPP: u32 = 64;
+const ALBEDO: f32 = 0.5;
+
+/// The illuminants of the cost-per-illuminant comparison.
+const ILLUMINANTS: [&str; 10] = [
+    "D65", "D50", "D75", "A", "FL2", "FL7", "FL11", "LED-B3", "LED-V1", "HP1",
+];
+
+fn grid() -> SpectralGrid {
+    SpectralGrid::DEFAULT
+}
+
+/// Evaluate a node standalone and take its first (default) output.
+fn eval<N: Node>(node: &N, inputs: Inputs, port: &str) -> Value {
+    let ctx = EvalContext::standalone(grid(), &repo());
+    match node.evaluate(&ctx, &inputs) {
+        Ok(mut o) => match o.take(port) {
+            Some(v) => v,
+            None => panic!("{}: no output `{port}`", N::TYPE),
+        },
+        Err(e) => panic!("{}: {e}", N::TYPE),
+    }
+}
+
+/// The standard scene with its object read from `obj` (the very file Mitsuba reads) and the
+/// given material.
+fn scene_from_obj(obj: &Path, material: MaterialDesc) -> SceneDesc {
+    let mut s = standard_scene_with(100_000, Reflectance::Sample("paint".into()));
+    s.objects[0].shape = Shape::Obj {
+        path: obj.to_string_lossy().into_owned(),
+    };
+    s.materials.insert("paint".into(), material);
+    s
+}
+
+/// Render and time (BVH build excluded, as Mitsuba's scene load is).
+fn timed_render(
+    desc: &SceneDesc,
+    env: &Image,
+    paint: Option<&SampleSet>,
+    spp: u32,
+    seed: u64,
+) -> (Rendered, f64) {
+    let scene = prepare(desc, Path::new("."), env, paint, W, H, BvhLayout::Cwbvh)
+        .unwrap_or_else(|e| panic!("prepare: {e}"));
+    let settings = RenderSettings {
+        width: W,
+        height: H,
+        spp,
+        max_depth: DEPTH,
+        seed,
+        strategy: Strategy::Mis,
+    };
+    let t = Instant::now();
+    let r = render(&scene, settings, &|| false).unwrap_or_else(|| panic!("render cancelled"));
+    (r, t.elapsed().as_secs_f64())
+}
+
+/// An environment whose every band is the band mean of `env` (spectrally flat, so Mitsuba's
+/// sRGB → spectrum upsampling of it is exact), with `n` bands.
+fn grey_of(env: &Image, n: usize) -> Image {
+    let c = env.channels();
+    let data = env
+        .data
+        .chunks_exact(c)
+        .flat_map(|p| {
+            let m = p.iter().sum::<f32>() / c as f32;
+            std::iter::repeat_n(m, n)
+        })
+        .collect();
+    let names = (0..n).map(|b| format!("band{b:03}")).collect();
+    Image::new(
+        env.width,
+        env.height,
+        specgraph_core::ChannelLayout::Named(names),
+        data,
+    )
+}
+
+/// A 3-band image with its bands in reverse order: specgraph's band 0 is the short-wavelength
+/// end, an RGB file's first channel is red.
+fn as_rgb(env: &Image) -> Image {
+    let data = env
+        .data
+        .chunks_exact(3)
+        .flat_map(|p| [p[2], p[1], p[0]])
+        .collect();
+    Image::new(env.width, env.height, env.layout.clone(), data)
+}
+
+/// Linear sRGB of the perfect white under `e`, relative to D65's (sRGB white = 1, 1, 1): the RGB
+/// scale an RGB renderer can apply to an environment for "illuminant `e`".
+fn illuminant_rgb(e: &[f64], d65: &[f64]) -> [f64; 3] {
+    let cmfs = match Observer::CIE1931_2.cmfs(&grid()) {
+        Ok(c) => c,
+        Err(err) => panic!("CMFs: {err}"),
+    };
+    // IEC 61966-2-1 XYZ → linear sRGB.
+    const M: [[f64; 3]; 3] = [
+        [3.2406, -1.5372, -0.4986],
+        [-0.9689, 1.8758, 0.0415],
+        [0.0557, -0.2040, 1.0570],
+    ];
+    let rgb = |spd: &[f64]| {
+        let w = TristimulusWeights::new(&cmfs, spd).white;
+        M.map(|r| (r[0] * w[0] + r[1] * w[1] + r[2] * w[2]) / 100.0)
+    };
+    let (a, b) = (rgb(e), rgb(d65));
+    [a[0] / b[0], a[1] / b[1], a[2] / b[2]]
+}
+
+/// What `mitsuba_trace.py` reported, or why it could not run.
+struct Peer {
+    json: serde_json::Value,
+}
+
+impl Peer {
+    fn variant(&self, v: &str) -> Option<&serde_json::Value> {
+        self.json.get("variants")?.get(v)
+    }
+    fn num(&self, v: &str, key: &str) -> Option<f64> {
+        self.variant(v)?.get(key)?.as_f64()
+    }
+}
+
+fn run_mitsuba(config: &Path) -> Result<Peer, String> {
+    let script = repo().join("bench/mitsuba_trace.py");
+    let out = Command::new("python3")
+        .arg(&script)
+        .arg(config)
+        .stderr(std::process::Stdio::inherit())
+        .output()
+        .map_err(|e| format!("cannot run python3 {}: {e}", script.display()))?;
+    if !out.status.success() {
+        return Err(format!(
+            "{} exited with {} (see its message above)",
+            script.display(),
+            out.status
+        ));
+    }
+    let text = String::from_utf8_lossy(&out.stdout);
+    let last = text.lines().last().unwrap_or_default();
+    serde_json::from_str(last)
+        .map(|json| Peer { json })
+        .map_err(|e| format!("unreadable output from the script ({e}): {last}"))
+}
+
+/// Mean over pixels with `mask == 1` (and, separately, `mask == 0`) of the channel mean.
+fn masked_means(data: &[f32], channels: usize, mask: &[f32]) -> (f64, f64, usize) {
+    let (mut obj, mut bg, mut no, mut nb) = (0.0f64, 0.0f64, 0usize, 0usize);
+    for (p, m) in data.chunks_exact(channels).zip(mask) {
+        let v = p.iter().map(|&x| x as f64).sum::<f64>() / channels as f64;
+        if *m == 1.0 {
+            obj += v;
+            no += 1;
+        } else if *m == 0.0 {
+            bg += v;
+            nb += 1;
+        }
+    }
+    (obj / no.max(1) as f64, bg / nb.max(1) as f64, no)
+}
+
+fn read_f32(path: &Path) -> Result<Vec<f32>, String> {
+    let b = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(b.chunks_exact(4)
+        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect())
+}
+
+/// Step B for one illuminant: the 6-band image → 8-bit sRGB, through the shipped nodes.
+fn relight(estimated: &Value, spec: &str) -> Value {
+    let e = eval(
+        &IlluminantNode {
+            spec: spec.into(),
+            ..Default::default()
+        },
+        Inputs::new(),
+        "out",
+    );
+    eval(
+        &Display::default(),
+        Inputs::new()
+            .with("colours", estimated.clone())
+            .with("illuminant", e),
+        "out",
+    )
+}
+
+fn illuminant_values(spec: &str) -> Vec<f64> {
+    match eval(
+        &IlluminantNode {
+            spec: spec.into(),
+            ..Default::default()
+        },
+        Inputs::new(),
+        "out",
+    ) {
+        Value::Illuminant(i) => i.values,
+        _ => panic!("illuminant `{spec}`: not an Illuminant"),
+    }
+}
+
+pub fn run_peer() {
+    println!("== trace: specgraph vs Mitsuba 3 (standard scene) ==");
+    let dir = repo().join("out/bench_trace");
+    if let Err(e) = std::fs::create_dir_all(&dir) {
+        panic!("{}: {e}", dir.display());
+    }
+    let obj = dir.join("standard_knot.obj");
+    let env_rgb_path = dir.join("env_rgb.exr");
+    let env_grey_path = dir.join("env_grey.exr");
+    if let Err(e) = write_standard_mesh_obj(&obj, 100_000) {
+        panic!("{e}");
+    }
+    let env6 = synthetic_environment(6, 512, 256);
+    let env3 = synthetic_environment(3, 512, 256);
+    let grey6 = grey_of(&env6, 6);
+    for (p, img) in [
+        (&env_rgb_path, as_rgb(&env3)),
+        (&env_grey_path, grey_of(&env6, 3)),
+    ] {
+        if let Err(e) = write_environment_exr(p, &img) {
+            panic!("{e}");
+        }
+    }
+    let paint6 = synthetic_paint(6);
+    let paint3 = synthetic_paint(3);
+    let glossy = MaterialDesc::GlossyPaint {
+        reflectance: Reflectance::Sample("paint".into()),
+        roughness: 0.05,
+        ior: 1.5,
+    };
+    let desc = scene_from_obj(&obj, glossy);
+    let cam = &desc.camera;
+
+    // specgraph, standard scene, 6 bands per path.
+    let (ours_img, ours_s) = timed_render(&desc, &env6, Some(&paint6), SPP, 0);
+    let ours_sps = (W * H * SPP) as f64 / ours_s;
+    // The agreement render: grey sky, grey Lambertian knot.
+    let grey_desc = scene_from_obj(
+        &obj,
+        MaterialDesc::Diffuse {
+            reflectance: Reflectance::Flat(ALBEDO),
+        },
+    );
+    let (agree, _) = timed_render(&grey_desc, &grey6, None, AGREE_SPP, 7);
+
+    // Step B inputs for the relight, built once (they do not depend on the illuminant).
+    let virtual_cam = eval(
+        &SensitivityNode {
+            camera: "gaussian:6:420-680:60".into(),
+        },
+        Inputs::new(),
+        "out",
+    );
+    let training = eval(
+        &Spectra {
+            source: "builtin:ces99".into(),
+            ..Default::default()
+        },
+        Inputs::new(),
+        "out",
+    );
+    let wiener = eval(
+        &WienerMatrixNode::default(),
+        Inputs::new()
+            .with("sensitivity", virtual_cam.clone())
+            .with("training", training),
+        "out",
+    );
+    // The traced bands carry the virtual camera's layout, as `band_project` would give them.
+    let bands_layout = match &virtual_cam {
+        Value::Sensitivity(s) => s.output.clone(),
+        _ => panic!("sensitivity: not a Sensitivity"),
+    };
+    let traced = Image::new(W as usize, H as usize, bands_layout, ours_img.image.clone());
+
+    let d65 = illuminant_values("D65");
+    let ill_rgb: Vec<[f64; 3]> = ILLUMINANTS
+        .iter()
+        .map(|s| illuminant_rgb(&illuminant_values(s), &d65))
+        .collect();
+    let t = Instant::now();
+    let mut relit_bytes = 0usize;
+    for spec in ILLUMINANTS {
+        let estimated = eval(
+            &WienerEstimate::default(),
+            Inputs::new()
+                .with("image", Value::Image(traced.clone()))
+                .with("matrix", wiener.clone()),
+            "out",
+        );
+        if let Value::Image(i) = relight(&estimated, spec) {
+            relit_bytes += i.data.len();
+        }
+    }
+    let relight_s = t.elapsed().as_secs_f64();
+    assert_eq!(relit_bytes, ILLUMINANTS.len() * (W * H * 3) as usize);
+
+    let config = serde_json::json!({
+        "width": W, "height": H, "spp": SPP, "scalar_spp": SCALAR_SPP, "agree_spp": AGREE_SPP,
+        "max_depth": DEPTH, "rr_depth": 4,
+        "camera": {"look_from": cam.look_from, "look_at": cam.look_at, "up": cam.up,
+                    "vfov_deg": cam.vfov_deg},
+        "mesh": obj, "env_rgb": env_rgb_path, "env_grey": env_grey_path,
+        "paint_rgb": [paint3.row(0)[2], paint3.row(0)[1], paint3.row(0)[0]],
+        "roughness": 0.05, "ior": 1.5, "albedo": ALBEDO,
+        "variants": ["llvm_ad_spectral", "scalar_spectral"],
+        "relight_variants": ["llvm_ad_spectral"],
+        "illuminant_rgb": ill_rgb,
+        "out_dir": dir,
+    });
+    let config_path = dir.join("mitsuba_config.json");
+    if let Err(e) = std::fs::write(&config_path, config.to_string()) {
+        panic!("{}: {e}", config_path.display());
+    }
+    let peer = run_mitsuba(&config_path);
+    // specgraph again after Mitsuba: the machine's load drifts, so show both.
+    let (_, ours_s2) = timed_render(&desc, &env6, Some(&paint6), SPP, 2);
+    let ours_sps2 = (W * H * SPP) as f64 / ours_s2;
+    let ours_best = ours_sps.max(ours_sps2);
+
+    println!(
+        "settings: {W}×{H}, {SPP} spp, max_depth {DEPTH} bounces (Mitsuba max_depth {}), \
+         100k triangles, rr after 3 bounces (Mitsuba rr_depth 4), box filter",
+        DEPTH + 1
+    );
+    println!(
+        "specgraph (6 bands/path):            {ours_sps:.3e} samples/s before, {ours_sps2:.3e} after Mitsuba (render {ours_s:.2} s / {ours_s2:.2} s)"
+    );
+    let (agree_ours, bg_ours, n_obj) = masked_means(&agree.image, 6, &agree.mask);
+    match &peer {
+        Err(why) => println!("Mitsuba 3: unavailable: {why}"),
+        Ok(p) => {
+            let ver = p.json.get("mitsuba_version").and_then(|v| v.as_str());
+            println!("Mitsuba {}", ver.unwrap_or("?"));
+            for v in ["llvm_ad_spectral", "scalar_spectral"] {
+                if let Some(err) = p
+                    .variant(v)
+                    .and_then(|x| x.get("error"))
+                    .and_then(|e| e.as_str())
+                {
+                    println!("  {v}: unavailable: {err}");
+                    continue;
+                }
+                let (Some(sps), Some(first), Some(secs), Some(spp)) = (
+                    p.num(v, "samples_per_second"),
+                    p.num(v, "first_render_s"),
+                    p.num(v, "render_s"),
+                    p.num(v, "spp"),
+                ) else {
+                    println!("  {v}: no figures");
+                    continue;
+                };
+                let jit = if v.starts_with("llvm") {
+                    format!(
+                        "steady state, JIT compile excluded (first render incl. compile: {first:.2} s)"
+                    )
+                } else {
+                    "no JIT".to_string()
+                };
+                println!(
+                    "  {v:<18} (4 λ/path): {sps:.3e} samples/s ({spp} spp, render {secs:.2} s; {jit})   specgraph/Mitsuba = {:.2}× (best of specgraph's two: {:.2}×)",
+                    ours_sps / sps,
+                    ours_best / sps
+                );
+            }
+            if let Some(path) = p
+                .variant("llvm_ad_spectral")
+                .and_then(|x| x.get("agree_image"))
+                .and_then(|x| x.as_str())
+            {
+                match read_f32(Path::new(path)) {
+                    Ok(m) if m.len() == (W * H * 3) as usize => {
+                        let (agree_m, bg_m, _) = masked_means(&m, 3, &agree.mask);
+                        let mut se = 0.0f64;
+                        let mut count = 0usize;
+                        for (p, (a, k)) in m
+                            .chunks_exact(3)
+                            .zip(agree.image.chunks_exact(6).zip(&agree.mask))
+                        {
+                            if *k == 1.0 {
+                                let mv = (p[0] + p[1] + p[2]) as f64 / 3.0;
+                                se += (mv - a[0] as f64).powi(2);
+                                count += 1;
+                            }
+                        }
+                        println!(
+                            "agreement (grey sky, Lambertian ρ = {ALBEDO}, {AGREE_SPP} spp, {n_obj} object pixels): \
+                             mean object radiance specgraph {agree_ours:.5}, Mitsuba llvm_ad_spectral {agree_m:.5}: \
+                             {:+.2}% (goal within ±1%); background {bg_ours:.5} vs {bg_m:.5} ({:+.2}%); per-pixel RMS difference {:.4}",
+                            100.0 * (agree_ours / agree_m - 1.0),
+                            100.0 * (bg_ours / bg_m - 1.0),
+                            (se / count.max(1) as f64).sqrt()
+                        );
+                    }
+                    Ok(m) => println!("agreement: Mitsuba image has {} values", m.len()),
+                    Err(e) => println!("agreement: {e}"),
+                }
+            }
+            if let (Some(total), Some(n)) = (
+                p.num("llvm_ad_spectral", "relight_total_s"),
+                p.num("llvm_ad_spectral", "relight_count"),
+            ) {
+                let ours_total = ours_s + relight_s;
+                println!(
+                    "cost per illuminant ({n} illuminants {}): Mitsuba llvm_ad_spectral re-renders: {total:.2} s total; \
+                     specgraph renders once ({ours_s:.2} s) + relights {n} times ({relight_s:.3} s, {:.1} ms each) = {ours_total:.2} s; \
+                     Mitsuba/specgraph = {:.1}×",
+                    ILLUMINANTS.join(", "),
+                    1e3 * relight_s / n,
+                    total / ours_total
+                );
+            }
+        }
+    }
+}
+
+fn table_row(r: &BenchResult, base: f64) -> String {
+    format!(
+        "| {} | {} | {:.3e} | {:.2} | {:.2} | {:.2} |",
+        r.bands,
+        r.triangles,
+        r.samples_per_second,
+        r.samples_per_second / base,
+        r.render_seconds,
+        r.build_seconds
+    )
+}
+
+pub fn run_scaling() {
+    println!("== trace: scaling (standard scene, glossy paint) ==");
+    let (w, h, spp, depth) = (160u32, 120u32, 8u32, DEPTH);
+    let bench = |n: usize, tris: u64| {
+        benchmark_scene(n, tris, w, h, spp, depth, BvhLayout::Cwbvh)
+            .unwrap_or_else(|e| panic!("benchmark N = {n}, {tris} triangles: {e}"))
+    };
+    let base = bench(6, 100_000);
+    let mut rows = Vec::new();
+    for n in [3, 6, 12, 81] {
+        rows.push(if n == 6 {
+            base.clone()
+        } else {
+            bench(n, 100_000)
+        });
+    }
+    for tris in [10_000, 1_000_000] {
+        rows.push(bench(6, tris));
+    }
+    let header = "| N bands | triangles | samples/s | ÷ (N = 6, 100k) | render s | BVH build s |\n|---|---|---|---|---|---|";
+    let body: Vec<String> = rows
+        .iter()
+        .map(|r| table_row(r, base.samples_per_second))
+        .collect();
+    println!("{header}");
+    for l in &body {
+        println!("{l}");
+    }
+    let md = format!(
+        "# Tracer scaling\n\n\
+         Written by `cargo run --release -p specgraph-bench -- trace-scaling` (do not edit by hand).\n\n\
+         The standard scene (a (2, 3) torus knot in glossy paint on the synthetic sky, \
+         `trace/standard.rs`) at {w}×{h}, {spp} spp, max_depth {depth}, MIS, CWBVH, on this \
+         machine's rayon pool ({} threads, shared with other work: compare ratios, not absolutes). \
+         Samples/s = camera paths per second of the render alone; the BVH build is listed apart.\n\n\
+         {header}\n{}\n",
+        rayon::current_num_threads(),
+        body.join("\n")
+    );
+    let path: PathBuf = repo().join("docs/trace_scaling.md");
+    match std::fs::write(&path, md) {
+        Ok(()) => println!("written: {}", path.display()),
+        Err(e) => println!("cannot write {}: {e}", path.display()),
+    }
+}
