@@ -1,6 +1,6 @@
 //! `specgraph-bench [SECTION…]`: prints every benchmark figure the issues ask for, each with the
 //! baseline it is compared to, measured in the same run (the machines are shared and noisy, so
-//! a ratio is the figure that means something). Sections: `engine`, `colour`, `capture`, `relight`, `evaluate`, `plugin` (default: all).
+//! a ratio is the figure that means something). Sections: `engine`, `colour`, `capture`, `trace`, `relight`, `evaluate`, `plugin` (default: all).
 //!
 //! Run with `cargo run --release -p specgraph-bench -- [SECTION…]`.
 
@@ -11,6 +11,7 @@ mod evaluate;
 mod plugin;
 mod relight;
 mod timing;
+mod trace;
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -29,6 +30,10 @@ fn main() {
         capture::run();
         ran = true;
     }
+    if want("trace") {
+        trace::run();
+        ran = true;
+    }
     if want("relight") {
         relight::run();
         ran = true;
@@ -42,7 +47,7 @@ fn main() {
         ran = true;
     }
     if !ran {
-        eprintln!("unknown section(s) {args:?}; sections: engine, colour, capture, relight, evaluate, plugin, all");
+        eprintln!("unknown section(s) {args:?}; sections: engine, colour, capture, trace, relight, evaluate, plugin, all");
         std::process::exit(2);
     }
 }
