@@ -40,7 +40,10 @@ fn path_param(canonical: &str) -> Option<PathBuf> {
 }
 
 fn with_suffix(p: &Path, suffix: &str) -> PathBuf {
-    let stem = p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let stem = p
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let name = match p.extension() {
         Some(e) => format!("{stem}_{suffix}.{}", e.to_string_lossy()),
         None => format!("{stem}_{suffix}"),
@@ -60,7 +63,11 @@ pub fn sweep(args: &RunArgs, reg: &Registry, spec: &str) -> u8 {
         eprintln!("error: `--sweep {spec}`: expected id.param=v1,v2,…");
         return 2;
     };
-    let values: Vec<&str> = values.split(',').map(str::trim).filter(|v| !v.is_empty()).collect();
+    let values: Vec<&str> = values
+        .split(',')
+        .map(str::trim)
+        .filter(|v| !v.is_empty())
+        .collect();
     if values.is_empty() {
         eprintln!("error: `--sweep {spec}`: no values");
         return 2;
@@ -142,7 +149,10 @@ pub fn sweep(args: &RunArgs, reg: &Registry, spec: &str) -> u8 {
         match specgraph_nodes::display::contact_sheet::contact_sheet(tiles, 0) {
             Ok(png) => {
                 if let Err(e) = write_bytes_atomic(&out, &png) {
-                    eprintln!("error: {}: cannot write the contact sheet: {e}", out.display());
+                    eprintln!(
+                        "error: {}: cannot write the contact sheet: {e}",
+                        out.display()
+                    );
                     worst = worst.max(2);
                 } else {
                     println!("contact sheet of `{id}`: {}", out.display());
