@@ -15,6 +15,9 @@ use crate::progress::Progress;
 use crate::run_cmd::{finish_run, open_cache, overrides, run_options};
 use crate::RunArgs;
 
+/// A PNG sink's id, its path, and the (label, file) of each value's image.
+type Sheet = (String, PathBuf, Vec<(String, PathBuf)>);
+
 /// A value made safe for a file name: `daylight:6504` → `daylight-6504`.
 fn label(value: &str) -> String {
     let v = value.trim().trim_matches('"');
@@ -40,7 +43,10 @@ fn path_param(canonical: &str) -> Option<PathBuf> {
 }
 
 fn with_suffix(p: &Path, suffix: &str) -> PathBuf {
-    let stem = p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let stem = p
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let name = match p.extension() {
         Some(e) => format!("{stem}_{suffix}.{}", e.to_string_lossy()),
         None => format!("{stem}_{suffix}"),
@@ -60,7 +66,11 @@ pub fn sweep(args: &RunArgs, reg: &Registry, spec: &str) -> u8 {
         eprintln!("error: `--sweep {spec}`: expected id.param=v1,v2,…");
         return 2;
     };
-    let values: Vec<&str> = values.split(',').map(str::trim).filter(|v| !v.is_empty()).collect();
+    let values: Vec<&str> = values
+        .split(',')
+        .map(str::trim)
+        .filter(|v| !v.is_empty())
+        .collect();
     if values.is_empty() {
         eprintln!("error: `--sweep {spec}`: no values");
         return 2;
@@ -86,7 +96,7 @@ pub fn sweep(args: &RunArgs, reg: &Registry, spec: &str) -> u8 {
     };
     let engine = Engine::new(disk);
     let mut worst = 0u8;
-    let mut sheets: Vec<(String, PathBuf, Vec<(String, PathBuf)>)> = sinks
+    let mut sheets: Vec<Sheet> = sinks
         .iter()
         .filter(|(_, p)| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")))
         .map(|(id, p)| (id.clone(), p.clone(), Vec::new()))
@@ -142,7 +152,10 @@ pub fn sweep(args: &RunArgs, reg: &Registry, spec: &str) -> u8 {
         match specgraph_nodes::display::contact_sheet::contact_sheet(tiles, 0) {
             Ok(png) => {
                 if let Err(e) = write_bytes_atomic(&out, &png) {
-                    eprintln!("error: {}: cannot write the contact sheet: {e}", out.display());
+                    eprintln!(
+                        "error: {}: cannot write the contact sheet: {e}",
+                        out.display()
+                    );
                     worst = worst.max(2);
                 } else {
                     println!("contact sheet of `{id}`: {}", out.display());

@@ -27,8 +27,16 @@ pub fn contact_sheet(tiles: &[(String, PathBuf)], columns: usize) -> Result<Vec<
             .to_rgb8();
         images.push((label.clone(), img));
     }
-    let tw = images.iter().map(|(_, i)| i.width() as usize).max().unwrap_or(1);
-    let th = images.iter().map(|(_, i)| i.height() as usize).max().unwrap_or(1);
+    let tw = images
+        .iter()
+        .map(|(_, i)| i.width() as usize)
+        .max()
+        .unwrap_or(1);
+    let th = images
+        .iter()
+        .map(|(_, i)| i.height() as usize)
+        .max()
+        .unwrap_or(1);
     let cols = if columns == 0 {
         (images.len() as f64).sqrt().ceil() as usize
     } else {
@@ -66,7 +74,8 @@ pub fn contact_sheet(tiles: &[(String, PathBuf)], columns: usize) -> Result<Vec<
             root.draw_text(label, &style, (x as i32, y as i32))
                 .map_err(|e| format!("cannot draw a label: {e}"))?;
         }
-        root.present().map_err(|e| format!("cannot draw the sheet: {e}"))?;
+        root.present()
+            .map_err(|e| format!("cannot draw the sheet: {e}"))?;
     }
     rgb8_png(w, h, &buf)
 }
@@ -92,7 +101,10 @@ mod tests {
         assert_eq!(sheet.height() as usize, 2 * (10 + LABEL) + 3 * GAP);
         // The centre of each tile has its colour.
         let at = |k: usize| {
-            let (x, y) = (GAP + (k % 2) * (20 + GAP) + 10, GAP + (k / 2) * (10 + LABEL + GAP) + 5);
+            let (x, y) = (
+                GAP + (k % 2) * (20 + GAP) + 10,
+                GAP + (k / 2) * (10 + LABEL + GAP) + 5,
+            );
             sheet.get_pixel(x as u32, y as u32).0
         };
         assert_eq!(at(0), [255, 0, 0]);
@@ -101,9 +113,7 @@ mod tests {
         // Labels are drawn: some dark pixels in the label band under tile 0.
         let dark = (0..20u32)
             .flat_map(|x| (0..LABEL as u32).map(move |y| (x, y)))
-            .filter(|&(x, y)| {
-                sheet.get_pixel(GAP as u32 + x, (GAP + 10) as u32 + y).0[0] < 128
-            })
+            .filter(|&(x, y)| sheet.get_pixel(GAP as u32 + x, (GAP + 10) as u32 + y).0[0] < 128)
             .count();
         assert!(dark > 5, "no label drawn");
     }
