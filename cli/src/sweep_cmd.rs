@@ -15,6 +15,9 @@ use crate::progress::Progress;
 use crate::run_cmd::{finish_run, open_cache, overrides, run_options};
 use crate::RunArgs;
 
+/// A PNG sink's id, its path, and the (label, file) of each value's image.
+type Sheet = (String, PathBuf, Vec<(String, PathBuf)>);
+
 /// A value made safe for a file name: `daylight:6504` → `daylight-6504`.
 fn label(value: &str) -> String {
     let v = value.trim().trim_matches('"');
@@ -93,7 +96,7 @@ pub fn sweep(args: &RunArgs, reg: &Registry, spec: &str) -> u8 {
     };
     let engine = Engine::new(disk);
     let mut worst = 0u8;
-    let mut sheets: Vec<(String, PathBuf, Vec<(String, PathBuf)>)> = sinks
+    let mut sheets: Vec<Sheet> = sinks
         .iter()
         .filter(|(_, p)| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")))
         .map(|(id, p)| (id.clone(), p.clone(), Vec::new()))
