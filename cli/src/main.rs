@@ -9,6 +9,7 @@ mod cache_cmd;
 mod diagnostics;
 mod nodes_cmd;
 mod progress;
+mod relight_cmd;
 mod run_cmd;
 mod watch_cmd;
 
@@ -91,6 +92,8 @@ enum Command {
         #[arg(long, hide = true)]
         max_runs: Option<usize>,
     },
+    /// Relight a rendered N-band EXR under a new illuminant, with no graph and no renderer.
+    Relight(relight_cmd::RelightArgs),
     /// Inspect or clear the disk cache.
     Cache {
         #[command(subcommand)]
@@ -107,6 +110,7 @@ fn main() -> ExitCode {
         Command::Dot(args) => run_cmd::dot(&args),
         Command::Watch { run, max_runs } => watch_cmd::watch(&run, max_runs),
         Command::Cache { action } => cache_cmd::cache(&action),
+        Command::Relight(args) => relight_cmd::relight(&args),
     };
     ExitCode::from(code)
 }

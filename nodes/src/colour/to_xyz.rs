@@ -140,3 +140,90 @@ impl Node for ToXyz {
         Ok(Outputs::one("out", out))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::colour::illuminant_multiply::IlluminantMultiply;
+    use specgraph_core::{Illuminant, Image, SpectralGrid};
+    use std::path::Path;
+
+    fn eval(node: &impl Node, ctx: &EvalContext, inputs: Inputs) -> Value {
+        node.evaluate(ctx, &inputs)
+            .unwrap()
+            .map
+            .remove("out")
+            .unwrap()
+    }
+
+    #[test]
+    fn images_compose_the_same_xyz_as_samples_and_radiance_equals_reflectance_on_the_grid() {
+        // Round trip: the XYZ of an image (composed into its pending map, then materialised)
+        // equals the Samples path on the same spectra; and on the Grid route ×E then the
+        // radiance weights k x̄ is the same sum as the reflectance weights k E x̄ (CIE 015 eq.
+        // 7.1 regrouped), so the two routes agree to rounding.
+        let g = SpectralGrid::DEFAULT;
+        let ctx = EvalContext::standalone(g, Path::new("."));
+        let e = crate::spectral::illuminants::IlluminantSpec::parse("F11")
+            .unwrap()
+            .spd(&g, Path::new("."))
+            .unwrap();
+        let illum = Value::Illuminant(Illuminant {
+            name: "F11".into(),
+            grid: g,
+            values: e,
+        });
+        let wl = g.wavelengths();
+        let spectra: Vec<f64> = (0..6)
+            .flat_map(|k| {
+                wl.iter()
+                    .map(move |l| 0.3 + 0.2 * ((l - 400.0) / (30.0 + 9.0 * k as f64)).cos())
+            })
+            .collect();
+        let layout = ChannelLayout::Spectral(g);
+        let names = (0..6).map(|k| format!("s{k}")).collect();
+        let set = SampleSet::new(layout.clone(), names, spectra.clone());
+        let img = Image::new(3, 2, layout, spectra.iter().map(|&v| v as f32).collect());
+        for how in [Integration::Grid, Integration::Fine] {
+            let node = ToXyz {
+                integration: how,
+                ..Default::default()
+            };
+            let with = |v: Value| {
+                Inputs::new()
+                    .with("spectra", v)
+                    .with("illuminant", illum.clone())
+            };
+            let Value::Samples(s) = eval(&node, &ctx, with(Value::Samples(set.clone()))) else {
+                panic!("samples")
+            };
+            let Value::Image(i) = eval(&node, &ctx, with(Value::Image(img.clone()))) else {
+                panic!("image")
+            };
+            assert!(i.pending.is_some() && i.stored_channels() == 81);
+            assert_eq!(i.logical_layout(), &s.layout);
+            let m = i.materialize();
+            for (a, b) in m.data.iter().zip(&s.data) {
+                assert!(
+                    (*a as f64 - b).abs() < 1e-4 * b.abs().max(1.0),
+                    "{a} vs {b}"
+                );
+            }
+            let rad = eval(
+                &IlluminantMultiply {},
+                &ctx,
+                Inputs::new()
+                    .with("image", Value::Samples(set.clone()))
+                    .with("illuminant", illum.clone()),
+            );
+            let Value::Samples(r) = eval(&node, &ctx, with(rad)) else {
+                panic!("samples")
+            };
+            assert_eq!(r.layout, s.layout, "same white either way");
+            let tol = if how == Integration::Grid { 1e-9 } else { 0.05 };
+            for (a, b) in r.data.iter().zip(&s.data) {
+                assert!((a - b).abs() < tol, "{how:?}: {a} vs {b}");
+            }
+        }
+    }
+}

@@ -1,0 +1,258 @@
+//! `specgraph relight`: a rendered N-band EXR relit with no graph and no renderer gives the same
+//! PNG bytes as the graph's own Step B; bad files and bad options are clear errors that leave
+//! no output behind.
+
+mod common;
+
+use std::path::Path;
+
+use common::specgraph;
+
+/// Step A at toy size (synthetic environment → Wiener → 6 bands → N-band trace) writing the
+/// relightable EXR, and Step B under `illuminant` writing `out/stepb.png`. The virtual camera's
+/// Wiener matrix is the affine (mean-centred) one, so the homogeneous column is exercised.
+const GRAPH: &str = r#"(
+    grid: (start: 380, end: 780, step: 5),
+    nodes: [
+        (id: "capture", type: "synthetic_capture",
+         params: (width: 64, height: 32, folder: "", spectral_truth: false)),
+        (id: "camera", type: "sensitivity", params: (camera: "builtin:nikon_d5100")),
+        (id: "daylight", type: "illuminant", params: (spec: "D65")),
+        (id: "training", type: "spectra", params: (source: "builtin:ces99")),
+        (id: "wiener", type: "wiener_matrix",
+         inputs: {"sensitivity": "camera", "illuminant": "daylight", "training": "training"}),
+        (id: "estimate", type: "wiener_estimate",
+         inputs: {"image": "capture.camera_rgb", "matrix": "wiener"}),
+        (id: "virtual", type: "sensitivity", params: (camera: "gaussian:6:420-680:60")),
+        (id: "virtual_wiener", type: "wiener_matrix", params: (prior: Training(centred: true)),
+         inputs: {"sensitivity": "virtual", "training": "training"}),
+        (id: "env", type: "band_project", inputs: {"image": "estimate", "sensitivity": "virtual"}),
+        (id: "paint_spectra", type: "spectra", params: (source: "builtin:colorchecker", select: ["red"])),
+        (id: "paint_bands", type: "band_project",
+         inputs: {"image": "paint_spectra", "sensitivity": "virtual"}),
+        (id: "trace", type: "nband_trace",
+         params: (width: 40, height: 30, spp: 4, scene: "scene.ron"),
+         inputs: {"env": "env", "materials": "paint_bands"}),
+        (id: "relightable", type: "write_image", params: (path: "out/render.exr"),
+         inputs: {"image": "trace.image", "reconstruction": "virtual_wiener"}),
+        (id: "illuminant", type: "illuminant", params: (spec: "A")),
+        (id: "reconstruct", type: "wiener_estimate",
+         inputs: {"image": "trace.image", "matrix": "virtual_wiener"}),
+        (id: "radiance", type: "illuminant_multiply",
+         inputs: {"image": "reconstruct", "illuminant": "illuminant"}),
+        (id: "xyz", type: "to_xyz", inputs: {"spectra": "radiance", "illuminant": "illuminant"}),
+        (id: "display", type: "display", inputs: {"colours": "xyz"}),
+        (id: "output", type: "write_image", params: (path: "out/stepb.png"),
+         inputs: {"image": "display"}),
+    ],
+)"#;
+
+fn project() -> tempfile::TempDir {
+    let d = tempfile::tempdir().expect("temp dir");
+    std::fs::write(d.path().join("paper.ron"), GRAPH).unwrap();
+    // A small glossy sphere on a diffuse plate: the material named `red` is the ColorChecker
+    // patch, projected to the 6 bands.
+    std::fs::write(d.path().join("scene.ron"), SCENE).unwrap();
+    d
+}
+
+const SCENE: &str = include_str!("relight_scene.ron");
+
+fn run_graph(dir: &Path, illuminant: &str) {
+    let set = format!("illuminant.spec=\"{illuminant}\"");
+    specgraph(dir, &["run", "paper.ron", "--no-cache", "--set", &set]).ok();
+}
+
+#[test]
+fn relighting_the_exr_gives_the_graphs_png_bytes() {
+    let d = project();
+    for illuminant in ["A", "daylight:3000", "F11"] {
+        run_graph(d.path(), illuminant);
+        let graph_png = std::fs::read(d.path().join("out/stepb.png")).unwrap();
+        let r = specgraph(
+            d.path(),
+            &[
+                "relight",
+                "out/render.exr",
+                "--illuminant",
+                illuminant,
+                "-o",
+                "relit.png",
+            ],
+        );
+        r.ok();
+        let relit = std::fs::read(d.path().join("relit.png")).unwrap();
+        // Round trip: the same nodes, the same matrices, the same kernel → the same bytes.
+        assert_eq!(relit, graph_png, "{illuminant}");
+        // And the picture is 40×30 RGB8 with more than a handful of colours.
+        let img = image::load_from_memory(&relit).unwrap().into_rgb8();
+        assert_eq!(img.dimensions(), (40, 30));
+        let distinct: std::collections::BTreeSet<[u8; 3]> = img.pixels().map(|p| p.0).collect();
+        assert!(
+            distinct.len() > 20,
+            "{illuminant}: {} colours",
+            distinct.len()
+        );
+    }
+    // Different illuminants give different pictures (the relight is not a no-op).
+    let a = specgraph(
+        d.path(),
+        &[
+            "relight",
+            "out/render.exr",
+            "--illuminant",
+            "A",
+            "-o",
+            "a.png",
+        ],
+    );
+    a.ok();
+    assert_ne!(
+        std::fs::read(d.path().join("a.png")).unwrap(),
+        std::fs::read(d.path().join("relit.png")).unwrap()
+    );
+}
+
+#[test]
+fn bad_files_and_options_are_clear_errors_and_leave_no_output() {
+    let d = project();
+    run_graph(d.path(), "A");
+    let exr = std::fs::read(d.path().join("out/render.exr")).unwrap();
+    std::fs::write(d.path().join("truncated.exr"), &exr[..exr.len() / 2]).unwrap();
+    let plain = specgraph_core::Image::new(
+        2,
+        2,
+        specgraph_core::ChannelLayout::CameraRgb { camera: "x".into() },
+        vec![0.25; 12],
+    );
+    let bytes =
+        specgraph_nodes::io::exr::encode(&plain, specgraph_nodes::io::exr::ExrCompression::Zip)
+            .unwrap();
+    std::fs::write(d.path().join("plain.exr"), bytes).unwrap();
+    // An existing output must survive every failed relight untouched.
+    std::fs::write(d.path().join("keep.png"), b"previous").unwrap();
+
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &[
+                "relight",
+                "truncated.exr",
+                "--illuminant",
+                "A",
+                "-o",
+                "new.png",
+            ],
+            "truncated.exr",
+        ),
+        (
+            &["relight", "plain.exr", "--illuminant", "A", "-o", "new.png"],
+            "no specgraph",
+        ),
+        (
+            &[
+                "relight",
+                "missing.exr",
+                "--illuminant",
+                "A",
+                "-o",
+                "new.png",
+            ],
+            "missing.exr",
+        ),
+        (
+            &[
+                "relight",
+                "out/render.exr",
+                "--illuminant",
+                "D66",
+                "-o",
+                "new.png",
+            ],
+            "did you mean",
+        ),
+        (
+            &[
+                "relight",
+                "out/render.exr",
+                "--illuminant",
+                "daylight:1000",
+                "-o",
+                "new.png",
+            ],
+            "outside",
+        ),
+        (
+            &[
+                "relight",
+                "out/render.exr",
+                "--illuminant",
+                "A",
+                "--display",
+                "srgbb",
+                "-o",
+                "new.png",
+            ],
+            "unknown display profile",
+        ),
+        (
+            &[
+                "relight",
+                "out/render.exr",
+                "--illuminant",
+                "A",
+                "--gamut",
+                "Squash",
+                "-o",
+                "new.png",
+            ],
+            "gamut",
+        ),
+        (
+            &[
+                "relight",
+                "truncated.exr",
+                "--illuminant",
+                "A",
+                "-o",
+                "keep.png",
+            ],
+            "truncated.exr",
+        ),
+        (
+            &[
+                "relight",
+                "out/render.exr",
+                "--illuminant",
+                "D66",
+                "-o",
+                "keep.png",
+            ],
+            "D66",
+        ),
+    ];
+    for (args, needle) in cases {
+        let r = specgraph(d.path(), args);
+        assert_ne!(r.code, 0, "{args:?} succeeded");
+        assert!(
+            r.stderr.contains(needle),
+            "{args:?}: stderr lacks `{needle}`:\n{}",
+            r.stderr
+        );
+        assert!(!r.stderr.contains("panicked"), "{args:?}: {}", r.stderr);
+        assert!(
+            !d.path().join("new.png").exists(),
+            "{args:?} left an output"
+        );
+    }
+    assert_eq!(
+        std::fs::read(d.path().join("keep.png")).unwrap(),
+        b"previous"
+    );
+    // No temporary files left in the folder either.
+    let leftovers: Vec<_> = std::fs::read_dir(d.path())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().starts_with(".specgraph-"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+}
