@@ -220,9 +220,11 @@ mod tests {
                 panic!("samples")
             };
             assert_eq!(r.layout, s.layout, "same white either way");
-            let tol = if how == Integration::Grid { 1e-9 } else { 0.05 };
+            // Fine: the reflectance route re-evaluates F11 at 1 nm, the radiance route
+            // interpolates the 5 nm product E·r; on F11's lines they differ by ~0.3 %.
+            let tol = if how == Integration::Grid { 1e-9 } else { 5e-3 };
             for (a, b) in r.data.iter().zip(&s.data) {
-                assert!((a - b).abs() < tol, "{how:?}: {a} vs {b}");
+                assert!((a - b).abs() < tol * b.abs().max(1.0), "{how:?}: {a} vs {b}");
             }
         }
     }
