@@ -138,10 +138,15 @@ def main():
         mi.Bitmap(a).write(os.path.join(out_dir, name + ".exr"))
         return a
 
+    cpu = {}
+
     def timed_render(scene, seed, spp_):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         img = mi.render(scene, spp=spp_, seed=seed)
         a = np.array(img)  # forces evaluation of the whole kernel
+        # CPU seconds of every thread of this process (Dr.Jit's and Mitsuba's pools included):
+        # on a shared machine it is steadier than wall time.
+        cpu["last"] = time.process_time() - c
         return a, time.perf_counter() - t
 
     paint = cfg["paint_rgb"]
@@ -168,6 +173,10 @@ def main():
         else:
             secs = first
         r["render_s"] = secs
+        r["render_cpu_s"] = cpu["last"]
+        r["samples_per_cpu_second"] = w * h * vspp / cpu["last"]
+        import drjit as dr
+        r["threads"] = dr.thread_count()
         r["spp"] = vspp
         r["samples_per_second"] = w * h * vspp / secs
         save(img, f"{variant}_standard")

@@ -85,14 +85,27 @@ fn scene_from_obj(obj: &Path, material: MaterialDesc) -> SceneDesc {
     s
 }
 
-/// Render and time (BVH build excluded, as Mitsuba's scene load is).
+/// CPU seconds used so far by every thread of this process (Linux `/proc/self/stat` utime +
+/// stime, in USER_HZ = 100 ticks/s), or `None` elsewhere. On a machine shared with other work
+/// this is steadier than wall time, and Mitsuba's figure is taken the same way
+/// (`time.process_time()`).
+pub fn process_cpu_seconds() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the parenthesised command name: state is field 3, utime 14, stime 15.
+    let rest = s.rsplit_once(')')?.1;
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
+/// Render and time (BVH build excluded, as Mitsuba's scene load is): (image, wall s, CPU s).
 fn timed_render(
     desc: &SceneDesc,
     env: &Image,
     paint: Option<&SampleSet>,
     spp: u32,
     seed: u64,
-) -> (Rendered, f64) {
+) -> (Rendered, f64, f64) {
     let scene = prepare(desc, Path::new("."), env, paint, W, H, BvhLayout::Cwbvh)
         .unwrap_or_else(|e| panic!("prepare: {e}"));
     let settings = RenderSettings {
@@ -103,9 +116,14 @@ fn timed_render(
         seed,
         strategy: Strategy::Mis,
     };
-    let t = Instant::now();
+    let (t, c) = (Instant::now(), process_cpu_seconds());
     let r = render(&scene, settings, &|| false).unwrap_or_else(|| panic!("render cancelled"));
-    (r, t.elapsed().as_secs_f64())
+    let wall = t.elapsed().as_secs_f64();
+    let cpu = match (c, process_cpu_seconds()) {
+        (Some(a), Some(b)) => b - a,
+        _ => f64::NAN,
+    };
+    (r, wall, cpu)
 }
 
 /// An environment whose every band is the band mean of `env` (spectrally flat, so Mitsuba's
@@ -287,7 +305,7 @@ pub fn run_peer() {
     let cam = &desc.camera;
 
     // specgraph, standard scene, 6 bands per path.
-    let (ours_img, ours_s) = timed_render(&desc, &env6, Some(&paint6), SPP, 0);
+    let (ours_img, ours_s, ours_cpu) = timed_render(&desc, &env6, Some(&paint6), SPP, 0);
     let ours_sps = (W * H * SPP) as f64 / ours_s;
     // The agreement render: grey sky, grey Lambertian knot.
     let grey_desc = scene_from_obj(
@@ -296,7 +314,7 @@ pub fn run_peer() {
             reflectance: Reflectance::Flat(ALBEDO),
         },
     );
-    let (agree, _) = timed_render(&grey_desc, &grey6, None, AGREE_SPP, 7);
+    let (agree, _, _) = timed_render(&grey_desc, &grey6, None, AGREE_SPP, 7);
 
     // Step B inputs for the relight, built once (they do not depend on the illuminant).
     let virtual_cam = eval(
@@ -369,9 +387,10 @@ pub fn run_peer() {
     }
     let peer = run_mitsuba(&config_path);
     // specgraph again after Mitsuba: the machine's load drifts, so show both.
-    let (_, ours_s2) = timed_render(&desc, &env6, Some(&paint6), SPP, 2);
+    let (_, ours_s2, ours_cpu2) = timed_render(&desc, &env6, Some(&paint6), SPP, 2);
     let ours_sps2 = (W * H * SPP) as f64 / ours_s2;
     let ours_best = ours_sps.max(ours_sps2);
+    let ours_cpu_sps = (W * H * SPP) as f64 / ours_cpu.min(ours_cpu2);
 
     println!(
         "settings: {W}×{H}, {SPP} spp, max_depth {DEPTH} bounces (Mitsuba max_depth {}), \
@@ -379,7 +398,9 @@ pub fn run_peer() {
         DEPTH + 1
     );
     println!(
-        "specgraph (6 bands/path):            {ours_sps:.3e} samples/s before, {ours_sps2:.3e} after Mitsuba (render {ours_s:.2} s / {ours_s2:.2} s)"
+        "specgraph (6 bands/path, {} threads): {ours_sps:.3e} samples/s before, {ours_sps2:.3e} after Mitsuba (render {ours_s:.2} s / {ours_s2:.2} s wall); \
+         {ours_cpu_sps:.3e} samples per CPU second",
+        rayon::current_num_threads()
     );
     let (agree_ours, bg_ours, n_obj) = masked_means(&agree.image, 6, &agree.mask);
     match &peer {
@@ -396,11 +417,12 @@ pub fn run_peer() {
                     println!("  {v}: unavailable: {err}");
                     continue;
                 }
-                let (Some(sps), Some(first), Some(secs), Some(spp)) = (
+                let (Some(sps), Some(first), Some(secs), Some(spp), Some(cps)) = (
                     p.num(v, "samples_per_second"),
                     p.num(v, "first_render_s"),
                     p.num(v, "render_s"),
                     p.num(v, "spp"),
+                    p.num(v, "samples_per_cpu_second"),
                 ) else {
                     println!("  {v}: no figures");
                     continue;
@@ -412,10 +434,14 @@ pub fn run_peer() {
                 } else {
                     "no JIT".to_string()
                 };
+                let threads = p.variant(v).and_then(|x| x.get("threads")).and_then(|t| t.as_u64()).unwrap_or(0);
                 println!(
-                    "  {v:<18} (4 λ/path): {sps:.3e} samples/s ({spp} spp, render {secs:.2} s; {jit})   specgraph/Mitsuba = {:.2}× (best of specgraph's two: {:.2}×)",
+                    "  {v:<18} (4 λ/path, {threads} threads): {sps:.3e} samples/s ({spp} spp, render {secs:.2} s; {jit}); {cps:.3e} samples per CPU second\n\
+                     {:<22} specgraph/Mitsuba: wall {:.2}× (best of specgraph's two: {:.2}×), per CPU second {:.2}×",
+                    "",
                     ours_sps / sps,
-                    ours_best / sps
+                    ours_best / sps,
+                    ours_cpu_sps / cps
                 );
             }
             if let Some(path) = p

@@ -4,16 +4,16 @@
 //! α = 0.05, η = 1.5) whose base reflectance is the `materials` sample named `paint`, seen by
 //! a 40° camera, lit only by the environment. It is generated, so graphs need not ship a mesh.
 //!
-//! For the peer comparison (Mitsuba 3) the lead's script needs the same geometry and sky:
+//! For the peer comparison (Mitsuba 3, `bench/src/trace.rs` + `bench/mitsuba_trace.py`) both
+//! renderers read the same geometry and sky:
 //! [`write_standard_mesh_obj`] writes the knot (world space, with normals) as OBJ, and
 //! [`write_environment_exr`] writes an environment as EXR. Mitsuba 3's `envmap` reads an RGB
 //! EXR, so give it a 3-band environment (or a grey one), `fov_axis = "y"`, `max_depth` =
 //! ours + 1, `rr_depth` = 4 (our roulette starts after 3 bounces), and a `diffuse`/`roughplastic`
 //! (`alpha` = our roughness, `int_ior` = 1.5, `nonlinear = false`) BSDF.
 //!
-//! Benchmark (release build; prints samples/s for N = 3, 6, 12, 81 and 10k/100k/1M triangles):
-//! `cargo test --release -p specgraph-nodes trace::standard::tests::benchmark -- --ignored --nocapture`
-//! or call [`benchmark_standard`] / [`benchmark_mesh_sweep`] from the lead's benchmark.
+//! Benchmark (release build; samples/s for N = 3, 6, 12, 81 and 10k/100k/1M triangles, written to
+//! `docs/trace_scaling.md`): `cargo run --release -p specgraph-bench -- trace-scaling`.
 
 use std::f32::consts::PI;
 use std::path::Path;
