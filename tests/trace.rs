@@ -129,7 +129,10 @@ fn a_missing_obj_fails_the_run_naming_the_file_and_writes_nothing() {
         "{}",
         r.stderr
     );
-    assert!(!d.path().join("out/t.exr").exists(), "no half-written output");
+    assert!(
+        !d.path().join("out/t.exr").exists(),
+        "no half-written output"
+    );
     // A malformed one names the file too (tobj's message, with the path).
     std::fs::create_dir_all(d.path().join("meshes")).unwrap();
     std::fs::write(d.path().join("meshes/nope.obj"), "v 1 2\nf 1 2 3 4 5\n").unwrap();
@@ -149,7 +152,10 @@ fn absurd_and_empty_image_sizes_are_refused_when_the_graph_loads() {
     ] {
         let g = d.path().join("g.ron");
         std::fs::write(&g, scene_graph(&obj_scene("tri.obj"), 6, 6, size)).unwrap();
-        for args in [&["validate", "g.ron"][..], &["run", "g.ron", "--no-cache"][..]] {
+        for args in [
+            &["validate", "g.ron"][..],
+            &["run", "g.ron", "--no-cache"][..],
+        ] {
             let cmd = args[0];
             let r = specgraph(d.path(), args);
             assert_ne!(r.code, 0, "{size} ({cmd})");
@@ -168,7 +174,13 @@ fn absurd_and_empty_image_sizes_are_refused_when_the_graph_loads() {
     .unwrap();
     let r = specgraph(
         d.path(),
-        &["run", "g.ron", "--no-cache", "--set", "trace.height=1000000"],
+        &[
+            "run",
+            "g.ron",
+            "--no-cache",
+            "--set",
+            "trace.height=1000000",
+        ],
     );
     assert_ne!(r.code, 0);
     assert!(r.stderr.contains("too large"), "{}", r.stderr);

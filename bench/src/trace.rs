@@ -34,8 +34,8 @@ use specgraph_nodes::trace::prepare::prepare;
 use specgraph_nodes::trace::scene::{MaterialDesc, Reflectance, SceneDesc};
 use specgraph_nodes::trace::shapes::Shape;
 use specgraph_nodes::trace::standard::{
-    benchmark_scene, standard_scene_with, synthetic_environment, synthetic_paint,
-    write_environment_exr, write_standard_mesh_obj, BenchResult,
+    standard_scene_with, synthetic_environment, synthetic_paint, write_environment_exr,
+    write_standard_mesh_obj,
 };
 
 use crate::timing::repo;
@@ -434,7 +434,11 @@ pub fn run_peer() {
                 } else {
                     "no JIT".to_string()
                 };
-                let threads = p.variant(v).and_then(|x| x.get("threads")).and_then(|t| t.as_u64()).unwrap_or(0);
+                let threads = p
+                    .variant(v)
+                    .and_then(|x| x.get("threads"))
+                    .and_then(|t| t.as_u64())
+                    .unwrap_or(0);
                 println!(
                     "  {v:<18} (4 λ/path, {threads} threads): {sps:.3e} samples/s ({spp} spp, render {secs:.2} s; {jit}); {cps:.3e} samples per CPU second\n\
                      {:<22} specgraph/Mitsuba: wall {:.2}× (best of specgraph's two: {:.2}×), per CPU second {:.2}×",
@@ -495,42 +499,84 @@ pub fn run_peer() {
     }
 }
 
-fn table_row(r: &BenchResult, base: f64) -> String {
+/// One scaling row: the standard scene with ≈ `tris` triangles in `n` bands at w×h.
+struct ScalingRow {
+    n: usize,
+    triangles: usize,
+    wall_sps: f64,
+    cpu_sps: f64,
+    render_s: f64,
+    build_s: f64,
+}
+
+fn scaling_render(n: usize, tris: u64, w: u32, h: u32, spp: u32) -> ScalingRow {
+    let env = synthetic_environment(n, 512, 256);
+    let paint = synthetic_paint(n);
+    let desc = standard_scene_with(tris, Reflectance::Sample("paint".into()));
+    let t0 = Instant::now();
+    let scene = prepare(
+        &desc,
+        Path::new("."),
+        &env,
+        Some(&paint),
+        w,
+        h,
+        BvhLayout::Cwbvh,
+    )
+    .unwrap_or_else(|e| panic!("N = {n}, {tris} triangles: {e}"));
+    let build_s = t0.elapsed().as_secs_f64();
+    let settings = RenderSettings {
+        width: w,
+        height: h,
+        spp,
+        max_depth: DEPTH,
+        seed: 0,
+        strategy: Strategy::Mis,
+    };
+    let (t, c) = (Instant::now(), process_cpu_seconds());
+    render(&scene, settings, &|| false).unwrap_or_else(|| panic!("render cancelled"));
+    let render_s = t.elapsed().as_secs_f64();
+    let cpu = match (c, process_cpu_seconds()) {
+        (Some(a), Some(b)) => b - a,
+        _ => f64::NAN,
+    };
+    let samples = (w * h * spp) as f64;
+    ScalingRow {
+        n,
+        triangles: scene.geometry.triangle_count(),
+        wall_sps: samples / render_s,
+        cpu_sps: samples / cpu,
+        render_s,
+        build_s,
+    }
+}
+
+fn table_row(r: &ScalingRow, base: &ScalingRow) -> String {
     format!(
-        "| {} | {} | {:.3e} | {:.2} | {:.2} | {:.2} |",
-        r.bands,
+        "| {} | {} | {:.3e} | {:.3e} | {:.2} | {:.2} | {:.2} |",
+        r.n,
         r.triangles,
-        r.samples_per_second,
-        r.samples_per_second / base,
-        r.render_seconds,
-        r.build_seconds
+        r.wall_sps,
+        r.cpu_sps,
+        r.cpu_sps / base.cpu_sps,
+        r.render_s,
+        r.build_s
     )
 }
 
 pub fn run_scaling() {
     println!("== trace: scaling (standard scene, glossy paint) ==");
     let (w, h, spp, depth) = (160u32, 120u32, 8u32, DEPTH);
-    let bench = |n: usize, tris: u64| {
-        benchmark_scene(n, tris, w, h, spp, depth, BvhLayout::Cwbvh)
-            .unwrap_or_else(|e| panic!("benchmark N = {n}, {tris} triangles: {e}"))
-    };
-    let base = bench(6, 100_000);
+    let base = scaling_render(6, 100_000, w, h, spp);
     let mut rows = Vec::new();
     for n in [3, 6, 12, 81] {
-        rows.push(if n == 6 {
-            base.clone()
-        } else {
-            bench(n, 100_000)
-        });
+        rows.push(scaling_render(n, 100_000, w, h, spp));
     }
     for tris in [10_000, 1_000_000] {
-        rows.push(bench(6, tris));
+        rows.push(scaling_render(6, tris, w, h, spp));
     }
-    let header = "| N bands | triangles | samples/s | ÷ (N = 6, 100k) | render s | BVH build s |\n|---|---|---|---|---|---|";
-    let body: Vec<String> = rows
-        .iter()
-        .map(|r| table_row(r, base.samples_per_second))
-        .collect();
+    let header = "| N bands | triangles | samples/s (wall) | samples per CPU s | ÷ (N = 6, 100k), per CPU s | render s | BVH build s |\n|---|---|---|---|---|---|---|";
+    let body: Vec<String> = rows.iter().map(|r| table_row(r, &base)).collect();
     println!("{header}");
     for l in &body {
         println!("{l}");
@@ -541,7 +587,9 @@ pub fn run_scaling() {
          The standard scene (a (2, 3) torus knot in glossy paint on the synthetic sky, \
          `trace/standard.rs`) at {w}×{h}, {spp} spp, max_depth {depth}, MIS, CWBVH, on this \
          machine's rayon pool ({} threads, shared with other work: compare ratios, not absolutes). \
-         Samples/s = camera paths per second of the render alone; the BVH build is listed apart.\n\n\
+         Samples/s = camera paths per second of the render alone (wall clock, and per CPU second of \
+         the process, which the load of other work disturbs less); the BVH build is listed apart. \
+         The N = 6, 100k row is rendered twice (first as the ratio's base) to show the noise.\n\n\
          {header}\n{}\n",
         rayon::current_num_threads(),
         body.join("\n")
