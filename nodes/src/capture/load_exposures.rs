@@ -123,7 +123,14 @@ impl Node for LoadExposures {
                 ..Default::default()
             };
             match one.expand_in(base_dir) {
-                Ok(files) => out.extend(files),
+                // The engine resolves declared files against the graph folder itself, so a
+                // match is handed back relative to it (an absolute pattern stays absolute).
+                Ok(files) => {
+                    out.extend(files.into_iter().map(|f| match f.strip_prefix(base_dir) {
+                        Ok(rel) => rel.to_path_buf(),
+                        Err(_) => f,
+                    }))
+                }
                 Err(_) => out.push(PathBuf::from(p)),
             }
         }
@@ -313,7 +320,8 @@ mod tests {
     #[test]
     fn glob_matches_are_declared_files_so_editing_one_changes_the_key() {
         // The cache key hashes the content of every declared file (core::exec), so each file a
-        // pattern matches must be listed, in the order `evaluate` reads them.
+        // pattern matches must be listed, in the order `evaluate` reads them. The end-to-end
+        // check (editing one file re-runs the node) is tests/capture.rs.
         let dir = tempfile::tempdir().unwrap();
         for i in 1..=3 {
             png(
@@ -334,6 +342,9 @@ mod tests {
             .map(|f| f.file_name().unwrap().to_str().unwrap().to_string())
             .collect();
         assert_eq!(names, ["b1.png", "b2.png", "b3.png", "extra.png"]);
+        // Relative to the graph folder, as the engine joins them to it (core::exec): a path
+        // that already carried the folder would be joined twice and always read as missing.
+        assert_eq!(files[0], PathBuf::from("b1.png"));
         let none = LoadExposures {
             paths: vec!["zz*.png".into()],
             ..Default::default()
