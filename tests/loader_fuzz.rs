@@ -41,6 +41,11 @@ fn check(text: &str, overrides: &[Override]) {
 fn every_shipped_graph_loads() {
     let reg = specgraph_nodes::builtin_registry();
     for (path, text) in shipped_graphs() {
+        // plugins.ron names node types that only its plugins register; tests/plugins.rs loads
+        // and runs it with both plugins built.
+        if path.ends_with("plugins.ron") {
+            continue;
+        }
         if let Err(e) = load_str(&text, Path::new(&path), &reg, &[]) {
             panic!("{path}: {:?}", e.diagnostics);
         }
