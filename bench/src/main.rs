@@ -1,6 +1,12 @@
 //! `specgraph-bench [SECTION…]`: prints every benchmark figure the issues ask for, each with the
 //! baseline it is compared to, measured in the same run (the machines are shared and noisy, so
-//! a ratio is the figure that means something). Sections: `engine`, `colour`, `capture`, `trace`, `relight`, `evaluate`, `plugin` (default: all).
+//! a ratio is the figure that means something).
+//!
+//! Sections: `engine`, `colour`, `capture` (rewrites docs/capture_tables.md), `trace`
+//! (= `trace-peer` + `trace-scaling`; the peer needs python3 and installs Mitsuba 3 into
+//! bench/.venv), `relight`, `plugin`; default: all of these. `evaluate` regenerates the colour
+//! evaluation and its docs, `evaluate --check` compares a fresh run with the docs; it is not
+//! part of `all` because it rewrites files.
 //!
 //! Run with `cargo run --release -p specgraph-bench -- [SECTION…]`.
 
@@ -15,8 +21,9 @@ mod trace;
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let all = args.is_empty() || args.iter().any(|a| a == "all");
-    let want = |s: &str| all || args.iter().any(|a| a == s);
+    let sections: Vec<&String> = args.iter().filter(|a| !a.starts_with("--")).collect();
+    let all = sections.is_empty() || sections.iter().any(|a| *a == "all");
+    let want = |s: &str| all || sections.iter().any(|a| *a == s);
     let mut ran = false;
     if want("engine") {
         engine::run();
@@ -30,24 +37,36 @@ fn main() {
         capture::run();
         ran = true;
     }
-    if want("trace") {
-        trace::run();
+    if want("trace") || want("trace-peer") {
+        trace::run_peer();
+        ran = true;
+    }
+    if want("trace") || want("trace-scaling") {
+        trace::run_scaling();
         ran = true;
     }
     if want("relight") {
         relight::run();
         ran = true;
     }
-    if want("evaluate") {
-        evaluate::run();
-        ran = true;
-    }
     if want("plugin") {
         plugin::run();
         ran = true;
     }
+    if sections.iter().any(|a| *a == "evaluate") {
+        evaluate::run(args.iter().any(|a| a == "--check"));
+        ran = true;
+    }
+    // Hidden: the child process of `relight` that measures the pipeline's peak memory alone.
+    if sections.iter().any(|a| *a == "relight-memory") {
+        relight::memory();
+        ran = true;
+    }
     if !ran {
-        eprintln!("unknown section(s) {args:?}; sections: engine, colour, capture, trace, relight, evaluate, plugin, all");
+        eprintln!(
+            "unknown section(s) {args:?}; sections: engine, colour, capture, trace \
+             (= trace-peer + trace-scaling), relight, plugin, all; evaluate [--check]"
+        );
         std::process::exit(2);
     }
 }

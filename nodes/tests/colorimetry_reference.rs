@@ -17,6 +17,7 @@ use specgraph_nodes::colour::difference::delta_e_ciede2000;
 use specgraph_nodes::colour::lab::xyz_to_lab;
 use specgraph_nodes::colour::to_xyz::ToXyz;
 use specgraph_nodes::colour::xyz::Integration;
+use specgraph_nodes::display::deferred;
 use specgraph_nodes::display::profile::{DisplayProfile, Transfer};
 use specgraph_nodes::display::to_display::Display;
 use specgraph_nodes::spectral::illuminant::Illuminant as IlluminantNode;
@@ -499,6 +500,13 @@ fn display_of_an_image_with_a_pending_map_equals_the_samples_path() {
     else {
         panic!()
     };
+    // On images `display` defers its encoding to the writer (display/deferred.rs): encode the
+    // pending map + transfer curve the way write_image does, then compare codes.
+    let enc = deferred::DisplayEncoding::of(&out)
+        .unwrap()
+        .expect("a display image carries its encoding");
+    let out = deferred::encoded_image(&out, &enc).unwrap();
+    assert_eq!(out.data.len(), want.data.len());
     for (a, b) in out.data.iter().zip(&want.data) {
         assert!(((*a as f64 - b) * 255.0).abs() <= 1.0 + 1e-6, "{a} vs {b}");
     }
