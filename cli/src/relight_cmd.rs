@@ -26,6 +26,14 @@ pub struct RelightArgs {
     /// Gamut handling: Clip or PreserveHue.
     #[arg(long, value_name = "MODE", default_value = "Clip")]
     pub gamut: String,
+    /// Chromatic adaptation to the display white: None (colorimetric), VonKries, Bradford,
+    /// Cat02, Cat16.
+    #[arg(long, value_name = "CAT", default_value = "None")]
+    pub adaptation: String,
+    /// The luminance Y that maps to display white (the graph's `display.y_white`; 100 = the
+    /// perfect diffuser under the illuminant).
+    #[arg(long, value_name = "Y", default_value_t = 100.0)]
+    pub y_white: f64,
     /// PNG bits per channel: 8 or 16.
     #[arg(long, default_value_t = 8)]
     pub bits: u32,
@@ -54,6 +62,19 @@ pub fn relight(args: &RelightArgs) -> u8 {
                 "CIE1931_2, CIE1964_10, CIE2015_2, CIE2015_10",
             )?,
             gamut: parse_ident("gamut mode", &args.gamut, "Clip, PreserveHue")?,
+            adaptation: parse_ident(
+                "adaptation",
+                &args.adaptation,
+                "None, VonKries, Bradford, Cat02, Cat16",
+            )?,
+            y_white: if args.y_white.is_finite() && args.y_white > 0.0 {
+                args.y_white
+            } else {
+                return Err(format!(
+                    "--y-white must be a positive number, not {}",
+                    args.y_white
+                ));
+            },
             bits: args.bits,
             ..Default::default()
         })

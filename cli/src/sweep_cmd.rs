@@ -1,7 +1,8 @@
 //! `specgraph run GRAPH --sweep id.param=v1,v2,…`: one run per value, in one process, so the
-//! nodes a value does not touch are computed once (in-memory and disk caches). Every sink that
-//! writes a `path` writes `<stem>_<value><ext>`; each PNG sink also gets a labelled contact
-//! sheet `<stem>_sweep.png` of all values.
+//! nodes a value does not touch are computed once (in-memory and disk caches). Every sink
+//! downstream of the swept node that writes a `path` writes `<stem>_<value><ext>` (the others
+//! write their one file once); each such PNG sink also gets a labelled contact sheet
+//! `<stem>_sweep.png` of all values.
 
 use std::path::{Path, PathBuf};
 
@@ -54,6 +55,24 @@ fn with_suffix(p: &Path, suffix: &str) -> PathBuf {
     p.with_file_name(name)
 }
 
+/// `true` for `start` and every node that (transitively) reads one of its outputs.
+fn downstream_of(g: &Graph, start: usize) -> Vec<bool> {
+    let mut down = vec![false; g.nodes.len()];
+    down[start] = true;
+    // Edges point from earlier to any index, so iterate to a fixed point (graphs are small).
+    let mut changed = true;
+    while changed {
+        changed = false;
+        for (i, n) in g.nodes.iter().enumerate() {
+            if !down[i] && n.inputs.iter().any(|e| down[e.from]) {
+                down[i] = true;
+                changed = true;
+            }
+        }
+    }
+    down
+}
+
 fn load(args: &RunArgs, reg: &Registry, ov: &[Override]) -> Result<Graph, u8> {
     graph::load_file(&args.graph.graph, reg, ov).map_err(|e| {
         print_load_error(&e);
@@ -84,9 +103,20 @@ pub fn sweep(args: &RunArgs, reg: &Registry, spec: &str) -> u8 {
         Ok(g) => g,
         Err(c) => return c,
     };
+    // Only the sinks downstream of the swept node get one file per value; the others (the
+    // relightable EXR of Step A under an illuminant sweep, say) write their one file once.
+    let swept = target.split('.').next().unwrap_or_default();
+    let Some(start) = plain.nodes.iter().position(|n| n.id == swept) else {
+        eprintln!("error: `--sweep {spec}`: no node `{swept}` in the graph");
+        return 2;
+    };
+    let downstream = downstream_of(&plain, start);
     let sinks: Vec<(String, PathBuf)> = plain
         .nodes
         .iter()
+        .enumerate()
+        .filter(|(i, _)| downstream[*i])
+        .map(|(_, n)| n)
         .filter(|n| n.node_type.descriptor().sink)
         .filter_map(|n| path_param(&n.instance.canonical_params()).map(|p| (n.id.clone(), p)))
         .collect();

@@ -53,6 +53,8 @@ pub struct RelightOptions {
     pub integration: Integration,
     pub gamut: Gamut,
     pub adaptation: Cat,
+    /// The Y that maps to display white (`display`'s `y_white`; 100 = the perfect diffuser).
+    pub y_white: f64,
     /// PNG bits: 0 (= 8 for the default U8 encoding), 8 or 16.
     pub bits: u32,
 }
@@ -68,6 +70,7 @@ impl Default for RelightOptions {
             integration: Integration::default(),
             gamut: d.gamut,
             adaptation: d.adaptation,
+            y_white: d.y_white,
             bits: 0,
         }
     }
@@ -171,6 +174,7 @@ pub fn relight_image(
         transfer: opts.transfer.clone(),
         adaptation: opts.adaptation,
         gamut: opts.gamut,
+        y_white: opts.y_white,
         encoding: Encoding::U8,
         observer: opts.observer,
         ..Default::default()
