@@ -224,7 +224,10 @@ mod tests {
             // interpolates the 5 nm product E·r; on F11's lines they differ by ~0.3 %.
             let tol = if how == Integration::Grid { 1e-9 } else { 5e-3 };
             for (a, b) in r.data.iter().zip(&s.data) {
-                assert!((a - b).abs() < tol * b.abs().max(1.0), "{how:?}: {a} vs {b}");
+                assert!(
+                    (a - b).abs() < tol * b.abs().max(1.0),
+                    "{how:?}: {a} vs {b}"
+                );
             }
         }
     }

@@ -408,8 +408,8 @@ impl Node for RelightDeltaE {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::estimation::camera::CameraSpec;
     use crate::colour::difference::delta_e_ciede2000 as ciede2000;
+    use crate::estimation::camera::CameraSpec;
     use crate::estimation::evaluation::builtin_set;
     use crate::estimation::wiener::{solve, Noise, Prior};
     use specgraph_core::{Illuminant, SpectralGrid};
