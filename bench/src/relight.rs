@@ -18,7 +18,7 @@ use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
 
-use specgraph_core::{ChannelLayout, EvalContext, Image, Inputs, Node, Value};
+use specgraph_core::{EvalContext, Image, Inputs, Node, Value};
 use specgraph_nodes::display::deferred::{encode_u8, DisplayEncoding};
 use specgraph_nodes::display::encode::{encode_image_u8, DisplayEncoder, Gamut};
 use specgraph_nodes::display::profile::DisplayProfile;
@@ -227,6 +227,8 @@ pub fn run() {
         ec / mc
     );
 
+    cli_relight();
+
     match std::env::current_exe() {
         Ok(exe) => match Command::new(exe).arg("relight-memory").output() {
             Ok(o) => print!("{}", String::from_utf8_lossy(&o.stdout)),
@@ -234,6 +236,98 @@ pub fn run() {
         },
         Err(e) => println!("peak memory: {e}"),
     }
+}
+
+/// Issue 6's CLI figure: `specgraph run graphs/paper.ron --set illuminant.spec=…` after a first
+/// run, against the fully cached run (nothing changed), both as new processes on the disk cache
+/// of the first. Each relight uses an illuminant not seen before (daylight at 3000 K, 3100 K, …)
+/// so that Step B really runs; its stats must show every Step A node `cached`.
+fn cli_relight() {
+    let exe = super::timing::repo().join("target/release/specgraph");
+    if !exe.is_file() {
+        println!(
+            "(build target/release/specgraph for the CLI relight figure: cargo build --release)"
+        );
+        return;
+    }
+    let tmp = tempfile::tempdir().expect("temp dir");
+    std::fs::create_dir_all(tmp.path().join("graphs")).expect("temp graphs folder");
+    if let Err(e) = std::fs::copy(
+        super::timing::repo().join("graphs/paper.ron"),
+        tmp.path().join("graphs/paper.ron"),
+    ) {
+        println!("CLI relight: cannot copy graphs/paper.ron: {e}");
+        return;
+    }
+    let run = |extra: &[String]| -> (f64, bool) {
+        let t = Instant::now();
+        let ok = Command::new(&exe)
+            .current_dir(tmp.path())
+            .args(["run", "graphs/paper.ron"])
+            .args(extra)
+            .output()
+            .map(|o| o.status.success())
+            .unwrap_or(false);
+        (t.elapsed().as_secs_f64() * 1e3, ok)
+    };
+    let (first, ok) = run(&[]);
+    if !ok {
+        println!("CLI relight: the first run of graphs/paper.ron failed");
+        return;
+    }
+    let med = |mut v: Vec<f64>| {
+        v.sort_by(|a, b| a.total_cmp(b));
+        v[v.len() / 2]
+    };
+    let reps = 9;
+    let mut cached = Vec::new();
+    let mut relit = Vec::new();
+    let mut step_a_cached = true;
+    let step_a = [
+        "capture",
+        "merge",
+        "camera",
+        "capture_light",
+        "training",
+        "capture_wiener",
+        "background",
+        "virtual",
+        "virtual_wiener",
+        "env",
+        "chart",
+        "paint",
+        "trace",
+        "bands",
+    ];
+    for i in 0..reps {
+        // Interleaved, so both see the same load.
+        cached.push(run(&[]).0);
+        let stats = tmp.path().join(format!("relight_{i}.json"));
+        let (ms, ok) = run(&[
+            "--set".into(),
+            format!("illuminant.spec=\"daylight:{}\"", 3000 + 100 * i),
+            "--stats-json".into(),
+            stats.display().to_string(),
+        ]);
+        relit.push(ms);
+        let text = std::fs::read_to_string(&stats).unwrap_or_default();
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
+        let nodes = v["nodes"].as_array().cloned().unwrap_or_default();
+        step_a_cached &= ok
+            && step_a.iter().all(|id| {
+                nodes
+                    .iter()
+                    .any(|n| n["id"] == *id && n["status"] == "cached")
+            });
+    }
+    let (c, r) = (med(cached), med(relit));
+    println!(
+        "CLI relight of graphs/paper.ron (640x360, new process each): first run {:.1} s; fully \
+         cached run {c:.1} ms; --set illuminant.spec=daylight:<new K> {r:.1} ms; ratio {:.2} \
+         (must be <= 1.5); every Step A node cached in all {reps} relights: {step_a_cached}",
+        first / 1e3,
+        r / c
+    );
 }
 
 fn vm_hwm_kb() -> u64 {
@@ -247,53 +341,38 @@ fn vm_hwm_kb() -> u64 {
         .unwrap_or(0)
 }
 
-/// The paper pipeline's fast path at a 4096×2048 environment, through the engine, in this
-/// (child) process; prints the peak RSS beside one 81-band image of the environment.
+/// `graphs/paper.ron` as shipped, with a 4096×2048 environment (the white patch of `merge`
+/// scaled with it) and a small render, through the engine in this (child) process, with no
+/// cache; prints the peak RSS beside one 81-band image of the environment.
 pub fn memory() {
     use specgraph_core::exec::{Engine, Quiet, RunOptions};
+    use specgraph_core::graph::Override;
     let (ew, eh) = (4096usize, 2048usize);
     let tmp = tempfile::tempdir().expect("temp dir");
-    let graph = format!(
-        r#"(
-    grid: (start: 380, end: 780, step: 5),
-    nodes: [
-        (id: "capture", type: "synthetic_capture",
-         params: (width: {ew}, height: {eh}, folder: "", spectral_truth: false)),
-        (id: "merge", type: "hdr_merge", inputs: {{"exposures": "capture.exposures"}}),
-        (id: "camera", type: "sensitivity", params: (camera: "builtin:nikon_d5100")),
-        (id: "daylight", type: "illuminant", params: (spec: "D65")),
-        (id: "training", type: "spectra", params: (source: "builtin:ces99")),
-        (id: "wiener", type: "wiener_matrix",
-         inputs: {{"sensitivity": "camera", "illuminant": "daylight", "training": "training"}}),
-        (id: "estimate", type: "wiener_estimate", inputs: {{"image": "merge", "matrix": "wiener"}}),
-        (id: "virtual", type: "sensitivity", params: (camera: "gaussian:6:420-680:60")),
-        (id: "virtual_wiener", type: "wiener_matrix",
-         inputs: {{"sensitivity": "virtual", "training": "training"}}),
-        (id: "env", type: "band_project",
-         inputs: {{"image": "estimate", "sensitivity": "virtual", "reconstruction": "virtual_wiener"}}),
-        (id: "patches", type: "spectra", params: (source: "builtin:colorchecker_n_ohta")),
-        (id: "paint", type: "band_project", inputs: {{"image": "patches", "sensitivity": "virtual"}}),
-        (id: "trace", type: "nband_trace", params: (width: 320, height: 240, spp: 4),
-         inputs: {{"env": "env", "materials": "paint"}}),
-        (id: "illuminant", type: "illuminant", params: (spec: "A")),
-        (id: "reconstruct", type: "wiener_estimate",
-         inputs: {{"image": "trace.image", "matrix": "virtual_wiener"}}),
-        (id: "radiance", type: "illuminant_multiply",
-         inputs: {{"image": "reconstruct", "illuminant": "illuminant"}}),
-        (id: "xyz", type: "to_xyz", inputs: {{"spectra": "radiance", "illuminant": "illuminant"}}),
-        (id: "display", type: "display", inputs: {{"colours": "xyz"}}),
-        (id: "output", type: "write_image", params: (path: "out/paper.png"),
-         inputs: {{"image": "display"}}),
-    ],
-)"#
-    );
-    let gpath = tmp.path().join("memory.ron");
-    std::fs::write(&gpath, graph).expect("graph written");
+    std::fs::create_dir_all(tmp.path().join("graphs")).expect("temp graphs folder");
+    let gpath = tmp.path().join("graphs/paper.ron");
+    if let Err(e) = std::fs::copy(super::timing::repo().join("graphs/paper.ron"), &gpath) {
+        println!("peak memory: cannot copy graphs/paper.ron: {e}");
+        return;
+    }
+    // The chart's white patch at 512×256 is (3, 127) 8×6 (paper.ron); ×8 at 4096×2048.
+    let overrides: Vec<Override> = [
+        format!("capture.width={ew}"),
+        format!("capture.height={eh}"),
+        "merge.white=Patch(x: 24, y: 1016, width: 64, height: 48, reflectance: 0.8866)".into(),
+        "trace.width=320".into(),
+        "trace.height=180".into(),
+        "trace.spp=4".into(),
+        "illuminant.spec=\"A\"".into(),
+    ]
+    .iter()
+    .map(|s| Override::parse(s).expect("override parses"))
+    .collect();
     let reg = specgraph_nodes::builtin_registry();
-    let g = match specgraph_core::graph::load_file(&gpath, &reg, &[]) {
+    let g = match specgraph_core::graph::load_file(&gpath, &reg, &overrides) {
         Ok(g) => g,
         Err(e) => {
-            println!("peak memory: the pipeline graph does not load: {e:?}");
+            println!("peak memory: graphs/paper.ron does not load: {e:?}");
             return;
         }
     };
@@ -311,7 +390,7 @@ pub fn memory() {
                 .map(|n| n.id.clone())
                 .collect();
             println!(
-                "peak memory (VmHWM) of the paper pipeline, {ew}x{eh} environment -> 320x240 render -> \
+                "peak memory (VmHWM) of graphs/paper.ron, {ew}x{eh} environment -> 320x180 render -> \
                  Step B -> PNG ({secs:.1} s{}): {:.2} GB; one 81-band image of the environment: {:.2} GB; \
                  ratio {:.2} (must be < 1)",
                 if failed.is_empty() {
@@ -326,5 +405,4 @@ pub fn memory() {
         }
         Err(e) => println!("peak memory: the pipeline failed: {e:?}"),
     }
-    let _ = ChannelLayout::Mask;
 }
