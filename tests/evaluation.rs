@@ -52,7 +52,7 @@ fn find<'a>(rows: &'a [EvaluationRow], case: &str, n: usize, ill: &str) -> &'a E
         .unwrap_or_else(|| panic!("no row {case}, N = {n}, {ill}"))
 }
 
-const ILLUMINANTS: &[&str] = &["D65", "A", "FL11", "blackbody:3000"];
+const ILLUMINANTS: &[&str] = &["D65", "A", "FL11", "daylight:3000"];
 
 #[test]
 fn evaluation_key_facts_hold_at_a_tiny_size() {

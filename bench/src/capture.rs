@@ -154,6 +154,8 @@ pub fn run() {
         Err(e) => println!("(could not write {}: {e})", path.display()),
     }
 
+    super::timing::update_readme("capture-bands", &bands);
+
     match colorchecker_wiener_report() {
         Ok(t) => println!("\n{t}"),
         Err(e) => println!("Wiener report failed: {e}"),

@@ -20,3 +20,31 @@ pub fn median_ms<T>(reps: usize, mut f: impl FnMut() -> T) -> f64 {
 pub fn repo() -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
+
+/// Replace the text between `<!-- {name}:begin … -->` and `<!-- {name}:end -->` in README.md
+/// with `body`, so the README's tables are the ones the benchmark just measured. A README
+/// without the markers is left alone (and said so).
+pub fn update_readme(name: &str, body: &str) {
+    let path = repo().join("README.md");
+    let Ok(text) = std::fs::read_to_string(&path) else {
+        println!("(cannot read {})", path.display());
+        return;
+    };
+    let begin = format!("<!-- {name}:begin");
+    let end = format!("<!-- {name}:end -->");
+    let (Some(b), Some(e)) = (text.find(&begin), text.find(&end)) else {
+        println!("(README.md has no `{name}` markers; not updated)");
+        return;
+    };
+    let Some(line_end) = text[b..].find('\n').map(|i| b + i + 1) else {
+        return;
+    };
+    if e < line_end {
+        return;
+    }
+    let new = format!("{}{}\n{}", &text[..line_end], body.trim_end(), &text[e..]);
+    match std::fs::write(&path, new) {
+        Ok(()) => println!("(README.md `{name}` table updated)"),
+        Err(e) => println!("(cannot write {}: {e})", path.display()),
+    }
+}

@@ -594,6 +594,7 @@ pub fn run_scaling() {
         rayon::current_num_threads(),
         body.join("\n")
     );
+    super::timing::update_readme("trace-scaling", &format!("{header}\n{}\n", body.join("\n")));
     let path: PathBuf = repo().join("docs/trace_scaling.md");
     match std::fs::write(&path, md) {
         Ok(()) => println!("written: {}", path.display()),
