@@ -248,13 +248,26 @@ fn relight(estimated: &Value, spec: &str) -> Value {
         Inputs::new(),
         "out",
     );
-    eval(
+    let shown = eval(
         &Display::default(),
         Inputs::new()
             .with("colours", estimated.clone())
             .with("illuminant", e),
         "out",
-    )
+    );
+    // `display` defers the per-pixel work to the writer (display/deferred.rs): run it here, as
+    // `write_image` would, so the relight's time includes every pixel's encoding.
+    match shown {
+        Value::Image(img) => {
+            let enc = specgraph_nodes::display::deferred::DisplayEncoding::of(&img)
+                .expect("display encoding parses")
+                .expect("a display image carries its encoding");
+            Value::Image(
+                specgraph_nodes::display::deferred::encoded_image(&img, &enc).expect("encodes"),
+            )
+        }
+        other => other,
+    }
 }
 
 fn illuminant_values(spec: &str) -> Vec<f64> {

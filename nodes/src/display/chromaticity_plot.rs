@@ -6,9 +6,10 @@
 //! | `profiles` | `["srgb", "adobe_rgb"]` | display profiles whose gamut triangles are drawn |
 //! | `title` | `"CIE 1976 u′v′"` | caption |
 //! | `width`, `height` | `800`, `800` | image size in pixels (at most 8192) |
+//! | `labels` | `[]` | legend names of `colours`, `colours_2`, …; a missing one is the set's `source` |
 //!
 //! Inputs: `colours` (XYZ Samples) and optionally `colours_2`…`colours_4`, each set drawn
-//! with its own marker and named in the legend by its `source` attribute. Each sample is
+//! with its own marker and named in the legend by `labels` or else its `source` attribute. Each sample is
 //! filled with its own sRGB colour (hue-preserving gamut mapping, no adaptation). The spectral
 //! locus is the CIE 1931 2° observer's, 380–700 nm, closed by the purple line. Which samples
 //! lie outside which gamut goes to `write_table`'s `<profile>_in_gamut` columns. The font is
@@ -33,7 +34,7 @@ use crate::colour::xyz::{uv_prime, xy_to_uv_prime};
 
 pub const DOC: &str = "Draws a CIE 1976 u′v′ chromaticity diagram PNG: spectral locus, gamut \
 triangles of display profiles (sRGB and Adobe RGB by default), and up to four XYZ sample sets \
-in their own colours. Params: path, profiles, title, width, height.";
+in their own colours. Params: path, profiles, title, width, height, labels.";
 
 const FONT: &[u8] = include_bytes!("../../data/fonts/DejaVuSans.ttf");
 const SET_PORTS: [&str; 4] = ["colours", "colours_2", "colours_3", "colours_4"];
@@ -46,6 +47,7 @@ pub struct ChromaticityPlot {
     pub title: String,
     pub width: u32,
     pub height: u32,
+    pub labels: Vec<String>,
 }
 
 impl Default for ChromaticityPlot {
@@ -56,6 +58,7 @@ impl Default for ChromaticityPlot {
             title: "CIE 1976 u′v′".into(),
             width: 800,
             height: 800,
+            labels: Vec::new(),
         }
     }
 }
@@ -326,6 +329,7 @@ impl Node for ChromaticityPlot {
                     .cloned()
                     .unwrap_or_else(|| port.to_string());
                 let label = label.strip_prefix("builtin:").unwrap_or(&label).to_string();
+                let label = self.labels.get(sets.len()).cloned().unwrap_or(label);
                 sets.push((s, label));
             }
         }
