@@ -140,8 +140,9 @@ pub fn band_render(width: usize, height: usize, centred: bool) -> Image {
         } else {
             1.0
         };
-        for ch in 0..n {
-            px[ch] = (gain * ((1.0 - t) * b.row(a)[ch] + t * b.row(c)[ch])) as f32;
+        let (ra, rc) = (b.row(a), b.row(c));
+        for (ch, v) in px.iter_mut().enumerate().take(n) {
+            *v = (gain * ((1.0 - t) * ra[ch] + t * rc[ch])) as f32;
         }
     }
     let mut img = Image::new(width, height, b.layout.clone(), data);

@@ -11,6 +11,11 @@
 //! Determinism: pixels are independent; rayon splits the image into fixed chunks of whole
 //! pixels, and the only reduction (the out-of-gamut count) is an integer sum.
 
+// `v.max(0.0).min(1.0)` is not `clamp`: f32::max returns the non-NaN operand, so NaN → 0,
+// which the kernel relies on (clamp keeps NaN). The block loops index several parallel arrays
+// by pixel on purpose (structure of arrays, so the compiler vectorises them).
+#![allow(clippy::manual_clamp, clippy::needless_range_loop)]
+
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 

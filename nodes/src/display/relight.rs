@@ -177,7 +177,6 @@ pub fn relight_image(
         y_white: opts.y_white,
         encoding: Encoding::U8,
         observer: opts.observer,
-        ..Default::default()
     };
     display.check().map_err(RelightError::Display)?;
 
@@ -308,7 +307,7 @@ mod tests {
             wl.iter()
                 .map(|l| {
                     (0.2 + 0.1 * a + 0.25 * ((l - 380.0) / (40.0 + 8.0 * b)).sin())
-                        * if p % 13 == 0 { 2.0 } else { 1.0 }
+                        * if p.is_multiple_of(13) { 2.0 } else { 1.0 }
                 })
                 .collect()
         };
