@@ -40,20 +40,6 @@ fn capture_project() -> tempfile::TempDir {
     d
 }
 
-fn run_with_stats(dir: &Path, graph: &str, extra: &[&str]) -> (Run, Vec<(String, String)>) {
-    let stats = dir.join("stats.json");
-    let mut args = vec!["run", graph, "--stats-json", stats.to_str().unwrap()];
-    args.extend_from_slice(extra);
-    let r = specgraph(dir, &args);
-    let st = if stats.exists() {
-        statuses(&stats)
-    } else {
-        Vec::new()
-    };
-    let _ = std::fs::remove_file(&stats);
-    (r, st)
-}
-
 #[test]
 fn hdr_ron_recovers_the_radiance_on_the_absolute_scale_and_writes_the_response() {
     let p = capture_project();

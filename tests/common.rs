@@ -44,6 +44,22 @@ pub fn specgraph(dir: &Path, args: &[&str]) -> Run {
     }
 }
 
+/// `specgraph run GRAPH --stats-json … EXTRA…` in `dir`: the run and each node's status (empty
+/// when no stats were written, e.g. a graph that does not load).
+pub fn run_with_stats(dir: &Path, graph: &str, extra: &[&str]) -> (Run, Vec<(String, String)>) {
+    let stats = dir.join("stats.json");
+    let mut args = vec!["run", graph, "--stats-json", stats.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    let r = specgraph(dir, &args);
+    let st = if stats.exists() {
+        statuses(&stats)
+    } else {
+        Vec::new()
+    };
+    let _ = std::fs::remove_file(&stats);
+    (r, st)
+}
+
 /// Status of each node from a stats file.
 pub fn statuses(stats: &Path) -> Vec<(String, String)> {
     let text = std::fs::read_to_string(stats).expect("stats file written");

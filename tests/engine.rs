@@ -8,22 +8,7 @@ use std::path::Path;
 use common::*;
 
 fn run_stats(dir: &Path, extra: &[&str]) -> (Run, Vec<(String, String)>) {
-    let stats = dir.join("stats.json");
-    let mut args = vec![
-        "run",
-        "graphs/colorimetry.ron",
-        "--stats-json",
-        stats.to_str().unwrap(),
-    ];
-    args.extend_from_slice(extra);
-    let r = specgraph(dir, &args);
-    let st = if stats.exists() {
-        statuses(&stats)
-    } else {
-        Vec::new()
-    };
-    let _ = std::fs::remove_file(&stats);
-    (r, st)
+    run_with_stats(dir, "graphs/colorimetry.ron", extra)
 }
 
 #[test]

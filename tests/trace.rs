@@ -24,20 +24,6 @@ const SMALL: [&str; 12] = [
     "capture.height=32",
 ];
 
-fn run_with_stats(dir: &Path, graph: &str, extra: &[&str]) -> (Run, Vec<(String, String)>) {
-    let stats = dir.join("stats.json");
-    let mut args = vec!["run", graph, "--stats-json", stats.to_str().unwrap()];
-    args.extend_from_slice(extra);
-    let r = specgraph(dir, &args);
-    let st = if stats.exists() {
-        statuses(&stats)
-    } else {
-        Vec::new()
-    };
-    let _ = std::fs::remove_file(&stats);
-    (r, st)
-}
-
 #[test]
 fn shipped_trace_graph_writes_a_six_band_exr_and_relights_without_re_rendering() {
     let d = tempfile::tempdir().unwrap();
