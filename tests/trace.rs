@@ -4,7 +4,6 @@
 
 mod common;
 
-
 use common::*;
 
 /// Tiny settings for the shipped graph: the same nodes and wiring, seconds not minutes.
