@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use specgraph_core::{EvalContext, Image, Inputs, Node, SpectralGrid, Value};
 
-use super::hdr_merge::{merge_stack, relative_errors, Response};
+use super::hdr_merge::{merge_stack_weighted, relative_errors, Response, Weights};
 use super::load_exposures::LoadExposures;
 use super::synthetic_capture::SyntheticCapture;
 
@@ -23,7 +23,7 @@ pub struct HdrResult {
 
 /// Write `synthetic_capture` brackets (`width`×`width/2`, defaults otherwise) into `folder`,
 /// then read them back with `load_exposures` and merge with `Recover` and with the true response
-/// (`Csv` of `response.csv`). Errors after one global scale against `camera_rgb`.
+/// (`Csv` of `response.csv`), with the default `Snr` weights, and with `Recover` and D&M's hat. Errors after one global scale against `camera_rgb`.
 pub fn hdr_benchmark(folder: &Path, width: usize) -> Result<Vec<HdrResult>, String> {
     let ctx = EvalContext::standalone(SpectralGrid::DEFAULT, folder);
     let cap = SyntheticCapture {
@@ -40,9 +40,22 @@ pub fn hdr_benchmark(folder: &Path, width: usize) -> Result<Vec<HdrResult>, Stri
         return Err("no ground truth".into());
     };
     let mut results = Vec::new();
-    for (name, response) in [
-        ("Recover(lambda: 50, samples: 300)", Response::default()),
-        ("Csv(true response)", Response::Csv("response.csv".into())),
+    for (name, response, weights) in [
+        (
+            "Recover(lambda: 50, samples: 300), weights Snr",
+            Response::default(),
+            Weights::Snr,
+        ),
+        (
+            "Csv(true response), weights Snr",
+            Response::Csv("response.csv".into()),
+            Weights::Snr,
+        ),
+        (
+            "Recover(lambda: 50, samples: 300), weights Hat (D&M 1997)",
+            Response::default(),
+            Weights::Hat,
+        ),
     ] {
         let t = Instant::now();
         let load = LoadExposures {
@@ -57,7 +70,7 @@ pub fn hdr_benchmark(folder: &Path, width: usize) -> Result<Vec<HdrResult>, Stri
             return Err("no stack".into());
         };
         let (img, _, _): (Image, _, _) =
-            merge_stack(&stack, &response, folder).map_err(|e| e.to_string())?;
+            merge_stack_weighted(&stack, &response, weights, folder).map_err(|e| e.to_string())?;
         let ms = t.elapsed().as_secs_f64() * 1e3;
         let (median, p95) = relative_errors(&img.data, &truth.data);
         results.push(HdrResult {
@@ -77,7 +90,7 @@ mod tests {
         // Same bounds as the in-memory test, now through PNG files and load_exposures.
         let dir = tempfile::tempdir().unwrap();
         let r = super::hdr_benchmark(dir.path(), 128).unwrap();
-        assert_eq!(r.len(), 2);
+        assert_eq!(r.len(), 3);
         for x in &r {
             assert!(x.median <= 0.015 && x.p95 <= 0.05, "{x:?}");
         }

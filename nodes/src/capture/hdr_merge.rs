@@ -5,6 +5,7 @@
 //! |---|---|---|
 //! | `white` | `None` | exposure normalisation: `None` keeps the response's relative units; `Patch(x: .., y: .., width: .., height: .., reflectance: ..)` scales the whole image (one factor, all channels, so the camera's white balance is kept) so that the mean of the brightest channel over that pixel rectangle (row 0 at the top) equals `reflectance` — photograph a white or grey card of known reflectance; then a perfect white reflector reads 1 in the brightest channel, as `wiener_matrix` expects |
 //! | `response` | `Recover(lambda: 50.0, samples: 300)` | how code values map to exposure: `Recover(lambda, samples)` solves for the response (D&M §2.1); `Csv("path")` reads one (`code,R,G,B` of relative exposure, as `hdr_merge.response` and `synthetic_capture` write it); `Gamma(2.2)`: exposure = (Z/Zmax)^γ; `Linear` |
+//! | `weights` | `Snr` | the merge's weight per code: `Snr`, w(z) = hat(z) / g′(z)² (below), or `Hat`, D&M's hat alone |
 //!
 //! Input `exposures` (from `load_exposures` or `synthetic_capture`). Outputs: `out`, the linear
 //! camera-RGB radiance map (`CameraRgb { camera }`; grey stacks give one channel `Y`), in relative
@@ -13,8 +14,17 @@
 //! binned by 256 for `Recover`). The response table is not affected by `white`.
 //!
 //! The merge is D&M eq. 6, per pixel and channel:
-//! ln E = Σ_j w(Z_j) (g(Z_j) − ln Δt_j) / Σ_j w(Z_j), with the hat weight w(z) = z − Zmin for
-//! z ≤ Zmid, Zmax − z above. A pixel whose codes all have weight 0 is saturated (some code at
+//! ln E = Σ_j w(Z_j) (g(Z_j) − ln Δt_j) / Σ_j w(Z_j). D&M's weight is the hat h(z) = z − Zmin
+//! for z ≤ Zmid, Zmax − z above (`Hat`). It treats every code as equally trustworthy, but a
+//! code's share of the error in ln E is not uniform: one quantisation step moves ln E by g′(z),
+//! which for a gamma-like response is ~γ/z, ten times more at code 20 than at 200, and the
+//! relative shot noise falls as 1/√exposure too. `Snr` (the default) weighs each code by the
+//! inverse of that variance, w(z) = h(z) / g′(z)² (g′ by central differences of the response in
+//! use), in the spirit of Robertson, Borman & Stevenson (2003) and Granados et al. (2010): the
+//! longest exposure below the knee dominates, the hat still takes w to 0 at Zmin and Zmax, and a
+//! response's shoulder (large g′) is trusted less. On the issue's synthetic brackets it halves
+//! the error (docs/capture_tables.md), and it makes the true response (`Csv`) beat a recovered
+//! one, as it should. The response solve (`Recover`) keeps D&M's hat (their eq. 3). A pixel whose codes all have weight 0 is saturated (some code at
 //! Zmax: its value is taken from the shortest exposure, a lower bound) or black (from the longest,
 //! an upper bound); both are counted and reported as warnings, never NaN or 0.
 
@@ -30,7 +40,7 @@ use specgraph_core::{
 pub const DOC: &str = "Merges bracketed exposures into linear camera RGB (Debevec & Malik 1997): the \
 response is recovered (`Recover(lambda, samples)`: least squares with a smoothness term, hat weights, \
 deterministic well-spread samples), read (`Csv(path)`), or assumed (`Gamma(g)`, `Linear`); weighted \
-log-domain merge; pixels saturated or black in every exposure are counted and reported.";
+log-domain merge (`weights: Snr`, the hat over the response's squared slope, or D&M's `Hat`); pixels saturated or black in every exposure are counted and reported.";
 
 /// How code values relate to exposure.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -140,6 +150,36 @@ impl White {
 pub struct HdrMerge {
     pub response: Response,
     pub white: White,
+    pub weights: Weights,
+}
+
+/// The merge's weight per code (module doc).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum Weights {
+    /// w(z) = h(z) / g′(z)²: the hat times the inverse of the quantisation variance of ln E.
+    #[default]
+    Snr,
+    /// D&M 1997's hat h(z) alone.
+    Hat,
+}
+
+/// The weight of every code 0..=max of one channel's response `g` (module doc).
+fn weight_table(g: &[f64], max: u32, weights: Weights) -> Vec<f64> {
+    (0..=max as usize)
+        .map(|z| {
+            let h = hat(z as u32, max);
+            if weights == Weights::Hat || h == 0.0 {
+                return h;
+            }
+            let (a, b) = (z.saturating_sub(1), (z + 1).min(g.len() - 1));
+            let slope = (g[b] - g[a]) / (b - a) as f64;
+            if slope.is_finite() && slope > 0.0 {
+                h / (slope * slope)
+            } else {
+                0.0
+            }
+        })
+        .collect()
 }
 
 /// Number of response levels solved for by `Recover` (8-bit codes; 16-bit codes are binned).
@@ -409,13 +449,18 @@ pub struct MergeStats {
 }
 
 /// D&M eq. 6 per pixel and channel (module doc), deterministic for any thread count.
-fn merge(stack: &ExposureStack, curves: &Curves) -> (Vec<f32>, MergeStats) {
+fn merge(stack: &ExposureStack, curves: &Curves, weights: Weights) -> (Vec<f32>, MergeStats) {
     use rayon::prelude::*;
     let first = &stack.exposures[0];
     let (w, h, ch) = (first.width, first.height, first.channels);
     let max = if first.bit_depth == 8 { 255u32 } else { 65535 };
     let ln_t: Vec<f64> = stack.exposures.iter().map(|e| e.time.ln()).collect();
     let (shortest, longest) = (0, stack.exposures.len() - 1);
+    let wtab: Vec<Vec<f64>> = curves
+        .g
+        .iter()
+        .map(|g| weight_table(g, max, weights))
+        .collect();
     let mut out = vec![0f32; w * h * ch];
     let flags: Vec<(bool, bool)> = out
         .par_chunks_mut(w * ch)
@@ -431,7 +476,7 @@ fn merge(stack: &ExposureStack, curves: &Curves) -> (Vec<f32>, MergeStats) {
                     for (j, e) in stack.exposures.iter().enumerate() {
                         let z = e.data[p * ch + c];
                         any_max |= u32::from(z) >= max;
-                        let wz = hat(u32::from(z), max);
+                        let wz = wtab[c][usize::from(z)];
                         num += wz * (curves.g[c][usize::from(z)] - ln_t[j]);
                         den += wz;
                     }
@@ -465,6 +510,16 @@ fn merge(stack: &ExposureStack, curves: &Curves) -> (Vec<f32>, MergeStats) {
 pub fn merge_stack(
     stack: &ExposureStack,
     response: &Response,
+    base: &std::path::Path,
+) -> Result<(Image, Table, MergeStats), NodeError> {
+    merge_stack_weighted(stack, response, Weights::default(), base)
+}
+
+/// [`merge_stack`] with a choice of merge weights.
+pub fn merge_stack_weighted(
+    stack: &ExposureStack,
+    response: &Response,
+    weights: Weights,
     base: &std::path::Path,
 ) -> Result<(Image, Table, MergeStats), NodeError> {
     let first = stack
@@ -531,7 +586,7 @@ pub fn merge_stack(
         }
     };
     let curves = Curves { g };
-    let (data, stats) = merge(stack, &curves);
+    let (data, stats) = merge(stack, &curves, weights);
     let layout = if ch == 3 {
         ChannelLayout::CameraRgb {
             camera: stack.camera.clone(),
@@ -563,7 +618,7 @@ pub fn merge_stack(
 
 impl Node for HdrMerge {
     const TYPE: &'static str = "hdr_merge";
-    const VERSION: u32 = 2;
+    const VERSION: u32 = 3;
     const DOC: &'static str = DOC;
 
     fn inputs() -> Vec<PortSpec> {
@@ -610,7 +665,8 @@ impl Node for HdrMerge {
     }
     fn evaluate(&self, ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError> {
         let stack = inputs.exposures("exposures")?;
-        let (mut img, table, stats) = merge_stack(stack, &self.response, &ctx.base_dir)?;
+        let (mut img, table, stats) =
+            merge_stack_weighted(stack, &self.response, self.weights, &ctx.base_dir)?;
         let k = self.white.factor(&img).map_err(NodeError::invalid)?;
         if k != 1.0 {
             let k = k as f32;
@@ -715,9 +771,23 @@ mod tests {
             cmed <= 0.015 && cp95 <= 0.05,
             "Csv: median {cmed}, p95 {cp95}"
         );
+        // The true response beats the recovered one (noise and all): it is the exact inverse.
+        assert!(
+            cmed < med && cp95 < p95,
+            "Csv {cmed} {cp95} vs Recover {med} {p95}"
+        );
+        // D&M's hat weights alone are worse than `Snr` on both (module doc).
+        let (hat, _, _) =
+            merge_stack_weighted(&stack, &Response::default(), Weights::Hat, dir.path()).unwrap();
+        let (hmed, hp95) = relative_errors(&hat.data, &truth.data);
+        assert!(
+            hmed > med && hp95 > p95,
+            "Hat {hmed} {hp95} vs Snr {med} {p95}"
+        );
         // Assuming the wrong model (linear) is far worse: the check can fail.
         let (lin, _, _) = merge_stack(&stack, &Response::Linear, dir.path()).unwrap();
-        assert!(relative_errors(&lin.data, &truth.data).0 > 0.05);
+        let (lmed, lp95) = relative_errors(&lin.data, &truth.data);
+        assert!(lmed > 3.0 * med && lp95 > 0.1, "Linear {lmed} {lp95}");
     }
 
     #[test]
