@@ -11,10 +11,9 @@
 //! Determinism: pixels are independent; rayon splits the image into fixed chunks of whole
 //! pixels, and the only reduction (the out-of-gamut count) is an integer sum.
 
-// `v.max(0.0).min(1.0)` is not `clamp`: f32::max returns the non-NaN operand, so NaN → 0,
-// which the kernel relies on (clamp keeps NaN). The block loops index several parallel arrays
-// by pixel on purpose (structure of arrays, so the compiler vectorises them).
-#![allow(clippy::manual_clamp, clippy::needless_range_loop)]
+// The block loops index several parallel arrays by pixel on purpose (structure of arrays, so
+// the compiler vectorises them).
+#![allow(clippy::needless_range_loop)]
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -107,8 +106,24 @@ const TINY: f32 = 2.328_306_4e-10;
 /// integer clamps. Values below 2⁻³² all land in bucket 0 = [0, 2⁻³²] as they should.
 #[inline(always)]
 fn bucket_of(v: f32) -> usize {
-    let i = (v.max(TINY).to_bits() >> 15) - BUCKET_BIAS;
+    // A compare-select, not f32::max: one `maxss`, where IEEE maxNum costs four instructions.
+    // NaN, negatives and −0.0 all take TINY (bucket 0).
+    let v = if v > TINY { v } else { TINY };
+    let i = (v.to_bits() >> 15) - BUCKET_BIAS;
     i as usize & (STORE - 1)
+}
+
+/// v clamped to [0, 1] with NaN → 0, as two compare-selects (one `maxss` and one `minss`
+/// each), where f32::max/min's IEEE maxNum/minNum cost several instructions apiece in the hot
+/// loop. −0.0 passes through; it compares equal to 0.0 everywhere below.
+#[inline(always)]
+fn clamp01(v: f32) -> f32 {
+    let v = if v >= 0.0 { v } else { 0.0 };
+    if v >= 1.0 {
+        1.0
+    } else {
+        v
+    }
 }
 
 impl CodeTable {
@@ -127,7 +142,9 @@ impl CodeTable {
                 thresholds[k] = thresholds[k - 1];
             }
         }
-        let count = |v: f32| thresholds[1..256].iter().take_while(|&&t| v >= t).count();
+        // #{k ∈ 1..=255 : v ≥ t_k} on the (now monotone) thresholds: a binary search, so the
+        // table costs O(BUCKETS · log 256) to build — it is built on every encode call.
+        let count = |v: f32| thresholds[1..256].partition_point(|&t| v >= t);
         let mut bucket = Box::new([0u8; STORE]);
         let mut single = true;
         for (i, e) in bucket.iter_mut().take(BUCKETS).enumerate() {
@@ -162,9 +179,8 @@ impl CodeTable {
     /// 8-bit code of a linear value: clamped to [0, 1], NaN → 0.
     #[inline(always)]
     pub fn code(&self, v: f32) -> u8 {
-        // f32::max returns the non-NaN operand, so NaN → 0; −0.0 fails every threshold
-        // comparison and `bucket_of` makes it positive, so it gives 0.
-        let v = v.max(0.0).min(1.0);
+        // NaN → 0; −0.0 compares as 0.0 and `bucket_of` sends it to bucket 0.
+        let v = clamp01(v);
         let base = self.bucket[bucket_of(v)];
         let mut code = base as usize + (v >= self.thresholds[base as usize + 1]) as usize;
         if !self.single {
@@ -374,7 +390,7 @@ fn u8_chunk<const C: usize>(m: &[f32], s: &[f32], o: &mut [u8], enc: &DisplayEnc
         let mut idx = [[0usize; BLOCK]; 3];
         for c in 0..3 {
             for p in 0..BLOCK {
-                let v = rgb[c][p].max(0.0).min(1.0);
+                let v = clamp01(rgb[c][p]);
                 rgb[c][p] = v;
                 idx[c][p] = bucket_of(v);
             }
@@ -412,9 +428,39 @@ fn u8_chunk<const C: usize>(m: &[f32], s: &[f32], o: &mut [u8], enc: &DisplayEnc
 /// arrays hoisted out of the pixel loop.
 #[inline(always)]
 fn single_code(bucket: &[u8; STORE], th: &[f32; 257], v: f32) -> u8 {
-    let v = v.max(0.0).min(1.0);
+    let v = clamp01(v);
     let base = bucket[bucket_of(v)];
     base + (v >= th[base as usize + 1]) as u8
+}
+
+/// The 8-bit kernel at the channel count `c`: a specialisation for 1..=17 stored channels, the
+/// generic loop beyond.
+#[inline(always)]
+fn u8_chunk_any(m: &[f32], s: &[f32], o: &mut [u8], c: usize, enc: &DisplayEncoder) -> usize {
+    macro_rules! dispatch {
+        ($($c:literal)*) => {
+            match c {
+                $($c => u8_chunk::<$c>(m, s, o, enc),)*
+                _ => u8_chunk_dyn(m, s, o, c, enc),
+            }
+        };
+    }
+    dispatch!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17)
+}
+
+/// [`u8_chunk_any`] compiled for AVX2 (chosen at run time, so the binary still runs on any
+/// x86-64): twice the lanes for the block loops. The bits are the same as the baseline build's:
+/// Rust never contracts a·b + c into an FMA, and every lane sums k = 0..C in the same order.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn u8_chunk_avx2(
+    m: &[f32],
+    s: &[f32],
+    o: &mut [u8],
+    c: usize,
+    enc: &DisplayEncoder,
+) -> usize {
+    u8_chunk_any(m, s, o, c, enc)
 }
 
 fn u8_chunk_dyn(m: &[f32], s: &[f32], o: &mut [u8], c: usize, enc: &DisplayEncoder) -> usize {
@@ -449,15 +495,12 @@ pub fn encode_image_u8(
             if !enc.tables.iter().all(CodeTable::is_single) {
                 return u8_chunk_dyn(matrix, s, o, channels, enc);
             }
-            macro_rules! dispatch {
-                ($($c:literal)*) => {
-                    match channels {
-                        $($c => u8_chunk::<$c>(matrix, s, o, enc),)*
-                        _ => u8_chunk_dyn(matrix, s, o, channels, enc),
-                    }
-                };
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has AVX2 (checked just above).
+                return unsafe { u8_chunk_avx2(matrix, s, o, channels, enc) };
             }
-            dispatch!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17)
+            u8_chunk_any(matrix, s, o, channels, enc)
         })
         .collect();
     Ok(counts.iter().sum())
