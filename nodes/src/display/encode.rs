@@ -81,7 +81,10 @@ pub const BUCKETS: usize = 32 * 256 + 1;
 const BUCKET_BIAS: u32 = (127 - 32) << 8;
 /// Storage of the bucket table: a power of two ≥ [`BUCKETS`], so that an index masked with
 /// `STORE - 1` is provably in bounds (no check in the pixel loop); the tail is never read.
-const STORE: usize = 16384;
+/// 2¹⁶, so that an index kept as a `u16` (the kernel's per-block index arrays) is in bounds by
+/// its type; only the first [`BUCKETS`] entries are ever touched, so the cache footprint is
+/// that of the used part.
+const STORE: usize = 1 << 16;
 
 /// One channel's 8-bit quantiser: code(v) = #{k ∈ 1..=255 : v ≥ t_k}, t_k = EOTF((k − ½)/255),
 /// which for a monotone curve equals round(255 · encode(v)) exactly: the table introduces no
@@ -93,6 +96,10 @@ pub struct CodeTable {
     thresholds: [f32; 257],
     /// Code at the start of each bucket.
     bucket: Box<[u8; STORE]>,
+    /// The next threshold after each bucket's start code, t[bucket[i] + 1]: the kernel's one
+    /// comparison reads it with the same index as `bucket`, so the two loads are independent
+    /// instead of chained (`bucket`, then `thresholds` at the loaded code).
+    next: Box<[f32; STORE]>,
     /// Every bucket holds at most one threshold (true for every power-law curve; a measured LUT
     /// steeper than ~116 codes per unit of ln v falls back to a short scan).
     single: bool,
@@ -164,9 +171,18 @@ impl CodeTable {
             single &= b <= a + 1;
             *e = a as u8;
         }
+        let mut next = vec![f32::INFINITY; STORE]
+            .into_boxed_slice()
+            .try_into()
+            .unwrap_or_else(|_| unreachable!("the vector has STORE entries"));
+        let next_ref: &mut Box<[f32; STORE]> = &mut next;
+        for (n, &b) in next_ref.iter_mut().zip(bucket.iter()).take(BUCKETS) {
+            *n = thresholds[usize::from(b) + 1];
+        }
         CodeTable {
             thresholds,
             bucket,
+            next,
             single,
         }
     }
@@ -345,7 +361,7 @@ fn u8_chunk<const C: usize>(m: &[f32], s: &[f32], o: &mut [u8], enc: &DisplayEnc
     }
     let (t0, t1, t2) = (enc.table(0), enc.table(1), enc.table(2));
     let (b0, b1, b2) = (&*t0.bucket, &*t1.bucket, &*t2.bucket);
-    let (h0, h1, h2) = (&t0.thresholds, &t1.thresholds, &t2.thresholds);
+    let (h0, h1, h2) = (&*t0.next, &*t1.next, &*t2.next);
     let clip = enc.gamut == Gamut::Clip;
     let mut n = 0usize;
     let linear = |p: &[f32; C]| {
@@ -387,19 +403,23 @@ fn u8_chunk<const C: usize>(m: &[f32], s: &[f32], o: &mut [u8], enc: &DisplayEnc
                 }
             }
         }
-        let mut idx = [[0usize; BLOCK]; 3];
+        let mut idx = [[0u16; BLOCK]; 3];
         for c in 0..3 {
             for p in 0..BLOCK {
                 let v = clamp01(rgb[c][p]);
                 rgb[c][p] = v;
-                idx[c][p] = bucket_of(v);
+                idx[c][p] = bucket_of(v) as u16;
             }
         }
         for (p, op) in ob.chunks_exact_mut(3).enumerate() {
-            let (base0, base1, base2) = (b0[idx[0][p]], b1[idx[1][p]], b2[idx[2][p]]);
-            op[0] = base0 + (rgb[0][p] >= h0[base0 as usize + 1]) as u8;
-            op[1] = base1 + (rgb[1][p] >= h1[base1 as usize + 1]) as u8;
-            op[2] = base2 + (rgb[2][p] >= h2[base2 as usize + 1]) as u8;
+            let (i0, i1, i2) = (
+                usize::from(idx[0][p]),
+                usize::from(idx[1][p]),
+                usize::from(idx[2][p]),
+            );
+            op[0] = b0[i0] + (rgb[0][p] >= h0[i0]) as u8;
+            op[1] = b1[i1] + (rgb[1][p] >= h1[i1]) as u8;
+            op[2] = b2[i2] + (rgb[2][p] >= h2[i2]) as u8;
         }
     }
     // The last partial block, pixel by pixel (same arithmetic).
@@ -427,10 +447,10 @@ fn u8_chunk<const C: usize>(m: &[f32], s: &[f32], o: &mut [u8], enc: &DisplayEnc
 /// [`CodeTable::code`] for a table whose buckets hold at most one threshold, on the table's
 /// arrays hoisted out of the pixel loop.
 #[inline(always)]
-fn single_code(bucket: &[u8; STORE], th: &[f32; 257], v: f32) -> u8 {
+fn single_code(bucket: &[u8; STORE], next: &[f32; STORE], v: f32) -> u8 {
     let v = clamp01(v);
-    let base = bucket[bucket_of(v)];
-    base + (v >= th[base as usize + 1]) as u8
+    let i = bucket_of(v);
+    bucket[i] + (v >= next[i]) as u8
 }
 
 /// The 8-bit kernel at the channel count `c`: a specialisation for 1..=17 stored channels, the
