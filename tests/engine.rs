@@ -566,6 +566,9 @@ fn watch_reruns_only_what_a_saved_edit_changed() {
             .any(|l| l.starts_with("[run 1] re-ran: spectra, illuminant, xyz, table, plot")),
         "{seen:?}"
     );
+    // Nothing happens while nothing changes: the watcher's own reading of the graph file must
+    // not count as a save (it once did, and every run triggered the next).
+    std::thread::sleep(std::time::Duration::from_millis(1500));
     let text = std::fs::read_to_string(&graph).unwrap();
     std::fs::write(&graph, text.replace("spec: \"D65\"", "spec: \"A\"")).unwrap();
     let mut second = None;

@@ -87,10 +87,13 @@ pub fn watch(args: &RunArgs, max_runs: Option<usize>) -> u8 {
         loop {
             let Ok(ev) = rx.recv() else { return last };
             let relevant = match ev {
-                Ok(ev) => ev
-                    .paths
-                    .iter()
-                    .any(|p| p.file_name().map(|n| n.to_os_string()) == name),
+                Ok(ev) => {
+                    is_edit(&ev.kind)
+                        && ev
+                            .paths
+                            .iter()
+                            .any(|p| p.file_name().map(|n| n.to_os_string()) == name)
+                }
                 Err(_) => false,
             };
             if relevant {
@@ -99,4 +102,17 @@ pub fn watch(args: &RunArgs, max_runs: Option<usize>) -> u8 {
             }
         }
     }
+}
+
+/// Whether an event can change the graph file's content. Reading the file (our own reload, an
+/// editor's) raises `Access` events and may touch its access time; reacting to those would make
+/// every run trigger the next.
+fn is_edit(kind: &notify::EventKind) -> bool {
+    use notify::event::{EventKind, MetadataKind, ModifyKind};
+    !matches!(
+        kind,
+        EventKind::Access(_)
+            | EventKind::Other
+            | EventKind::Modify(ModifyKind::Metadata(MetadataKind::AccessTime))
+    )
 }
