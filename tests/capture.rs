@@ -55,15 +55,8 @@ fn hdr_ron_recovers_the_radiance_on_the_absolute_scale_and_writes_the_response()
     // Issue 4's bounds are for errors after one fitted scale; with `white: Patch(..)` on the
     // chart's white there is no fitted scale at all, so allow 0.5 % more. Truth: the
     // synthetic_capture camera RGB the bracket was made from.
-    let mut errs: Vec<f64> = truth
-        .data
-        .iter()
-        .zip(hdr.data.iter())
-        .filter(|(t, _)| **t > 0.0)
-        .map(|(t, e)| f64::from((e - t).abs() / t))
-        .collect();
-    errs.sort_by(f64::total_cmp);
-    let (med, p95) = (errs[errs.len() / 2], errs[errs.len() * 95 / 100]);
+    let (med, p95) =
+        specgraph_nodes::capture::hdr_merge::absolute_relative_errors(&hdr.data, &truth.data);
     assert!(med <= 0.02 && p95 <= 0.055, "median {med}, p95 {p95}");
 
     // The response table through write_table: 256 codes, increasing relative exposure, and

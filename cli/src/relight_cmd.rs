@@ -67,14 +67,8 @@ pub fn relight(args: &RelightArgs) -> u8 {
                 &args.adaptation,
                 "None, VonKries, Bradford, Cat02, Cat16",
             )?,
-            y_white: if args.y_white.is_finite() && args.y_white > 0.0 {
-                args.y_white
-            } else {
-                return Err(format!(
-                    "--y-white must be a positive number, not {}",
-                    args.y_white
-                ));
-            },
+            // `display`'s own check (run by `relight_image`) rejects a non-positive value.
+            y_white: args.y_white,
             bits: args.bits,
             ..Default::default()
         })

@@ -691,6 +691,22 @@ impl Node for HdrMerge {
     }
 }
 
+/// Median and p95 of |e − t| / t over the values with positive truth, with no fitted scale:
+/// for merges put on the absolute scale (`white: Patch(..)`).
+pub fn absolute_relative_errors(estimate: &[f32], truth: &[f32]) -> (f64, f64) {
+    let mut errs: Vec<f64> = truth
+        .iter()
+        .zip(estimate)
+        .filter(|(t, _)| **t > 0.0)
+        .map(|(t, e)| f64::from((e - t).abs() / t))
+        .collect();
+    if errs.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    errs.sort_by(f64::total_cmp);
+    (errs[errs.len() / 2], errs[errs.len() * 95 / 100])
+}
+
 /// Relative errors after one global scale s = median(truth / estimate), over every pixel and
 /// channel with positive truth: (median, p95). The scale is what `Recover`'s arbitrary units need.
 pub fn relative_errors(estimate: &[f32], truth: &[f32]) -> (f64, f64) {
@@ -834,15 +850,7 @@ mod tests {
         let Some(Value::Image(img)) = o.take("out") else {
             panic!()
         };
-        let mut errs: Vec<f64> = truth
-            .data
-            .iter()
-            .zip(img.data.iter())
-            .filter(|(t, _)| **t > 0.0)
-            .map(|(t, e)| f64::from((e - t).abs() / t))
-            .collect();
-        errs.sort_by(f64::total_cmp);
-        let (med, p95) = (errs[errs.len() / 2], errs[errs.len() * 95 / 100]);
+        let (med, p95) = absolute_relative_errors(&img.data, &truth.data);
         assert!(med <= 0.02 && p95 <= 0.055, "median {med}, p95 {p95}");
         // Outside the image, or on a black region, is an error, not a silent scale.
         let bad = HdrMerge {
