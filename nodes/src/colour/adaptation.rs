@@ -55,8 +55,15 @@ impl Cat {
     }
 }
 
-/// The 3×3 matrix taking XYZ seen under `src_white` to corresponding XYZ under `dst_white`
-/// (whites on the same Y scale or not: only their ratios matter).
+/// The 3×3 matrix taking XYZ seen under `src_white` to corresponding XYZ under `dst_white`,
+/// with complete adaptation (D = 1).
+///
+/// The two whites are normalised alike (Y = 1) before the cone gains are taken, so only their
+/// chromaticities matter and the matrix preserves luminance: the source white maps to the
+/// destination white's chromaticity at the source white's Y. This is the textbook von Kries
+/// transform (Fairchild eq. 9.1–9.4; colour-science's `chromatic_adaptation_VonKries` with
+/// `XYZ_w`, `XYZ_wr` on one scale). Without the normalisation a Y = 100 tristimulus white
+/// adapted to a Y = 1 display white would carry a 1/100 scale into every pixel.
 pub fn adaptation_matrix(cat: Cat, src_white: [f64; 3], dst_white: [f64; 3]) -> Mat3 {
     let Some(m) = cat.cone_matrix() else {
         return IDENTITY;
@@ -64,8 +71,15 @@ pub fn adaptation_matrix(cat: Cat, src_white: [f64; 3], dst_white: [f64; 3]) -> 
     let Some(mi) = mat3_inverse(&m) else {
         return IDENTITY;
     };
-    let s = mat3_vec(&m, src_white);
-    let d = mat3_vec(&m, dst_white);
+    let unit_y = |w: [f64; 3]| {
+        if w[1].is_finite() && w[1] > 0.0 {
+            w.map(|v| v / w[1])
+        } else {
+            w
+        }
+    };
+    let s = mat3_vec(&m, unit_y(src_white));
+    let d = mat3_vec(&m, unit_y(dst_white));
     let mut gain = IDENTITY;
     for k in 0..3 {
         gain[k][k] = if s[k] != 0.0 { d[k] / s[k] } else { 1.0 };
@@ -120,6 +134,27 @@ mod tests {
             }
         }
         assert_eq!(adaptation_matrix(Cat::None, a, d65), IDENTITY);
+    }
+
+    #[test]
+    fn whites_on_different_scales_adapt_alike() {
+        // Regression (issue 15): a Y = 100 source white against a Y = 1 display white must give
+        // the same matrix as both on Y = 100, not one scaled by 1/100; and adapting a white to
+        // itself is the identity whatever the scales.
+        let a = [109.850, 100.0, 35.585];
+        let d65 = [95.047, 100.0, 108.883];
+        let d65_unit = d65.map(|v| v / 100.0);
+        for cat in [Cat::VonKries, Cat::Bradford, Cat::Cat02, Cat::Cat16] {
+            let same = adaptation_matrix(cat, a, d65);
+            let mixed = adaptation_matrix(cat, a, d65_unit);
+            let own = adaptation_matrix(cat, d65, d65_unit);
+            for i in 0..3 {
+                for j in 0..3 {
+                    assert!((same[i][j] - mixed[i][j]).abs() < 1e-12, "{cat:?}");
+                    assert!((own[i][j] - IDENTITY[i][j]).abs() < 1e-12, "{cat:?}");
+                }
+            }
+        }
     }
 
     #[test]
