@@ -49,14 +49,7 @@ impl EnvironmentMap {
         ambient: f32,
     ) -> Self {
         let texels: Vec<f32> = texels.iter().map(|v| (v * scale).max(0.0)).collect();
-        let mut func = vec![0.0f32; width * height];
-        for y in 0..height {
-            let sin_theta = (PI * (y as f32 + 0.5) / height as f32).sin();
-            for x in 0..width {
-                let t = &texels[(y * width + x) * n..(y * width + x + 1) * n];
-                func[y * width + x] = (t.iter().sum::<f32>() + n as f32 * ambient) * sin_theta;
-            }
-        }
+        let func = sampling_function(width, height, n, &texels, ambient);
         let r = rotation_deg.to_radians();
         EnvironmentMap {
             width,
@@ -68,6 +61,19 @@ impl EnvironmentMap {
             sin_r: r.sin(),
             ambient,
         }
+    }
+
+    /// Common random numbers: sample directions by `guide` (`height × width × channels`, the
+    /// same size as the environment, e.g. the reference's spectral environment) instead of by
+    /// this environment's own band sum. Every render given the same guide then draws the same
+    /// light directions with the same pdfs, whatever its bands hold; the estimate stays
+    /// unbiased (the pdf is the guide's, and it is positive wherever the guide is), so only
+    /// its variance changes. `scale` and `ambient` enter as in [`EnvironmentMap::new`], so a
+    /// guide equal to the environment itself gives the default distribution bit for bit.
+    pub fn set_sampling_guide(&mut self, guide: &[f32], channels: usize, scale: f32) {
+        let g: Vec<f32> = guide.iter().map(|v| (v * scale).max(0.0)).collect();
+        let func = sampling_function(self.width, self.height, channels, &g, self.ambient);
+        self.distribution = Distribution2D::new(&func, self.width, self.height);
     }
 
     #[inline]
@@ -171,6 +177,25 @@ impl EnvironmentMap {
             pdf: pdf_uv / (2.0 * PI * PI * st),
         })
     }
+}
+
+/// The function the directions are drawn by: (Σ_bands L(u, v) + n·k_ambient) · sin θ(v).
+fn sampling_function(
+    width: usize,
+    height: usize,
+    n: usize,
+    texels: &[f32],
+    ambient: f32,
+) -> Vec<f32> {
+    let mut func = vec![0.0f32; width * height];
+    for y in 0..height {
+        let sin_theta = (PI * (y as f32 + 0.5) / height as f32).sin();
+        for x in 0..width {
+            let t = &texels[(y * width + x) * n..(y * width + x + 1) * n];
+            func[y * width + x] = (t.iter().sum::<f32>() + n as f32 * ambient) * sin_theta;
+        }
+    }
+    func
 }
 
 #[cfg(test)]

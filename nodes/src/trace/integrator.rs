@@ -9,6 +9,14 @@
 //!   w_a = p_a² / (p_a² + p_b²) (Veach eq. 9.13), delta lobes always weight 1;
 //! - Russian roulette after 3 bounces with survival probability min(1, max_band β).
 //!
+//! Common random numbers (`PreparedScene::crn`, for comparing renders of one scene in different
+//! band sets): every sampling decision must then be independent of the band values, so that
+//! two renders with the same seed follow the same paths and differ only by what the paths
+//! carry. The environment is sampled by a shared guide (`EnvironmentMap::set_sampling_guide`),
+//! glossy paint picks its lobe with the fixed ρ̄ = `CRN_LOBE_RHO` instead of its own mean band
+//! value, and Russian roulette is off (its survival probability is a band value); `max_depth`
+//! bounds the path instead. All three keep the estimator unbiased.
+//!
 //! `max_depth` counts surface bounces (pbrt's convention): 1 is direct lighting only.
 //! Mitsuba 3's `max_depth` counts path segments, so ours = Mitsuba's − 1.
 
@@ -44,15 +52,24 @@ pub enum MaterialBands {
     PaperGloss { f: Vec<f32>, k: f32 },
 }
 
+/// The ρ̄ glossy paint chooses its lobe with under common random numbers: a band-independent
+/// mid value (any value gives an unbiased estimator; this one splits coat and base evenly
+/// where the coat's Fresnel reflectance is 0.5 × 0.5).
+pub const CRN_LOBE_RHO: f32 = 0.5;
+
 impl MaterialBands {
-    fn to_bsdf<const C: usize>(&self) -> Bsdf<C> {
+    fn to_bsdf<const C: usize>(&self, crn: bool) -> Bsdf<C> {
         match self {
             MaterialBands::Diffuse { rho } => Bsdf::Diffuse {
                 rho: Bands::from_slice(rho),
             },
             MaterialBands::GlossyPaint { rho, alpha, eta } => Bsdf::GlossyPaint {
                 rho: Bands::from_slice(rho),
-                rho_mean: rho.iter().sum::<f32>() / rho.len().max(1) as f32,
+                rho_mean: if crn {
+                    CRN_LOBE_RHO
+                } else {
+                    rho.iter().sum::<f32>() / rho.len().max(1) as f32
+                },
                 alpha: *alpha,
                 eta: *eta,
             },
@@ -78,6 +95,9 @@ pub struct PreparedScene {
     pub directional: Option<(Vec3, f32)>,
     /// Bands per value.
     pub n: usize,
+    /// Common random numbers: band-independent lobe choice and no Russian roulette (see the
+    /// module doc). Off by default.
+    pub crn: bool,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -232,7 +252,7 @@ impl<const C: usize> Tracer<'_, C> {
             beta *= s.weight;
             prev_pdf = s.pdf;
             prev_delta = s.delta;
-            if bounce >= 3 {
+            if bounce >= 3 && !self.scene.crn {
                 let q = (1.0 - beta.max_value()).max(0.0);
                 if u_rr < q {
                     break;
@@ -289,7 +309,11 @@ fn render_with<const C: usize>(
 ) -> Option<Rendered> {
     let tracer = Tracer::<C> {
         scene,
-        bsdfs: scene.materials.iter().map(|m| m.to_bsdf::<C>()).collect(),
+        bsdfs: scene
+            .materials
+            .iter()
+            .map(|m| m.to_bsdf::<C>(scene.crn))
+            .collect(),
         settings,
         eps: RAY_OFFSET,
     };

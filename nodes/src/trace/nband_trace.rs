@@ -20,9 +20,17 @@
 //! | `scene`     | the standard scene | `"file.ron"` (relative to the graph) or an inline `(camera: …, materials: {…}, objects: […], …)`; see `trace/scene.rs` |
 //! | `strategy`  | `Mis`            | debug: `Mis`, `BsdfOnly` or `LightOnly` |
 //! | `bvh`       | `Cwbvh`          | `Cwbvh` or `Bvh2` (obvhs layouts) |
+//! | `crn`       | false            | common random numbers: band-independent lobe choice, no Russian roulette |
 //!
 //! Inputs: `env` (Image, N-band equirectangular, Mitsuba's `envmap` mapping, row 0 = +Y),
-//! `materials` (Samples with N channels; optional if no material names a sample).
+//! `materials` (Samples with N channels; optional if no material names a sample), `guide`
+//! (optional Image of `env`'s width and height, any channel count: the environment is
+//! importance-sampled by its channel sum instead of `env`'s).
+//!
+//! Common random numbers: renders of one scene in different band sets (the evaluation's cases)
+//! given the same `seed`, the same `guide` and `crn: true` take the same sampling decisions,
+//! so their difference is the difference of what they carry, not two independent noises
+//! (see `integrator.rs`). Without them the output is unchanged.
 //! Outputs: `image` (N-band Image with `env`'s channel layout and attributes) and `mask`
 //! (coverage of objects per pixel, 0..1).
 
@@ -56,6 +64,7 @@ pub struct NBandTrace {
     pub scene: SceneSource,
     pub strategy: Strategy,
     pub bvh: BvhLayout,
+    pub crn: bool,
 }
 
 impl Default for NBandTrace {
@@ -69,6 +78,7 @@ impl Default for NBandTrace {
             scene: SceneSource::Inline(Box::new(standard_scene())),
             strategy: Strategy::Mis,
             bvh: BvhLayout::Cwbvh,
+            crn: false,
         }
     }
 }
@@ -119,8 +129,11 @@ reflectance image F = f·(k + f_back) of a scene lit by an N-band environment re
 | scene | standard scene | \"file.ron\" (relative to the graph) or inline (camera: …, materials: {…}, objects: […], environment: (…), illumination: …) |
 | strategy | Mis | debug: Mis, BsdfOnly, LightOnly |
 | bvh | Cwbvh | Cwbvh or Bvh2 |
+| crn | false | common random numbers: lobe choice independent of the bands, no Russian roulette |
 
-inputs: env (N-band equirectangular Image, Mitsuba envmap mapping), materials (N-band Samples, optional)
+inputs: env (N-band equirectangular Image, Mitsuba envmap mapping), materials (N-band Samples, optional), \
+guide (optional Image of env's size: sample the environment by its channel sum; with crn, renders \
+in different band sets given one guide and seed share their sampling decisions)
 outputs: image (N-band, env's layout), mask (object coverage)";
 
     fn inputs() -> Vec<PortSpec> {
@@ -134,6 +147,11 @@ outputs: image (N-band, env's layout), mask (object coverage)";
                 "materials",
                 PortType::Samples,
                 "N-band material reflectances, named by the scene's materials",
+            ),
+            PortSpec::optional(
+                "guide",
+                PortType::Image,
+                "environment sampling guide (env's width × height, any channels)",
             ),
         ]
     }
@@ -180,8 +198,9 @@ outputs: image (N-band, env's layout), mask (object coverage)";
         self.check_settings().map_err(NodeError::invalid)?;
         let env = inputs.image("env")?;
         let samples = inputs.samples_opt("materials")?;
+        let guide = inputs.image_opt("guide")?;
         let (desc, mesh_dir) = load_scene(&self.scene, &ctx.base_dir)?;
-        let scene = prepare(
+        let mut scene = prepare(
             &desc,
             &mesh_dir,
             env,
@@ -190,6 +209,31 @@ outputs: image (N-band, env's layout), mask (object coverage)";
             self.height,
             self.bvh,
         )?;
+        if let Some(g) = guide {
+            let g = g.materialize();
+            let c = g.channels();
+            if g.width != env.width
+                || g.height != env.height
+                || g.data.len() != g.width * g.height * c
+                || c == 0
+            {
+                return Err(NodeError::invalid(format!(
+                    "input `guide` is {}×{} with {} values in {c} channels; it must be a {}×{} image like `env`",
+                    g.width, g.height, g.data.len(), env.width, env.height
+                )));
+            }
+            if let Some(i) = g.data.iter().position(|v| !v.is_finite()) {
+                return Err(NodeError::invalid(format!(
+                    "input `guide` has a non-finite value at pixel {} channel {}",
+                    i / c,
+                    i % c
+                )));
+            }
+            scene
+                .environment
+                .set_sampling_guide(&g.data, c, desc.environment.scale);
+        }
+        scene.crn = self.crn;
         ctx.check_cancel()?;
         let settings = RenderSettings {
             width: self.width,
@@ -209,6 +253,9 @@ outputs: image (N-band, env's layout), mask (object coverage)";
         image
             .attrs
             .insert("nband_trace.max_depth".into(), self.max_depth.to_string());
+        if self.crn {
+            image.attrs.insert("nband_trace.crn".into(), "true".into());
+        }
         let mask = Image::new(w, h, ChannelLayout::Mask, rendered.mask);
         Ok(Outputs::one("image", Value::Image(image)).with("mask", Value::Image(mask)))
     }
@@ -776,5 +823,118 @@ mod tests {
         for (v, r) in img.data[p * n..(p + 1) * n].iter().zip(&rho) {
             assert!((*v as f64 - r).abs() < 2e-3, "{v} vs {r}");
         }
+    }
+
+    /// A knot of glossy paint over a diffuse floor (interreflections, so paths reach the
+    /// bounces where Russian roulette acts) under a sky with a bright sun.
+    fn crn_scene() -> String {
+        "scene: (camera: (look_from: (0, 1.2, 3.5), look_at: (0, 0, 0), vfov_deg: 40), \
+         materials: {\"paint\": GlossyPaint(reflectance: Sample(\"paint\"), roughness: 0.05, ior: 1.5), \
+                     \"floor\": Diffuse(reflectance: Sample(\"floor\"))}, \
+         objects: [(shape: TorusKnot(p: 2, q: 3, radius: 1, tube_radius: 0.3, segments: 120, sides: 12), material: \"paint\", transform: (scale: (0.6, 0.6, 0.6))), \
+                   (shape: Plane(size: 6), material: \"floor\", transform: (translate: (0, -0.9, 0)))])"
+            .to_string()
+    }
+
+    fn crn_env(n: usize, band: impl Fn(usize) -> f32) -> Image {
+        env_image(n, 32, 16, |x, y, b| {
+            let sun = if (x, y) == (5, 3) { 200.0 } else { 0.0 };
+            (0.2 + 0.6 * (y < 8) as u8 as f32 + sun + 0.02 * x as f32) * band(b)
+        })
+    }
+
+    #[test]
+    fn crn_band_values_do_not_depend_on_the_other_bands() {
+        // Under common random numbers a band's value is a function of that band's inputs alone:
+        // render band 0 on its own (N = 1) and beside a very different second band (N = 2),
+        // with the same guide and seed; band 0 must be bit-identical. Without CRN it is not:
+        // the environment distribution (band sum), the coat/base lobe choice (mean ρ) and
+        // Russian roulette (max β) all read the other band.
+        let guide = crn_env(1, |_| 1.0);
+        let one_env = crn_env(1, |_| 1.0);
+        // Band 1: a sky of another shape (brighter to the west, no sun), so that the band sum
+        // that the default sampling uses is not proportional to band 0.
+        let base = crn_env(1, |_| 1.0);
+        let two_env = env_image(2, 32, 16, |x, y, b| {
+            if b == 0 {
+                base.data[y * 32 + x]
+            } else {
+                0.1 + 0.2 * (31 - x) as f32
+            }
+        });
+        let one = samples(1, &[("paint", vec![0.8]), ("floor", vec![0.7])]);
+        let two = samples(2, &[("paint", vec![0.8, 0.05]), ("floor", vec![0.7, 0.1])]);
+        let band0 = |img: &Image| -> Vec<f32> {
+            let c = img.channels();
+            img.data.iter().step_by(c).copied().collect()
+        };
+        let render = |crn: bool, env: Image, mats: SampleSet, guide: Option<Image>| {
+            let t = node(&format!(
+                "(width: 24, height: 16, spp: 8, max_depth: 6, crn: {crn}, {})",
+                crn_scene()
+            ));
+            let ctx = EvalContext::standalone(SpectralGrid::DEFAULT, Path::new("."));
+            let mut inputs = Inputs::new()
+                .with("env", Value::Image(env))
+                .with("materials", Value::Samples(mats));
+            if let Some(g) = guide {
+                inputs = inputs.with("guide", Value::Image(g));
+            }
+            let mut out = t.evaluate(&ctx, &inputs).unwrap();
+            let Some(Value::Image(img)) = out.take("image") else {
+                panic!("no image")
+            };
+            img
+        };
+        let a = render(true, one_env.clone(), one.clone(), Some(guide.clone()));
+        let b = render(true, two_env.clone(), two.clone(), Some(guide.clone()));
+        assert_eq!(band0(&a), band0(&b), "CRN: band 0 depends on band 1");
+        let a = render(false, one_env, one, None);
+        let b = render(false, two_env, two, None);
+        let differ = band0(&a)
+            .iter()
+            .zip(band0(&b))
+            .filter(|(x, y)| **x != *y)
+            .count();
+        assert!(differ > 10, "without CRN only {differ} pixels differ");
+    }
+
+    #[test]
+    fn a_guide_equal_to_the_environment_changes_nothing() {
+        // The guide replaces only the sampling distribution; built from the environment itself
+        // it is the default distribution, so the render is bit-identical to one without it.
+        let env = crn_env(3, |b| [1.0, 0.6, 0.3][b]);
+        let mats = samples(
+            3,
+            &[
+                ("paint", vec![0.8, 0.4, 0.1]),
+                ("floor", vec![0.5, 0.5, 0.5]),
+            ],
+        );
+        let t = node(&format!(
+            "(width: 16, height: 12, spp: 4, max_depth: 4, {})",
+            crn_scene()
+        ));
+        let ctx = EvalContext::standalone(SpectralGrid::DEFAULT, Path::new("."));
+        let base = Inputs::new()
+            .with("env", Value::Image(env.clone()))
+            .with("materials", Value::Samples(mats));
+        let plain = t.evaluate(&ctx, &base).unwrap().take("image");
+        let guided = t
+            .evaluate(&ctx, &base.clone().with("guide", Value::Image(env)))
+            .unwrap()
+            .take("image");
+        let (Some(Value::Image(p)), Some(Value::Image(g))) = (plain, guided) else {
+            panic!("no image")
+        };
+        assert_eq!(p.data, g.data);
+        // A guide of the wrong size is an error naming the input.
+        let small = crn_env(1, |_| 1.0);
+        let small = Image::new(8, 4, names(1), small.data[..32].to_vec());
+        let e = t
+            .evaluate(&ctx, &base.with("guide", Value::Image(small)))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("input `guide` is 8×4"), "{e}");
     }
 }

@@ -193,5 +193,6 @@ pub fn prepare(
         materials,
         directional,
         n,
+        crn: false,
     })
 }
