@@ -846,24 +846,30 @@ mod tests {
     #[test]
     fn crn_band_values_do_not_depend_on_the_other_bands() {
         // Under common random numbers a band's value is a function of that band's inputs alone:
-        // render band 0 on its own (N = 1) and beside a very different second band (N = 2),
-        // with the same guide and seed; band 0 must be bit-identical. Without CRN it is not:
-        // the environment distribution (band sum), the coat/base lobe choice (mean ρ) and
-        // Russian roulette (max β) all read the other band.
+        // render three equal bands (N = 3, the tracer's minimum) and the same three beside a
+        // very different fourth band (N = 4), with the same guide and seed; band 0 must be
+        // bit-identical. Without CRN it is not: the environment distribution (band sum), the
+        // coat/base lobe choice (mean ρ) and Russian roulette (max β) all read the other band.
         let guide = crn_env(1, |_| 1.0);
-        let one_env = crn_env(1, |_| 1.0);
-        // Band 1: a sky of another shape (brighter to the west, no sun), so that the band sum
+        let one_env = crn_env(3, |_| 1.0);
+        // Band 3: a sky of another shape (brighter to the west, no sun), so that the band sum
         // that the default sampling uses is not proportional to band 0.
         let base = crn_env(1, |_| 1.0);
-        let two_env = env_image(2, 32, 16, |x, y, b| {
-            if b == 0 {
+        let two_env = env_image(4, 32, 16, |x, y, b| {
+            if b < 3 {
                 base.data[y * 32 + x]
             } else {
                 0.1 + 0.2 * (31 - x) as f32
             }
         });
-        let one = samples(1, &[("paint", vec![0.8]), ("floor", vec![0.7])]);
-        let two = samples(2, &[("paint", vec![0.8, 0.05]), ("floor", vec![0.7, 0.1])]);
+        let one = samples(3, &[("paint", vec![0.8; 3]), ("floor", vec![0.7; 3])]);
+        let two = samples(
+            4,
+            &[
+                ("paint", vec![0.8, 0.8, 0.8, 0.05]),
+                ("floor", vec![0.7, 0.7, 0.7, 0.1]),
+            ],
+        );
         let band0 = |img: &Image| -> Vec<f32> {
             let c = img.channels();
             img.data.iter().step_by(c).copied().collect()
