@@ -114,6 +114,63 @@ fn relighting_the_exr_gives_the_graphs_png_bytes() {
 }
 
 #[test]
+fn adapting_d65_to_the_srgb_white_changes_at_most_one_code() {
+    // Issue 15: the D65 table's white is the sRGB white to 4 decimals of chromaticity, so any
+    // von Kries-type CAT from it to the display white is the identity up to ~1e-4: the PNG equals
+    // the unadapted one to 1 code (it used to be near black, a 1/100 scale). Under A, Bradford
+    // must change the picture but keep its brightness (the CAT preserves Y of the white).
+    let d = project();
+    run_graph(d.path(), "D65");
+    let relight = |illuminant: &str, adaptation: &str, out: &str| {
+        specgraph(
+            d.path(),
+            &[
+                "relight",
+                "out/render.exr",
+                "--illuminant",
+                illuminant,
+                "--adaptation",
+                adaptation,
+                "-o",
+                out,
+            ],
+        )
+        .ok();
+        image::open(d.path().join(out)).unwrap().into_rgb8()
+    };
+    let plain = relight("D65", "None", "plain.png");
+    let mean = |img: &image::RgbImage| {
+        img.pixels()
+            .map(|p| p.0.iter().map(|&c| c as f64).sum::<f64>())
+            .sum::<f64>()
+            / f64::from(3 * img.width() * img.height())
+    };
+    assert!(
+        mean(&plain) > 20.0,
+        "the test scene is not dark: {}",
+        mean(&plain)
+    );
+    for cat in ["VonKries", "Bradford", "Cat02", "Cat16"] {
+        let adapted = relight("D65", cat, &format!("{cat}.png"));
+        let worst = plain
+            .pixels()
+            .zip(adapted.pixels())
+            .flat_map(|(a, b)| (0..3).map(move |c| (a.0[c] as i32 - b.0[c] as i32).abs()))
+            .max()
+            .unwrap();
+        assert!(worst <= 1, "{cat}: worst code difference {worst}");
+    }
+    let warm = relight("A", "None", "a_plain.png");
+    let balanced = relight("A", "Bradford", "a_bradford.png");
+    assert_ne!(warm, balanced);
+    let (mw, mb) = (mean(&warm), mean(&balanced));
+    assert!(
+        (mb / mw - 1.0).abs() < 0.25,
+        "Bradford under A: mean code {mb} vs {mw}"
+    );
+}
+
+#[test]
 fn bad_files_and_options_are_clear_errors_and_leave_no_output() {
     let d = project();
     run_graph(d.path(), "A");

@@ -1,6 +1,7 @@
 """Independent reference values for specgraph's colorimetry tests, computed with colour-science.
 
-Run (needs `pip install colour-science scipy`):  python bench/reference/colour_reference.py
+Run (needs `pip install colour-science scipy`, e.g. into bench/.venv):
+    bench/.venv/bin/python bench/reference/colour_reference.py
 It writes the CSV fixtures in nodes/tests/fixtures/. The Rust tests read those files and never call
 Python. Everything here uses colour-science's own data objects (not specgraph's CSV copies) and its
 own interpolators and integrators, so the expectation is independent of the code under test.
@@ -126,6 +127,36 @@ with open(os.path.join(OUT, "colorchecker_srgb_colour_science.csv"), "w", newlin
             enc = colour.XYZ_to_sRGB(XYZ)
             codes = np.round(np.clip(enc, 0, 1) * 255).astype(int)
             w.writerow([r[2], *codes, *[f"{v:.10f}" for v in lin]])
+
+# Chromatic adaptation (issue 15): the Ohta chart under A (the 5 nm CIE 015 sum above, Y = 100),
+# adapted to the sRGB white (D65, xy 0.3127, 0.3290) by colour-science's von Kries-type CATs with
+# complete adaptation, then linear sRGB (white = 1). Both whites on the Y = 1 scale, as
+# chromatic_adaptation_VonKries expects (it does not normalise them itself).
+from colour.adaptation import chromatic_adaptation_VonKries  # noqa: E402
+
+srgb = colour.RGB_COLOURSPACES["sRGB"]
+XYZ_wr = colour.xy_to_XYZ(srgb.whitepoint)
+s5 = SpectralShape(380, 780, 5)
+ill_a = colour.SDS_ILLUMINANTS["A"].copy().trim(s5)
+ones = colour.SpectralDistribution(dict(zip(s5.wavelengths, np.ones(len(s5.wavelengths)))))
+XYZ_w = integrate([ones], ill_a, s5)[0] / 100
+with open(os.path.join(OUT, "colorchecker_adapted_colour_science.csv"), "w", newline="") as f:
+    w = csv.writer(f)
+    w.writerow(["cat", "patch", "R_lin", "G_lin", "B_lin"])
+    for cat, transform in [
+        ("VonKries", "Von Kries"),
+        ("Bradford", "Bradford"),
+        ("Cat02", "CAT02"),
+        ("Cat16", "CAT16"),
+    ]:
+        for r in rows:
+            if r[0] == "A" and r[1] == "sum_5nm":
+                XYZ = np.array(r[3:]) / 100
+                adapted = chromatic_adaptation_VonKries(XYZ, XYZ_w, XYZ_wr, transform=transform)
+                lin = colour.XYZ_to_RGB(
+                    adapted, srgb, chromatic_adaptation_transform=None, apply_cctf_encoding=False
+                )
+                w.writerow([cat, r[2], *[f"{v:.10f}" for v in lin]])
 
 # Sprague (CIE 167:2005) interpolation of two Ohta patches from 5 nm to 1 nm.
 s1 = SpectralShape(380, 780, 1)

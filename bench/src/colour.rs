@@ -5,6 +5,10 @@
 //! - the ColorChecker (N. Ohta) XYZ under D65, A, D50, FL11 at 1, 5 and 10 nm: max |ΔXYZ| from
 //!   colour-science's 1 nm CIE 015 computation (Y = 100), tolerance 0.01;
 //! - FL11 at 10 nm: max ΔE00 of the `Fine` integration vs the naive 10 nm sum (`Grid`);
+//! - the default integration (`Auto`) at 5 nm vs colour-science's 5 nm CIE 015 sum (issue 14,
+//!   tolerance 1e-4), and which route `Auto` takes at 10 nm;
+//! - the chart under A adapted to D65 by each CAT, linear sRGB vs colour-science (issue 15,
+//!   tolerance 1e-3);
 //! - CIEDE2000 on the 34 pairs of Sharma, Wu & Dalal (2005): max |error|, tolerance 1e-4;
 //! - CCT of D65 from its SPD and from the CIE's published chromaticities (Ohno 2013, Robertson);
 //! - sRGB 8-bit codes of the ColorChecker under D65 vs colour-science: max |Δcode|, tolerance 1.
@@ -17,6 +21,7 @@ use std::path::Path;
 use specgraph_core::{
     ChannelLayout, EvalContext, Illuminant, Inputs, Node, SampleSet, SpectralGrid, Value,
 };
+use specgraph_nodes::colour::adaptation::{mat3_vec, Cat};
 use specgraph_nodes::colour::cct::{xy_to_cct, CctMethod};
 use specgraph_nodes::colour::difference::{delta_e_ciede2000, SHARMA_2005};
 use specgraph_nodes::colour::illuminant_cct::illuminant_cct;
@@ -24,6 +29,7 @@ use specgraph_nodes::colour::lab::xyz_to_lab;
 use specgraph_nodes::colour::observer::Observer;
 use specgraph_nodes::colour::to_xyz::ToXyz;
 use specgraph_nodes::colour::xyz::{chromaticity, Integration, TristimulusWeights};
+use specgraph_nodes::display::profile::DisplayProfile;
 use specgraph_nodes::display::to_display::Display;
 use specgraph_nodes::spectral::illuminant::Illuminant as IlluminantNode;
 use specgraph_nodes::spectral::illuminants::daylight_xy;
@@ -34,6 +40,8 @@ const XYZ_FIXTURE: &str =
 const SRGB_FIXTURE: &str =
     include_str!("../../nodes/tests/fixtures/colorchecker_srgb_colour_science.csv");
 const MISC_FIXTURE: &str = include_str!("../../nodes/tests/fixtures/misc_colour_science.csv");
+const ADAPTED_FIXTURE: &str =
+    include_str!("../../nodes/tests/fixtures/colorchecker_adapted_colour_science.csv");
 
 fn records(text: &str) -> Result<Vec<csv::StringRecord>, String> {
     csv::Reader::from_reader(text.as_bytes())
@@ -144,6 +152,51 @@ fn run_inner() -> Result<(), String> {
          naive 10 nm sum (Grid) max ΔE00 {naive_de:.2}; ratio Fine/naive {:.3}",
         fine_de / naive_de
     );
+
+    // Issue 14: the default (`Auto`) is the CIE 015 sum where the grid samples the data.
+    println!("Default integration (`Auto`) vs colour-science's CIE 015 5 nm sum (sd_to_XYZ, method Integration), tolerance 1e-4:");
+    println!("| illuminant | 5 nm Auto max abs dXYZ | 5 nm Fine max abs dXYZ | Auto at 10 nm is |\n|---|---|---|---|");
+    for illum in ["D65", "A", "D50", "FL11"] {
+        let auto = deviation(&xyz(illum, 5.0, Integration::default())?, illum, "sum_5nm")?.0;
+        let fine = deviation(&xyz(illum, 5.0, Integration::Fine)?, illum, "sum_5nm")?.0;
+        let at10 = if xyz(illum, 10.0, Integration::default())?.data
+            == xyz(illum, 10.0, Integration::Fine)?.data
+        {
+            "Fine"
+        } else {
+            "Grid"
+        };
+        println!("| {illum} | {auto:.1e} | {fine:.4} | {at10} |");
+    }
+
+    // Issue 15: chromatic adaptation A → D65 (sRGB white) against colour-science.
+    let adapted = records(ADAPTED_FIXTURE)?;
+    let a_xyz = xyz("A", 5.0, Integration::default())?;
+    println!("ColorChecker under A adapted to D65, linear sRGB vs colour-science chromatic_adaptation_VonKries + XYZ_to_RGB (tolerance 1e-3):");
+    println!("| CAT | max abs dRGB |\n|---|---|");
+    for (cat, name) in [
+        (Cat::VonKries, "VonKries"),
+        (Cat::Bradford, "Bradford"),
+        (Cat::Cat02, "Cat02"),
+        (Cat::Cat16, "Cat16"),
+    ] {
+        let ChannelLayout::Xyz { white, .. } = &a_xyz.layout else {
+            return Err("not XYZ".into());
+        };
+        let m = DisplayProfile::builtin("srgb")
+            .map_err(|e| e.to_string())?
+            .xyz_to_linear_rgb_matrix(cat, *white, 100.0);
+        let mut worst = 0.0f64;
+        for (i, r) in adapted.iter().filter(|r| &r[0] == name).enumerate() {
+            let x = a_xyz.row(i);
+            let lin = mat3_vec(&m, [x[0], x[1], x[2]]);
+            for c in 0..3 {
+                let w: f64 = r[2 + c].parse().map_err(|_| "bad fixture".to_string())?;
+                worst = worst.max((lin[c] - w).abs());
+            }
+        }
+        println!("| {name} | {worst:.1e} |");
+    }
 
     let worst = SHARMA_2005
         .iter()

@@ -3,7 +3,10 @@
 //!   reading every node from the disk cache) and through the CLI (process start included),
 //!   beside the uncached run;
 //! - disk-cache read throughput (read + verify + decode of a 1920×1080×6 float image) as a
-//!   ratio to `std::fs::read` of the same entry file.
+//!   ratio to `std::fs::read` of the same entry file;
+//! - the cost of durable writes (issue 14): an uncached run of `colorimetry.ron` storing every
+//!   node in the disk cache, and a cache write of the 1920×1080×6 image entry, each with the
+//!   fsyncs of `specgraph_core::atomic` (the default) beside the same without them.
 
 use std::process::Command;
 use std::sync::Arc;
@@ -95,5 +98,41 @@ pub fn run() {
         mb / via_cache * 1e3,
         mb / raw * 1e3,
         via_cache / raw
+    );
+
+    // Durability: the same cache writes with and without fsync (file before the rename,
+    // folder after it). Each write goes to a fresh key, so every one really writes.
+    let mut n = 0u32;
+    let mut put_ms = |durable: bool| {
+        specgraph_core::atomic::set_durable(durable);
+        let ms = median_ms(9, || {
+            n += 1;
+            let key = Hash::of(format!("put-{n}").as_bytes());
+            cache
+                .put(&key, &[("out", Hash::of(&bytes), &bytes)])
+                .expect("put");
+        });
+        specgraph_core::atomic::set_durable(true);
+        ms
+    };
+    let (put_sync, put_nosync) = (put_ms(true), put_ms(false));
+    println!(
+        "disk-cache write of the {mb:.1} MB image entry: {put_sync:.2} ms with fsync, {put_nosync:.2} ms without; ratio {:.2}",
+        put_sync / put_nosync
+    );
+    let run_ms = |durable: bool| {
+        specgraph_core::atomic::set_durable(durable);
+        let ms = median_ms(5, || {
+            let dir = tempfile::tempdir_in(tmp.path()).expect("temp dir");
+            let e = Engine::new(DiskCache::open(dir.path()).ok());
+            e.run(&g, &opts, &Quiet).expect("run")
+        });
+        specgraph_core::atomic::set_durable(true);
+        ms
+    };
+    let (run_sync, run_nosync) = (run_ms(true), run_ms(false));
+    println!(
+        "colorimetry.ron uncached run into an empty disk cache: {run_sync:.2} ms with fsync, {run_nosync:.2} ms without; ratio {:.2}",
+        run_sync / run_nosync
     );
 }

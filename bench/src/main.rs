@@ -4,9 +4,12 @@
 //!
 //! Sections: `engine`, `colour`, `capture` (rewrites docs/capture_tables.md), `trace`
 //! (= `trace-peer` + `trace-scaling`; the peer needs python3 and installs Mitsuba 3 into
-//! bench/.venv), `relight`, `plugin`; default: all of these. `evaluate` regenerates the colour
+//! bench/.venv), `relight`, `view` (the viewer's frame time in headless Chromium), `plugin`,
+//! `exr` (EXR write speed against OpenImageIO, installed into bench/.venv); default: all of
+//! these. `evaluate` regenerates the colour
 //! evaluation and its docs, `evaluate --check` compares a fresh run with the docs; it is not
-//! part of `all` because it rewrites files.
+//! part of `all` because it rewrites files. `python` (issue 13) builds the Python package into
+//! target/pyvenv and measures it; not part of `all` either.
 //!
 //! Run with `cargo run --release -p specgraph-bench -- [SECTION…]`.
 
@@ -14,10 +17,13 @@ mod capture;
 mod colour;
 mod engine;
 mod evaluate;
+mod exr;
 mod plugin;
+mod python;
 mod relight;
 mod timing;
 mod trace;
+mod view;
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -33,8 +39,17 @@ fn main() {
         colour::run();
         ran = true;
     }
+    if want("exr") {
+        exr::run();
+        ran = true;
+    }
     if want("capture") {
         capture::run();
+        ran = true;
+    }
+    // Hidden: only the real-photograph leave-one-out of `capture` (writes nothing).
+    if sections.iter().any(|a| *a == "capture-real") {
+        capture::run_real();
         ran = true;
     }
     if want("trace") || want("trace-peer") {
@@ -49,8 +64,17 @@ fn main() {
         relight::run();
         ran = true;
     }
+    if want("view") {
+        view::run();
+        ran = true;
+    }
     if want("plugin") {
         plugin::run();
+        ran = true;
+    }
+    // Needs python3 and builds the package into target/pyvenv: only when asked for.
+    if sections.iter().any(|a| *a == "python") {
+        python::run();
         ran = true;
     }
     if sections.iter().any(|a| *a == "evaluate") {
@@ -64,8 +88,8 @@ fn main() {
     }
     if !ran {
         eprintln!(
-            "unknown section(s) {args:?}; sections: engine, colour, capture, trace \
-             (= trace-peer + trace-scaling), relight, plugin, all; evaluate [--check]"
+            "unknown section(s) {args:?}; sections: engine, colour, exr, capture, trace \
+             (= trace-peer + trace-scaling), relight, view, plugin, all; evaluate [--check]; python"
         );
         std::process::exit(2);
     }

@@ -3,7 +3,8 @@
 //! libraries.
 //!
 //! Exit codes: 0 success; 1 a node failed (the others finished); 2 bad input (a graph that
-//! does not load, bad arguments, an unreadable file).
+//! does not load, bad arguments, an unreadable file); killed by SIGPIPE (141 in a shell) when
+//! the reader of its output goes away (`specgraph nodes | head -1`), as Unix tools are.
 
 mod cache_cmd;
 mod diagnostics;
@@ -12,6 +13,7 @@ mod progress;
 mod relight_cmd;
 mod run_cmd;
 mod sweep_cmd;
+mod view_cmd;
 mod watch_cmd;
 
 use std::path::PathBuf;
@@ -99,6 +101,9 @@ enum Command {
     },
     /// Relight a rendered N-band EXR under a new illuminant, with no graph and no renderer.
     Relight(relight_cmd::RelightArgs),
+    /// Relight a relightable EXR live in the browser (WebGL2): serves one page on 127.0.0.1,
+    /// or writes it as one self-contained HTML file with --html.
+    View(view_cmd::ViewArgs),
     /// Inspect or clear the disk cache.
     Cache {
         #[command(subcommand)]
@@ -106,7 +111,24 @@ enum Command {
     },
 }
 
+/// Rust programs ignore SIGPIPE, so `println!` to a closed pipe panics ("failed printing to
+/// stdout: Broken pipe", exit 101 and a backtrace). Every command here only prints results
+/// it has already written safely (outputs and cache entries are atomic, see
+/// `specgraph_core::atomic`), so the Unix default — end at once, silently — is right: it is
+/// what `cat`, `grep` and `ls` do. Sockets are unaffected: std writes to them with
+/// MSG_NOSIGNAL on Linux.
+#[cfg(unix)]
+fn default_sigpipe() {
+    // SAFETY: called first thing in `main`, before any other thread exists; SIG_DFL is a
+    // valid disposition for SIGPIPE.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 fn main() -> ExitCode {
+    #[cfg(unix)]
+    default_sigpipe();
     let cli = Cli::parse();
     let code = match cli.command {
         Command::Run(args) => run_cmd::run(&args),
@@ -116,6 +138,7 @@ fn main() -> ExitCode {
         Command::Watch { run, max_runs } => watch_cmd::watch(&run, max_runs),
         Command::Cache { action } => cache_cmd::cache(&action),
         Command::Relight(args) => relight_cmd::relight(&args),
+        Command::View(args) => view_cmd::view(&args),
     };
     ExitCode::from(code)
 }

@@ -33,7 +33,11 @@ pub fn nodes(json: bool, plugins: &[PathBuf]) -> u8 {
             println!("    {line}");
         }
         for p in &d.inputs {
-            let req = if p.required { "" } else { ", optional" };
+            let req = match (p.many, p.required) {
+                (true, _) => ", list",
+                (false, true) => "",
+                (false, false) => ", optional",
+            };
             println!("    in  {}: {}{req} — {}", p.name, p.ty, p.doc);
         }
         for p in &d.outputs {

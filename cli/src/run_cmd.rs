@@ -1,6 +1,5 @@
 //! `specgraph run`, `validate` and `dot`.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use specgraph_core::cache::disk::DiskCache;
@@ -95,19 +94,6 @@ pub fn run_options(args: &RunArgs) -> RunOptions {
     }
 }
 
-/// Write `text` to `path` atomically (temp file + rename).
-pub fn write_file_atomic(path: &Path, text: &str) -> std::io::Result<()> {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir)?;
-    let mut tmp = tempfile::NamedTempFile::new_in(dir)?;
-    tmp.write_all(text.as_bytes())?;
-    tmp.persist(path).map_err(|e| e.error)?;
-    Ok(())
-}
-
 /// Print a run's warnings and summary, write its stats; the exit code.
 pub fn finish_run(report: &RunReport, args: &RunArgs) -> u8 {
     for n in &report.nodes {
@@ -131,7 +117,7 @@ pub fn finish_run(report: &RunReport, args: &RunArgs) -> u8 {
         report.total_ms
     );
     if let Some(p) = &args.stats_json {
-        if let Err(e) = write_file_atomic(p, &report.stats_json()) {
+        if let Err(e) = specgraph_core::atomic::write_atomic(p, report.stats_json().as_bytes()) {
             eprintln!("error: {}: cannot write stats: {e}", p.display());
             return 2;
         }
@@ -175,11 +161,96 @@ pub fn validate(args: &GraphArgs) -> u8 {
     };
     match load(args, &reg) {
         Ok(g) => {
+            if let Err(e) = check_files(&g) {
+                print_load_error(&e);
+                return 2;
+            }
             println!("{}: ok, {} nodes", args.graph.display(), g.nodes.len());
             0
         }
         Err(c) => c,
     }
+}
+
+/// What `validate` can check without running: every file a node's params name (what it
+/// declares for its cache key: CSVs, images, scene files and their meshes, each match of a
+/// glob) exists and is readable. Each problem is a located diagnostic pointing at the string
+/// in the params that names the file (else at the node), like every load error.
+pub fn check_files(g: &Graph) -> Result<(), graph::LoadError> {
+    let mut diagnostics = Vec::new();
+    for node in &g.nodes {
+        for f in node.instance.file_dependencies(&g.base_dir) {
+            let path = specgraph_core::node::resolve_path(&g.base_dir, &f);
+            let problem = match std::fs::File::open(&path) {
+                Ok(file) => match file.metadata() {
+                    Ok(m) if m.is_dir() => Some("is a folder, not a file".to_string()),
+                    Ok(_) => None,
+                    Err(e) => Some(e.to_string()),
+                },
+                Err(_) if f.to_string_lossy().contains(['*', '?', '[']) => {
+                    Some("no file matches this pattern".to_string())
+                }
+                Err(e) => Some(e.to_string()),
+            };
+            let Some(problem) = problem else { continue };
+            let span = name_span(&g.source, node.span.clone(), &f);
+            let (line, col) = line_col(&g.source, span.start);
+            diagnostics.push(graph::Diagnostic {
+                code: "missing-file",
+                message: format!("cannot read {}: {problem}", path.display()),
+                node: Some(node.id.clone()),
+                span: Some(span),
+                line,
+                col,
+                help: Some(format!(
+                    "relative paths are resolved against the graph's folder, {}",
+                    g.base_dir.display()
+                )),
+            });
+        }
+    }
+    if diagnostics.is_empty() {
+        return Ok(());
+    }
+    Err(graph::LoadError {
+        path: g.path.clone(),
+        text: g.source.clone(),
+        diagnostics,
+    })
+}
+
+/// The span of the string literal in `within` that names `file` (its whole text, else its
+/// file name), or `within` itself.
+fn name_span(text: &str, within: std::ops::Range<usize>, file: &Path) -> std::ops::Range<usize> {
+    let Some(entry) = text.get(within.clone()) else {
+        return within;
+    };
+    let whole = file.to_string_lossy();
+    let name = file
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    for needle in [whole.as_ref(), name.as_str()] {
+        if needle.is_empty() {
+            continue;
+        }
+        if let Some(at) = entry.find(needle) {
+            // Widen to the enclosing quotes, so the whole `"…"` is underlined.
+            let start = entry[..at].rfind('"').unwrap_or(at);
+            let end = entry[at..]
+                .find('"')
+                .map_or(at + needle.len(), |e| at + e + 1);
+            return within.start + start..within.start + end;
+        }
+    }
+    within
+}
+
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let before = text.get(..offset).unwrap_or(text);
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
 }
 
 pub fn dot(args: &GraphArgs) -> u8 {

@@ -181,7 +181,7 @@ pub fn sweep(args: &RunArgs, reg: &Registry, spec: &str) -> u8 {
         let out = resolve_path(&plain.base_dir, &with_suffix(p, "sweep"));
         match specgraph_nodes::display::contact_sheet::contact_sheet(tiles, 0) {
             Ok(png) => {
-                if let Err(e) = write_bytes_atomic(&out, &png) {
+                if let Err(e) = specgraph_core::atomic::write_atomic(&out, &png) {
                     eprintln!(
                         "error: {}: cannot write the contact sheet: {e}",
                         out.display()
@@ -198,19 +198,6 @@ pub fn sweep(args: &RunArgs, reg: &Registry, spec: &str) -> u8 {
         }
     }
     worst
-}
-
-fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    use std::io::Write;
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir)?;
-    let mut tmp = tempfile::NamedTempFile::new_in(dir)?;
-    tmp.write_all(bytes)?;
-    tmp.persist(path).map_err(|e| e.error)?;
-    Ok(())
 }
 
 #[cfg(test)]

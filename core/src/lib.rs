@@ -17,7 +17,9 @@ pub use node::{
 };
 pub use registry::Registry;
 pub use value::*;
+pub mod atomic;
 pub mod cache;
 pub mod exec;
+pub mod feed;
 pub mod graph;
 pub mod plugin;

@@ -28,7 +28,13 @@ use crate::value::*;
 pub struct PortSpec {
     pub name: String,
     pub ty: PortType,
+    /// For a list input: at least one element.
     pub required: bool,
+    /// A list input: the graph connects it to a list of outputs, `"rows": ["a", "b.stats"]`,
+    /// in an order that matters (and is part of the cache key). Nodes read it with
+    /// [`Inputs::list`]. Absent in older descriptors, hence the default.
+    #[serde(default)]
+    pub many: bool,
     pub doc: String,
 }
 
@@ -39,7 +45,16 @@ impl PortSpec {
             name: name.into(),
             ty,
             required: true,
+            many: false,
             doc: doc.into(),
+        }
+    }
+    /// A list input (zero or more values of `ty`, in the graph's order).
+    pub fn many(name: &str, ty: PortType, doc: &str) -> Self {
+        PortSpec {
+            required: false,
+            many: true,
+            ..PortSpec::input(name, ty, doc)
         }
     }
     /// An optional input.
@@ -100,6 +115,8 @@ pub struct ParamError {
     pub message: String,
     pub line: usize,
     pub col: usize,
+    /// A hint, e.g. "did you mean `spp`?" for a misspelt param.
+    pub help: Option<String>,
 }
 
 impl ParamError {
@@ -108,6 +125,7 @@ impl ParamError {
             message: message.into(),
             line: 0,
             col: 0,
+            help: None,
         }
     }
 }
@@ -238,10 +256,12 @@ pub fn resolve_path(base: &Path, p: &Path) -> PathBuf {
     }
 }
 
-/// The values on a node's input ports.
+/// The values on a node's input ports: one value per port, and the list of values of each
+/// list port ([`PortSpec::many`]).
 #[derive(Default, Clone)]
 pub struct Inputs {
     map: BTreeMap<String, Arc<Value>>,
+    lists: BTreeMap<String, Vec<Arc<Value>>>,
 }
 
 macro_rules! typed_input {
@@ -282,6 +302,35 @@ impl Inputs {
     }
     pub fn iter(&self) -> impl Iterator<Item = (&String, &Arc<Value>)> {
         self.map.iter()
+    }
+    /// Append a value to list port `port`.
+    pub fn push(&mut self, port: impl Into<String>, v: Arc<Value>) {
+        self.lists.entry(port.into()).or_default().push(v);
+    }
+    /// Builder form of [`Inputs::push`].
+    pub fn with_item(mut self, port: &str, v: Value) -> Self {
+        self.push(port, Arc::new(v));
+        self
+    }
+    /// The values of list port `port`, in the graph's order (empty when nothing is connected).
+    pub fn list(&self, port: &str) -> &[Arc<Value>] {
+        self.lists.get(port).map_or(&[], Vec::as_slice)
+    }
+    /// The list port's values as tables; an element of another type is an error naming its
+    /// place, `rows[3]`.
+    pub fn tables(&self, port: &str) -> Result<Vec<&Table>, NodeError> {
+        self.list(port)
+            .iter()
+            .enumerate()
+            .map(|(i, v)| match v.as_ref() {
+                Value::Table(t) => Ok(t),
+                other => Err(NodeError::InputType {
+                    port: format!("{port}[{i}]"),
+                    expected: "Table".into(),
+                    found: other.port_type().name().into(),
+                }),
+            })
+            .collect()
     }
     typed_input!(samples, samples_opt, Samples, SampleSet);
     typed_input!(illuminant, illuminant_opt, Illuminant, Illuminant);
@@ -392,13 +441,98 @@ pub fn to_ron<T: Serialize>(v: &T) -> String {
 
 /// Deserialize typed params from RON text, mapping ron's error position.
 pub fn params_from_ron<T: DeserializeOwned>(text: &str) -> Result<T, ParamError> {
-    ron::Options::default()
-        .from_str::<T>(text)
-        .map_err(|e| ParamError {
-            message: e.code.to_string(),
+    ron::Options::default().from_str::<T>(text).map_err(|e| {
+        let (message, mut help) = describe_ron_error(&e.code);
+        if help.is_none() && matches!(e.code, ron::Error::ExpectedIdentifier) {
+            help = expected_form::<T>(text, e.position.line, e.position.col);
+        }
+        ParamError {
+            message,
             line: e.position.line,
             col: e.position.col,
-        })
+            help,
+        }
+    })
+}
+
+/// `ron`'s message for a deserialization error, with its spacing fixed (`ron` 0.8 glues a word
+/// to a name: "named `x`in `P`", "variant named `X`in enum `E`"), and a did-you-mean when a
+/// field or variant name is misspelt (`sp` → `spp`), as node ids and ports have.
+pub fn describe_ron_error(code: &ron::Error) -> (String, Option<String>) {
+    let message = code.to_string().replace("`in ", "` in ");
+    let help = match code {
+        ron::Error::NoSuchStructField {
+            expected, found, ..
+        }
+        | ron::Error::NoSuchEnumVariant {
+            expected, found, ..
+        } => crate::registry::nearest(found, expected.iter().copied())
+            .map(|n| format!("did you mean `{n}`?")),
+        _ => None,
+    };
+    (message, help)
+}
+
+/// Which form a struct variant is written in, when it was given positionally: `Obj("x.obj")`
+/// where `Obj(path: "x.obj")` is meant makes ron say only "Expected identifier". The first
+/// field's name comes from the type itself: the same text with the variant's contents emptied,
+/// `Obj()`, fails with ron's "missing field `path`". `None` when the error is not of that shape.
+fn expected_form<T: DeserializeOwned>(text: &str, line: usize, col: usize) -> Option<String> {
+    // Byte offset of the (1-based, in chars) error position.
+    let line_start = match line {
+        0 => return None,
+        1 => 0,
+        n => text.match_indices('\n').nth(n - 2)?.0 + 1,
+    };
+    let at = line_start
+        + text[line_start..]
+            .char_indices()
+            .nth(col.saturating_sub(1))
+            .map_or(text.len() - line_start, |(i, _)| i);
+    // The error must sit just inside `Name(`.
+    let before = text[..at].trim_end();
+    let open = before.len().checked_sub(1)?;
+    if !before.ends_with('(') {
+        return None;
+    }
+    let name_start = before[..open]
+        .rfind(|c: char| !(c.is_alphanumeric() || c == '_'))
+        .map_or(0, |i| i + 1);
+    let name = &before[name_start..open];
+    if name.is_empty() || !name.starts_with(|c: char| c.is_ascii_uppercase()) {
+        return None;
+    }
+    // Its matching `)`, skipping strings.
+    let (mut depth, mut in_str, mut escaped) = (0usize, false, false);
+    let mut close = None;
+    for (i, c) in text[open..].char_indices() {
+        match (in_str, escaped, c) {
+            (true, true, _) => escaped = false,
+            (true, false, '\\') => escaped = true,
+            (true, false, '"') => in_str = false,
+            (true, false, _) => {}
+            (false, _, '"') => in_str = true,
+            (false, _, '(') => depth += 1,
+            (false, _, ')') => {
+                depth -= 1;
+                if depth == 0 {
+                    close = Some(open + i);
+                    break;
+                }
+            }
+            _ => {}
+        }
+    }
+    let probe = format!("{}{}", &text[..=open], &text[close?..]);
+    match ron::Options::default().from_str::<T>(&probe) {
+        Err(ron::error::SpannedError {
+            code: ron::Error::MissingStructField { field, .. },
+            ..
+        }) => Some(format!(
+            "`{name}` is written with named fields: `{name}({field}: …)`"
+        )),
+        _ => None,
+    }
 }
 
 struct TypedInstance<N: Node>(N);
@@ -411,7 +545,41 @@ impl<N: Node> NodeInstance for TypedInstance<N> {
         self.0.files(base_dir)
     }
     fn evaluate(&self, ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError> {
-        self.0.evaluate(ctx, inputs)
+        let mut out = self.0.evaluate(ctx, inputs)?;
+        stamp_provenance(N::TYPE, &N::inputs(), inputs, &mut out);
+        Ok(out)
+    }
+}
+
+/// Image attr naming the node type that produced the image (`specgraph.source` in its EXR).
+pub const SOURCE_ATTR: &str = "source";
+/// Image attr: the node types the image went through, oldest first, `a > b > c` (following each
+/// node's first image input in port order; it starts at the first node that made an image).
+pub const SOURCE_CHAIN_ATTR: &str = "source_chain";
+
+/// Provenance of every image a node outputs: [`SOURCE_ATTR`] = `node_type` and
+/// [`SOURCE_CHAIN_ATTR`] = the chain of its first image input (in `ports` order) followed by
+/// `node_type`. Without it an image kept the `source` of whichever node first set one (a render
+/// said `hdr_merge`).
+pub fn stamp_provenance(node_type: &str, ports: &[PortSpec], inputs: &Inputs, out: &mut Outputs) {
+    let upstream = ports.iter().find_map(|p| match inputs.get(&p.name) {
+        Some(Value::Image(i)) => Some(
+            i.attrs
+                .get(SOURCE_CHAIN_ATTR)
+                .or_else(|| i.attrs.get(SOURCE_ATTR))
+                .cloned(),
+        ),
+        _ => None,
+    });
+    let chain = match upstream.flatten() {
+        Some(c) => format!("{c} > {node_type}"),
+        None => node_type.to_string(),
+    };
+    for v in out.map.values_mut() {
+        if let Value::Image(img) = v {
+            img.attrs.insert(SOURCE_ATTR.into(), node_type.into());
+            img.attrs.insert(SOURCE_CHAIN_ATTR.into(), chain.clone());
+        }
     }
 }
 

@@ -282,6 +282,9 @@ pub fn load_plugin(path: &Path) -> Result<LoadedNodes, PluginError> {
                         name: p.name,
                         ty,
                         required: p.required,
+                        // The plugin ABI has no list ports: a plugin node takes one value per
+                        // port (a list input is a built-in-only feature for now).
+                        many: false,
                         doc: p.doc,
                     })
                 })
@@ -664,6 +667,7 @@ impl NodeType for PluginNodeType {
                 message: format!("{}: {msg}", self.context()),
                 line: line as usize,
                 col: col as usize,
+                help: None,
             });
         }
         let canonical = st

@@ -155,9 +155,30 @@ impl Node for Writer {
     }
 }
 
+/// Collects any number of tables (a list input).
+#[derive(Serialize, Deserialize, Default, Clone)]
+#[serde(default, deny_unknown_fields)]
+struct Collect {}
+
+impl Node for Collect {
+    const TYPE: &'static str = "collect";
+    const VERSION: u32 = 1;
+    const DOC: &'static str = "Test list input.";
+    fn inputs() -> Vec<PortSpec> {
+        vec![PortSpec::many("rows", PortType::Table, "tables")]
+    }
+    fn outputs() -> Vec<PortSpec> {
+        vec![PortSpec::output("out", PortType::Table, "all rows")]
+    }
+    fn evaluate(&self, _: &EvalContext, _: &Inputs) -> Result<Outputs, NodeError> {
+        Err(NodeError::invalid("loader tests never evaluate"))
+    }
+}
+
 fn registry() -> Registry {
     let mut r = Registry::new();
     for res in [
+        r.register::<Collect>(),
         r.register::<Source>(),
         r.register::<Lamp>(),
         r.register::<Mix>(),
@@ -330,7 +351,10 @@ fn unknown_type_suggests_the_nearest() {
         (d.code, d.node.as_deref(), d.line, d.col),
         ("unknown-type", Some("lamp"), 3, 28)
     );
-    assert_eq!(d.help.as_deref(), Some("did you mean `lamp`?"));
+    let help = d.help.unwrap_or_default();
+    assert!(help.starts_with("did you mean `lamp`?"), "{help}");
+    // A type from a plugin that was not loaded: the help says how to load it.
+    assert!(help.contains("--plugin PATH"), "{help}");
 }
 
 #[test]
@@ -666,4 +690,102 @@ proptest! {
             }
         }
     }
+}
+
+#[test]
+fn a_list_input_keeps_its_order_and_checks_every_element() {
+    let g = ok(
+        &graph(&[
+            SRC,
+            r#"(id: "c", type: "collect", inputs: {"rows": ["src.aux", "b", "src.aux"]})"#,
+            r#"(id: "b", type: "pass", inputs: {"in": "src.aux"})"#,
+        ]),
+        &[],
+    );
+    let edges: Vec<(&str, usize, &str, Option<usize>)> = node(&g, "c")
+        .inputs
+        .iter()
+        .map(|e| (e.port.as_str(), e.from, e.from_port.as_str(), e.index))
+        .collect();
+    assert_eq!(
+        edges,
+        [
+            ("rows", 0, "aux", Some(0)),
+            ("rows", 2, "out", Some(1)),
+            ("rows", 0, "aux", Some(2))
+        ]
+    );
+    // Each element is checked where it is: a wrong type and an unknown node (did you mean).
+    // Line 4 is `c`; `"src"` starts at char 45 of the entry, `"srx.aux"` at 52.
+    let d = errors(
+        &graph(&[
+            SRC,
+            r#"(id: "c", type: "collect", inputs: {"rows": ["src", "srx.aux"]})"#,
+        ]),
+        &[],
+    );
+    assert_eq!(
+        summary(&d),
+        [
+            ("type-mismatch", Some("c".into()), 4, 9 + 45),
+            ("unknown-node", Some("c".into()), 4, 9 + 52)
+        ]
+    );
+    assert!(
+        d[0].message.contains("input `rows[0]` takes Table"),
+        "{d:?}"
+    );
+    assert!(d[1].message.contains("input `rows[1]`"), "{d:?}");
+    assert_eq!(d[1].help.as_deref(), Some("did you mean `src`?"));
+    // A one-value port given a list says which ports take lists.
+    let d = one(
+        &graph(&[
+            SRC,
+            LAMP,
+            r#"(id: "mix", type: "mix", inputs: {"samples": ["src"], "illuminant": "lamp"})"#,
+        ]),
+        &[],
+    );
+    assert_eq!(d.code, "bad-field");
+    assert!(d.message.contains("takes one value, not a list"), "{d:?}");
+}
+
+#[test]
+fn numbered_ports_of_an_older_graph_get_one_error_with_the_list_to_write() {
+    let d = one(
+        &graph(&[
+            SRC,
+            r#"(id: "c", type: "collect", inputs: {"rows_02": "src.aux", "rows_01": "b.out"})"#,
+            r#"(id: "b", type: "pass", inputs: {"in": "src.aux"})"#,
+        ]),
+        &[],
+    );
+    assert_eq!(d.code, "unknown-port");
+    assert!(
+        d.message.contains("no inputs `rows_01` … `rows_02`")
+            && d.message.contains("list input `rows`"),
+        "{d:?}"
+    );
+    assert_eq!(
+        d.help.as_deref(),
+        Some(r#"write one list in their order instead: "rows": ["b.out", "src.aux"]"#)
+    );
+}
+
+#[test]
+fn a_misspelt_param_gets_a_did_you_mean_and_ron_messages_are_spaced() {
+    let d = one(
+        &graph(&[r#"(id: "lamp", type: "lamp", params: (spek: "D65"))"#]),
+        &[],
+    );
+    assert_eq!(d.code, "bad-param");
+    assert_eq!(d.help.as_deref(), Some("did you mean `spec`?"));
+    // ron 0.8 writes "named `spek`in `Lamp`"; every word is separated.
+    assert!(d.message.contains("`spek` in `Lamp`"), "{}", d.message);
+    let d = one(
+        &graph(&[r#"(id: "lamp", type: "lamp", params: (interp: Cubik))"#]),
+        &[],
+    );
+    assert_eq!(d.help.as_deref(), Some("did you mean `Cubic`?"));
+    assert!(!d.message.contains("`in"), "{}", d.message);
 }

@@ -43,6 +43,7 @@ pub fn register_builtins(reg: &mut Registry) -> Result<(), DuplicateNodeType> {
     reg.register::<colour::illuminant_cct::IlluminantCct>()?;
     reg.register::<colour::delta_e::DeltaENode>()?;
     reg.register::<display::to_display::Display>()?;
+    reg.register::<display::tone_map::ToneMap>()?;
     reg.register::<display::chromaticity_plot::ChromaticityPlot>()?;
     reg.register::<evaluation::relight_delta_e::RelightDeltaE>()?;
     reg.register::<evaluation::camera_albedo::CameraAlbedo>()?;

@@ -133,6 +133,25 @@ fn colorchecker_xyz_at_1_and_5_nm_matches_colour_science_within_0_01() {
 }
 
 #[test]
+fn default_integration_is_the_cie_015_sum_on_the_5_nm_grid() {
+    // Issue 14: with default settings (`Auto`) a 5 nm run of tables tabulated at 5 nm is the
+    // CIE 015 5 nm sum, colour-science's `sd_to_XYZ(method="Integration")` on the same data
+    // (fixture rows `sum_5nm`), to 1e-4 — FL11 included, where `Fine` differs by ~0.08.
+    for illum in ["D65", "A", "D50", "FL11"] {
+        let got = xyz(illum, 5.0, Integration::default());
+        let d = max_abs_diff(&got, &expected(illum, "sum_5nm"));
+        eprintln!(
+            "{illum} at 5 nm, default integration: max |ΔXYZ| vs colour-science 5 nm = {d:.2e}"
+        );
+        assert!(d < 1e-4, "{illum}: {d}");
+    }
+    // On 10 nm FL11's 5 nm data fall between the samples: `Auto` is `Fine` there, bit for bit.
+    let auto = xyz("FL11", 10.0, Integration::default());
+    let fine = xyz("FL11", 10.0, Integration::Fine);
+    assert_eq!(auto.data, fine.data);
+}
+
+#[test]
 fn fl11_at_10_nm_is_not_fooled_by_its_lines() {
     // FL11's lines (e.g. 545 nm) fall between 10 nm samples. `Fine` integration takes the SPD at
     // its 5 nm source resolution, so the 10 nm result stays close to the 1 nm reference; the
@@ -287,6 +306,74 @@ fn srgb_of_the_colorchecker_under_d65_within_one_code_value() {
         }
     }
     assert!(worst <= 1, "worst sRGB code difference {worst}");
+}
+
+#[test]
+fn adapted_colorchecker_under_a_matches_colour_science_in_write_table_and_display() {
+    // Issue 15: the Ohta chart under A (5 nm, default integration), adapted to the sRGB white
+    // (D65) by each von Kries-type CAT, as linear sRGB: `write_table`'s `srgb_*_lin` columns and
+    // `display` (encoding Linear) against colour-science's chromatic_adaptation_VonKries +
+    // XYZ_to_RGB (fixture colorchecker_adapted_colour_science.csv), to 1e-3.
+    use specgraph_nodes::colour::adaptation::Cat;
+    use specgraph_nodes::display::to_display::Encoding;
+    use specgraph_nodes::io::write_table::WriteTable;
+    let want = fixture("colorchecker_adapted_colour_science.csv");
+    let samples = xyz("A", 5.0, Integration::default());
+    let dir = tempfile::tempdir().unwrap();
+    let tctx = EvalContext::standalone(grid(5.0), dir.path());
+    for (cat, name) in [
+        (Cat::VonKries, "VonKries"),
+        (Cat::Bradford, "Bradford"),
+        (Cat::Cat02, "Cat02"),
+        (Cat::Cat16, "Cat16"),
+    ] {
+        let rows: Vec<&csv::StringRecord> = want.iter().filter(|r| &r[0] == name).collect();
+        assert_eq!(rows.len(), 24, "{name}");
+        WriteTable {
+            path: "t.csv".into(),
+            adaptation: cat,
+            ..Default::default()
+        }
+        .evaluate(
+            &tctx,
+            &Inputs::new().with("colours", Value::Samples(samples.clone())),
+        )
+        .unwrap();
+        let mut rdr = csv::Reader::from_path(dir.path().join("t.csv")).unwrap();
+        let header = rdr.headers().unwrap().clone();
+        let col = |n: &str| header.iter().position(|h| h == n).unwrap();
+        let cols = [col("srgb_R_lin"), col("srgb_G_lin"), col("srgb_B_lin")];
+        let table: Vec<csv::StringRecord> = rdr.records().map(|r| r.unwrap()).collect();
+        let Some(Value::Samples(lin)) = Display {
+            adaptation: cat,
+            encoding: Encoding::Linear,
+            gamut: specgraph_nodes::display::encode::Gamut::Clip,
+            ..Default::default()
+        }
+        .evaluate(
+            &ctx(5.0),
+            &Inputs::new().with("colours", Value::Samples(samples.clone())),
+        )
+        .unwrap()
+        .take("out") else {
+            panic!()
+        };
+        let mut worst = 0.0f64;
+        for (i, r) in rows.iter().enumerate() {
+            assert_eq!(&table[i][0], &r[1]);
+            for c in 0..3 {
+                let w: f64 = r[2 + c].parse().unwrap();
+                let t: f64 = table[i][cols[c]].parse().unwrap();
+                worst = worst.max((t - w).abs());
+                // `display` clips to the gamut; compare where the reference is inside it.
+                if (0.0..=1.0).contains(&w) {
+                    worst = worst.max((lin.row(i)[c] - w).abs());
+                }
+            }
+        }
+        eprintln!("{name}: A → D65, max |Δ linear sRGB| vs colour-science = {worst:.2e}");
+        assert!(worst < 1e-3, "{name}: {worst}");
+    }
 }
 
 #[test]

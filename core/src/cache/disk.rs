@@ -8,12 +8,12 @@
 //! "SGCACHE1" | key (32) | n_outputs u32 | { name_len u32 | name | hash (32) | len u64 | bytes }* | blake3 of all before (32)
 //! ```
 //!
-//! **Architecture Invariant:** an entry is never trusted without its checksum. Writes go to a
-//! temporary file in `<root>/v1/tmp/` and are renamed into place, so a reader sees a whole entry
+//! **Architecture Invariant:** an entry is never trusted without its checksum. Writes go through
+//! [`crate::atomic::write_atomic_with`] (a temporary file beside the entry, fsynced, renamed
+//! into place), so a reader sees a whole entry
 //! or none, and two processes writing the same key at once each rename a complete, identical
 //! file. A corrupt or truncated entry is reported, deleted and recomputed by the scheduler.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, SystemTime};
 
@@ -136,34 +136,27 @@ impl DiskCache {
             path: path.clone(),
             source,
         };
-        let dir = path.parent().unwrap_or(&self.root);
-        std::fs::create_dir_all(dir).map_err(io)?;
-        let mut tmp = tempfile::Builder::new()
-            .prefix("entry-")
-            .tempfile_in(self.tmp_dir())
-            .map_err(io)?;
-        let mut hasher = blake3::Hasher::new();
-        {
-            let mut w = std::io::BufWriter::new(tmp.as_file_mut());
+        // The shared atomic writer: temp file in the entry's folder, fsync, rename, fsync the
+        // folder, the umask's mode (crate::atomic).
+        crate::atomic::write_atomic_with(&path, |w| {
+            let mut hasher = blake3::Hasher::new();
             let mut put = |b: &[u8]| -> std::io::Result<()> {
                 hasher.update(b);
                 w.write_all(b)
             };
-            put(MAGIC).map_err(io)?;
-            put(&key.0).map_err(io)?;
-            put(&(outputs.len() as u32).to_le_bytes()).map_err(io)?;
+            put(MAGIC)?;
+            put(&key.0)?;
+            put(&(outputs.len() as u32).to_le_bytes())?;
             for (name, hash, bytes) in outputs {
-                put(&(name.len() as u32).to_le_bytes()).map_err(io)?;
-                put(name.as_bytes()).map_err(io)?;
-                put(&hash.0).map_err(io)?;
-                put(&(bytes.len() as u64).to_le_bytes()).map_err(io)?;
-                put(bytes).map_err(io)?;
+                put(&(name.len() as u32).to_le_bytes())?;
+                put(name.as_bytes())?;
+                put(&hash.0)?;
+                put(&(bytes.len() as u64).to_le_bytes())?;
+                put(bytes)?;
             }
-            w.write_all(hasher.finalize().as_bytes()).map_err(io)?;
-            w.flush().map_err(io)?;
-        }
-        tmp.persist(&path).map_err(|e| io(e.error))?;
-        Ok(())
+            w.write_all(hasher.finalize().as_bytes())
+        })
+        .map_err(io)
     }
 
     /// Delete `key`'s entry (after it was found corrupt). Missing is fine.

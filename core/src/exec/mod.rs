@@ -147,7 +147,7 @@ impl Engine {
                         let out = results[e.from]
                             .as_ref()
                             .and_then(|r| r.outputs.get(&e.from_port).cloned());
-                        (e.port.clone(), out)
+                        (e.port.clone(), e.index, out)
                     })
                     .collect();
                 let job = Job {
@@ -385,7 +385,7 @@ impl NodeRef {
 
     /// The cache key: blake3 of type, version, origin, canonical params, grid, input content
     /// hashes and declared file contents. See [`crate::cache`].
-    fn key(&self, inputs: &[(String, Option<Output>)]) -> Key {
+    fn key(&self, inputs: &[JobInput]) -> Key {
         let mut h = blake3::Hasher::new();
         let mut field = |tag: &str, bytes: &[u8]| {
             h.update(tag.as_bytes());
@@ -406,8 +406,13 @@ impl NodeRef {
         for v in [self.grid.start, self.grid.end, self.grid.step] {
             field("grid", &v.to_le_bytes());
         }
-        for (port, out) in inputs {
+        for (port, index, out) in inputs {
             field("input", port.as_bytes());
+            // A list element's place is part of the key (order matters); one-value ports
+            // hash as before, so existing cache entries stay valid.
+            if let Some(k) = index {
+                field("index", &(*k as u64).to_le_bytes());
+            }
             match out {
                 Some(o) => field("hash", &o.hash.0),
                 None => field("absent", b""),
@@ -440,10 +445,13 @@ impl NodeRef {
     }
 }
 
+/// One input edge of a job: port, place in a list port (`None` for a one-value port), value.
+type JobInput = (String, Option<usize>, Option<Output>);
+
 struct Job {
     index: usize,
     graph_node: NodeRef,
-    inputs: Vec<(String, Option<Output>)>,
+    inputs: Vec<JobInput>,
     checked: bool,
     cancel: Arc<AtomicBool>,
 }
@@ -483,9 +491,11 @@ impl Work {
         let node = &job.graph_node;
         let ctx = EvalContext::new(&node.id, node.grid, &node.base_dir, job.cancel.clone());
         let mut inputs = Inputs::new();
-        for (port, out) in &job.inputs {
-            if let Some(o) = out {
-                inputs.insert(port.clone(), o.value.clone());
+        for (port, index, out) in &job.inputs {
+            match (out, index) {
+                (Some(o), None) => inputs.insert(port.clone(), o.value.clone()),
+                (Some(o), Some(_)) => inputs.push(port.clone(), o.value.clone()),
+                (None, _) => {}
             }
         }
         let evaluated = catch_unwind(AssertUnwindSafe(|| node.instance.evaluate(&ctx, &inputs)));

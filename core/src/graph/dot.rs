@@ -23,12 +23,16 @@ pub fn to_dot(graph: &Graph) -> String {
     }
     for (i, node) in graph.nodes.iter().enumerate() {
         for edge in &node.inputs {
+            let port = match edge.index {
+                Some(k) => format!("{}[{k}]", edge.port),
+                None => edge.port.clone(),
+            };
             let _ = writeln!(
                 out,
                 "    n{} -> n{i} [label=\"{} → {}\"];",
                 edge.from,
                 escape(&edge.from_port),
-                escape(&edge.port)
+                escape(&port)
             );
         }
     }

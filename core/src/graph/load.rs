@@ -195,6 +195,8 @@ struct Entry<'a> {
 struct Reference {
     to: usize,
     port: String,
+    /// The element's place in a list input.
+    index: Option<usize>,
     from: usize,
     from_port: String,
     /// The `"node.port"` string in the file.
@@ -332,6 +334,7 @@ impl Loader<'_, '_> {
                     port: r.port.clone(),
                     from: r.from,
                     from_port: r.from_port.clone(),
+                    index: r.index,
                 });
             }
         }
@@ -522,9 +525,12 @@ impl Loader<'_, '_> {
                 Some(type_name) => match self.registry.get(type_name) {
                     Some(t) => entry.node_type = Some(t.clone()),
                     None => {
+                        // A plugin's type is unknown until its library is loaded: say how.
+                        let plugin = "a plugin's node type needs its library: `--plugin PATH` \
+                                      or a folder in SPECGRAPH_PLUGIN_PATH";
                         let help = match self.registry.nearest(type_name) {
-                            Some(n) => format!("did you mean `{n}`?"),
-                            None => "`specgraph nodes` lists the node types".to_string(),
+                            Some(n) => format!("did you mean `{n}`? ({plugin})"),
+                            None => format!("`specgraph nodes` lists the node types; {plugin}"),
                         };
                         self.report(
                             "unknown-type",
@@ -655,7 +661,7 @@ impl Loader<'_, '_> {
                             id.unwrap_or("?"),
                             tidy(&e)
                         ),
-                        None,
+                        e.help.clone(),
                     );
                     None
                 }
@@ -772,11 +778,13 @@ impl Loader<'_, '_> {
             .iter()
             .map(|po| describe_override(po.ov))
             .collect();
+        let first_help = first_error.as_ref().and_then(|e| e.help.clone());
         let message = first_error.map_or_else(String::new, |e| tidy(&e));
         let help = last_error
             .map(|e| tidy(&e))
             .filter(|m| *m != message)
-            .map(|m| format!("read as a string, the value is refused too: {m}"));
+            .map(|m| format!("read as a string, the value is refused too: {m}"))
+            .or(first_help);
         self.report(
             "bad-param",
             id,
@@ -803,6 +811,7 @@ impl Loader<'_, '_> {
             let id = entry.id.as_deref();
             let descriptor = entry.node_type.as_ref().map(|t| t.descriptor());
             let mut connected: Vec<String> = Vec::new();
+            let mut legacy: Vec<String> = Vec::new();
             if let Some(inputs) = entry.inputs {
                 let RonValue::Map(map) = &inputs.value else {
                     self.report(
@@ -845,6 +854,23 @@ impl Loader<'_, '_> {
                     let input_spec = match descriptor {
                         Some(d) => match d.input(&port) {
                             Some(spec) => Some(spec),
+                            None if numbered_list_port(&port, &d.inputs).is_some() => {
+                                // A graph from before list inputs (`rows_01`, `rows_02`, …):
+                                // one diagnostic for all of them, with the list to write.
+                                let list = numbered_list_port(&port, &d.inputs).unwrap_or_default();
+                                if !legacy.contains(&list) {
+                                    legacy.push(list.clone());
+                                    let (message, help) = legacy_help(&list, map, &d.type_name);
+                                    self.report(
+                                        "unknown-port",
+                                        id,
+                                        e.key.span.clone(),
+                                        message,
+                                        Some(help),
+                                    );
+                                }
+                                None
+                            }
                             None => {
                                 let help = port_help(&port, &d.inputs, "inputs", &d.type_name);
                                 self.report(
@@ -859,97 +885,154 @@ impl Loader<'_, '_> {
                         },
                         None => None,
                     };
-                    let Some(target) = e.value.as_str() else {
-                        self.report(
-                            "bad-field",
-                            id,
-                            e.value.span.clone(),
-                            format!(
-                                "an input is connected to \"node\" or \"node.port\", found {}",
-                                e.value.kind()
-                            ),
-                            None,
-                        );
-                        continue;
+                    // A list port takes `[...]` (a lone string is a one-element list); a
+                    // one-value port takes a string. Each element is checked like an input.
+                    let many = input_spec.is_some_and(|s| s.many);
+                    let targets: Vec<(&RonNode, Option<usize>)> = match &e.value.value {
+                        RonValue::List(items) if many || input_spec.is_none() => items
+                            .iter()
+                            .enumerate()
+                            .map(|(k, i)| (i, Some(k)))
+                            .collect(),
+                        RonValue::List(_) => {
+                            let lists: Vec<String> = descriptor
+                                .map(|d| {
+                                    d.inputs
+                                        .iter()
+                                        .filter(|p| p.many)
+                                        .map(|p| format!("`{}`", p.name))
+                                        .collect()
+                                })
+                                .unwrap_or_default();
+                            let help = if lists.is_empty() {
+                                "connect it to one \"node.port\"".to_string()
+                            } else {
+                                format!(
+                                    "connect it to one \"node.port\"; the list inputs here are {}",
+                                    lists.join(", ")
+                                )
+                            };
+                            self.report(
+                                "bad-field",
+                                id,
+                                e.value.span.clone(),
+                                format!("input `{port}` takes one value, not a list"),
+                                Some(help),
+                            );
+                            continue;
+                        }
+                        _ if many => vec![(&e.value, Some(0))],
+                        _ => vec![(&e.value, None)],
                     };
-                    let (from_id, from_port) = match target.split_once('.') {
-                        Some((n, p)) => (n, Some(p)),
-                        None => (target, None),
-                    };
-                    let Some(&from) = ids.get(from_id) else {
-                        let help = nearest(from_id, ids.keys().map(String::as_str))
-                            .map(|n| format!("did you mean `{n}`?"));
-                        self.report(
-                            "unknown-node",
-                            id,
-                            e.value.span.clone(),
-                            format!("input `{port}` refers to node `{from_id}`, which is not in the graph"),
-                            help,
-                        );
-                        continue;
-                    };
-                    let source = entries.get(from);
-                    let source_descriptor = source
-                        .and_then(|s| s.node_type.as_ref())
-                        .map(|t| t.descriptor());
-                    let mut resolved_port = from_port.map(str::to_string);
-                    if let Some(sd) = source_descriptor {
-                        let output_spec = match from_port {
-                            Some(p) => sd.output(p),
-                            None => sd.outputs.first(),
-                        };
-                        match output_spec {
-                            Some(out) => {
-                                resolved_port = Some(out.name.clone());
-                                if let Some(inp) = input_spec {
-                                    if !inp.ty.accepts(out.ty) {
-                                        self.report(
-                                            "type-mismatch",
-                                            id,
-                                            e.value.span.clone(),
-                                            format!(
-                                                "input `{port}` takes {}, but `{from_id}.{}` is {}",
-                                                inp.ty, out.name, out.ty
-                                            ),
-                                            None,
-                                        );
-                                    }
-                                }
-                            }
-                            None => {
-                                let (message, help) = match from_port {
-                                    Some(p) => (
-                                        format!(
-                                            "node `{from_id}` ({}) has no output `{p}`",
-                                            sd.type_name
-                                        ),
-                                        port_help(p, &sd.outputs, "outputs", &sd.type_name),
-                                    ),
-                                    None => (
-                                        format!(
-                                            "node `{from_id}` ({}) has no outputs",
-                                            sd.type_name
-                                        ),
-                                        format!("`{}` is a node with no outputs", sd.type_name),
-                                    ),
-                                };
-                                self.report(
-                                    "unknown-port",
-                                    id,
-                                    e.value.span.clone(),
-                                    message,
-                                    Some(help),
-                                );
-                            }
+                    if let Some(spec) = input_spec.filter(|s| s.many && s.required) {
+                        if targets.is_empty() {
+                            self.report(
+                                "missing-input",
+                                id,
+                                e.value.span.clone(),
+                                format!("list input `{port}` needs at least one {}", spec.ty),
+                                None,
+                            );
                         }
                     }
-                    refs.push(Reference {
-                        to,
-                        port,
-                        from,
-                        from_port: resolved_port.unwrap_or_default(),
-                        span: e.value.span.clone(),
-                    });
+                    for (value, index) in targets {
+                        let place = match index {
+                            Some(k) => format!("{port}[{k}]"),
+                            None => port.clone(),
+                        };
+                        let Some(target) = value.as_str() else {
+                            self.report(
+                                "bad-field",
+                                id,
+                                value.span.clone(),
+                                format!(
+                                    "an input is connected to \"node\" or \"node.port\", found {}",
+                                    value.kind()
+                                ),
+                                None,
+                            );
+                            continue;
+                        };
+                        let (from_id, from_port) = match target.split_once('.') {
+                            Some((n, p)) => (n, Some(p)),
+                            None => (target, None),
+                        };
+                        let Some(&from) = ids.get(from_id) else {
+                            let help = nearest(from_id, ids.keys().map(String::as_str))
+                                .map(|n| format!("did you mean `{n}`?"));
+                            self.report(
+                                "unknown-node",
+                                id,
+                                value.span.clone(),
+                                format!("input `{place}` refers to node `{from_id}`, which is not in the graph"),
+                                help,
+                            );
+                            continue;
+                        };
+                        let source = entries.get(from);
+                        let source_descriptor = source
+                            .and_then(|s| s.node_type.as_ref())
+                            .map(|t| t.descriptor());
+                        let mut resolved_port = from_port.map(str::to_string);
+                        if let Some(sd) = source_descriptor {
+                            let output_spec = match from_port {
+                                Some(p) => sd.output(p),
+                                None => sd.outputs.first(),
+                            };
+                            match output_spec {
+                                Some(out) => {
+                                    resolved_port = Some(out.name.clone());
+                                    if let Some(inp) = input_spec {
+                                        if !inp.ty.accepts(out.ty) {
+                                            self.report(
+                                                "type-mismatch",
+                                                id,
+                                                value.span.clone(),
+                                                format!(
+                                                    "input `{place}` takes {}, but `{from_id}.{}` is {}",
+                                                    inp.ty, out.name, out.ty
+                                                ),
+                                                None,
+                                            );
+                                        }
+                                    }
+                                }
+                                None => {
+                                    let (message, help) = match from_port {
+                                        Some(p) => (
+                                            format!(
+                                                "node `{from_id}` ({}) has no output `{p}`",
+                                                sd.type_name
+                                            ),
+                                            port_help(p, &sd.outputs, "outputs", &sd.type_name),
+                                        ),
+                                        None => (
+                                            format!(
+                                                "node `{from_id}` ({}) has no outputs",
+                                                sd.type_name
+                                            ),
+                                            format!("`{}` is a node with no outputs", sd.type_name),
+                                        ),
+                                    };
+                                    self.report(
+                                        "unknown-port",
+                                        id,
+                                        value.span.clone(),
+                                        message,
+                                        Some(help),
+                                    );
+                                }
+                            }
+                        }
+                        refs.push(Reference {
+                            to,
+                            port: port.clone(),
+                            index,
+                            from,
+                            from_port: resolved_port.unwrap_or_default(),
+                            span: value.span.clone(),
+                        });
+                    }
                 }
             }
             if let Some(d) = descriptor {
@@ -1077,6 +1160,51 @@ fn shortest_cycle(
         }
     }
     None
+}
+
+/// The list port `name` is a numbered stand-in for (`rows_07` → `rows`), if any.
+fn numbered_list_port(name: &str, ports: &[crate::node::PortSpec]) -> Option<String> {
+    ports.iter().filter(|p| p.many).find_map(|p| {
+        let digits = name.strip_prefix(p.name.as_str())?.strip_prefix('_')?;
+        (!digits.is_empty() && digits.bytes().all(|b| b.is_ascii_digit())).then(|| p.name.clone())
+    })
+}
+
+/// The message and help for the numbered `<list>_NN` inputs of an older graph file: what to
+/// write instead, with the connections in the order of their numbers.
+fn legacy_help(list: &str, map: &[ron_span::MapEntry], type_name: &str) -> (String, String) {
+    let mut numbered: Vec<(u64, String, String)> = map
+        .iter()
+        .filter_map(|e| {
+            let key = match &e.key.value {
+                RonValue::Str(s) | RonValue::Ident(s) => s,
+                _ => return None,
+            };
+            let n = key.strip_prefix(list)?.strip_prefix('_')?.parse().ok()?;
+            Some((n, key.clone(), e.value.as_str()?.to_string()))
+        })
+        .collect();
+    numbered.sort();
+    let (first, last) = match (numbered.first(), numbered.last()) {
+        (Some(f), Some(l)) => (f.1.clone(), l.1.clone()),
+        _ => (format!("{list}_01"), format!("{list}_01")),
+    };
+    let targets: Vec<String> = numbered.iter().map(|(_, _, t)| format!("{t:?}")).collect();
+    let ports = if first == last {
+        format!("no input `{first}`")
+    } else {
+        format!("no inputs `{first}` … `{last}`")
+    };
+    (
+        format!(
+            "`{type_name}` has {ports}: the numbered ports were replaced by the list input \
+             `{list}`"
+        ),
+        format!(
+            "write one list in their order instead: \"{list}\": [{}]",
+            targets.join(", ")
+        ),
+    )
 }
 
 /// "did you mean" for a port, or the list of ports when nothing is close.

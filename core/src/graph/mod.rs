@@ -34,7 +34,7 @@ pub struct GraphNode {
     pub id: String,
     pub node_type: Arc<dyn NodeType>,
     pub instance: Arc<dyn NodeInstance>,
-    /// Sorted by input port name.
+    /// Sorted by input port name, a list input's elements in their order.
     pub inputs: Vec<Edge>,
     /// Byte span of the node's entry in the file.
     pub span: Range<usize>,
@@ -46,12 +46,15 @@ impl GraphNode {
     }
 }
 
-/// `inputs: {"port": "from.from_port"}`.
+/// `inputs: {"port": "from.from_port"}`, or one element of a list input
+/// `inputs: {"port": ["a.x", "b.x"]}`.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Edge {
     pub port: String,
     pub from: usize,
     pub from_port: String,
+    /// The element's place in a list input; `None` for a one-value port.
+    pub index: Option<usize>,
 }
 
 /// `--set id.param[.field…]=value`: value is RON text.

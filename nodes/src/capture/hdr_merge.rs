@@ -3,9 +3,13 @@
 //!
 //! | param | default | meaning |
 //! |---|---|---|
-//! | `white` | `None` | exposure normalisation: `None` keeps the response's relative units; `Patch(x: .., y: .., width: .., height: .., reflectance: ..)` scales the whole image (one factor, all channels, so the camera's white balance is kept) so that the mean of the brightest channel over that pixel rectangle (row 0 at the top) equals `reflectance` — photograph a white or grey card of known reflectance; then a perfect white reflector reads 1 in the brightest channel, as `wiener_matrix` expects |
+//! | `white` | `None` | exposure normalisation: `None` keeps the response's relative units; `Patch(x: .., y: .., width: .., height: .., reflectance: ..)` scales the whole image (one factor, all channels, so the camera's white balance is kept) so that the mean of the brightest channel over that pixel rectangle (row 0 at the top) equals `reflectance` — photograph a white or grey card of known reflectance; then a perfect white reflector reads 1 in the brightest channel, as `wiener_matrix` expects; `Scale(k)`: one given factor; `Auto(percentile: 99.0, reflectance: 0.9)`: the factor that puts that percentile of the pixels' brightest channel at `reflectance` (no card: the scene's brightest 1 % taken as lit white). The run report notes the factor used and the saturated and black pixel counts |
 //! | `response` | `Recover(lambda: 50.0, samples: 300)` | how code values map to exposure: `Recover(lambda, samples)` solves for the response (D&M §2.1); `Csv("path")` reads one (`code,R,G,B` of relative exposure, as `hdr_merge.response` and `synthetic_capture` write it); `Gamma(2.2)`: exposure = (Z/Zmax)^γ; `Linear` |
 //! | `weights` | `Snr` | the merge's weight per code: `Snr`, w(z) = hat(z) / g′(z)² (below), or `Hat`, D&M's hat alone |
+//! | `align` | `None` | `Mtb(max_bits: 6, exclude: 4)` for handheld brackets: Ward's median threshold bitmaps as OpenCV's AlignMTB (`align.rs`), whole-pixel shifts up to ±63 px onto the middle exposure, noted in the run report per exposure and kept in the image's `alignment_shifts` attribute; `None` (the default until MTB handles nearly black exposures: a tripod bracket's shortest one can measure a spurious shift) uses the frames as they are |
+//! | `ghosts` | `Off` | `Suppress(tolerance: 0.1)`: per pixel, an exposure whose ln radiance differs from the reference exposure's by more than `tolerance` (+ two codes of noise) is left out (moving people, leaves); the count of such pixels is noted |
+//! | `refine` | `None` | `Robertson(iterations: .., pixels: ..)`: after `Recover`'s solve, alternate merging a grid of `pixels` pixels and re-estimating g per code (8-bit stacks) |
+//! | `monotone` | `false` | force the recovered curve non-decreasing (pool adjacent violators) |
 //!
 //! Input `exposures` (from `load_exposures` or `synthetic_capture`). Outputs: `out`, the linear
 //! camera-RGB radiance map (`CameraRgb { camera }`; grey stacks give one channel `Y`), in relative
@@ -78,12 +82,38 @@ pub enum White {
         height: usize,
         reflectance: f64,
     },
+    /// One given global factor.
+    Scale(f64),
+    /// One global factor so the `percentile` (0–100) of the pixels' brightest channel equals
+    /// `reflectance`: e.g. `Auto(percentile: 99.0, reflectance: 0.9)` takes the scene's top 1 %
+    /// to be lit white paper, when no card was photographed.
+    Auto { percentile: f64, reflectance: f64 },
 }
 
 impl White {
     fn check(&self) -> Result<(), String> {
         match self {
             White::None => Ok(()),
+            White::Scale(k) if !(k.is_finite() && *k > 0.0) => {
+                Err(format!("white: Scale must be positive, got {k}"))
+            }
+            White::Scale(_) => Ok(()),
+            White::Auto {
+                percentile,
+                reflectance,
+            } => {
+                if !(0.0..=100.0).contains(percentile) {
+                    Err(format!(
+                        "white: Auto percentile must be in 0..=100, got {percentile}"
+                    ))
+                } else if !(reflectance.is_finite() && *reflectance > 0.0) {
+                    Err(format!(
+                        "white: reflectance must be positive, got {reflectance}"
+                    ))
+                } else {
+                    Ok(())
+                }
+            }
             White::Patch {
                 width,
                 height,
@@ -105,6 +135,36 @@ impl White {
 
     /// The factor that maps `img` to the reference scale (1 for `None`).
     pub fn factor(&self, img: &Image) -> Result<f64, String> {
+        self.check()?;
+        if let White::Scale(k) = self {
+            return Ok(*k);
+        }
+        if let White::Auto {
+            percentile,
+            reflectance,
+        } = self
+        {
+            let ch = img.stored_channels();
+            let mut peaks: Vec<f32> = img
+                .data
+                .chunks_exact(ch.max(1))
+                .map(|p| p.iter().copied().fold(0.0f32, f32::max))
+                .filter(|v| v.is_finite())
+                .collect();
+            if peaks.is_empty() {
+                return Err("white: Auto on an empty image".into());
+            }
+            // Nearest rank on the sorted values: deterministic, no interpolation.
+            peaks.sort_by(f32::total_cmp);
+            let i = ((peaks.len() - 1) as f64 * percentile / 100.0).round() as usize;
+            let v = f64::from(peaks[i]);
+            if v.is_nan() || v <= 0.0 {
+                return Err(format!(
+                    "white: the {percentile}th percentile of the merged image is {v}; it cannot set the scale"
+                ));
+            }
+            return Ok(reflectance / v);
+        }
         let White::Patch {
             x,
             y,
@@ -115,7 +175,6 @@ impl White {
         else {
             return Ok(1.0);
         };
-        self.check()?;
         let (x1, y1) = (x.saturating_add(*width), y.saturating_add(*height));
         if x1 > img.width || y1 > img.height {
             return Err(format!(
@@ -151,6 +210,56 @@ pub struct HdrMerge {
     pub response: Response,
     pub white: White,
     pub weights: Weights,
+    pub align: Align,
+    pub ghosts: Ghosts,
+    pub refine: Refine,
+    pub monotone: bool,
+}
+
+/// Refinement of a recovered response on many pixels (module doc).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum Refine {
+    /// D&M's solve on its samples alone.
+    #[default]
+    None,
+    /// Robertson-style alternation (Robertson, Borman & Stevenson 2003, in the log domain):
+    /// `iterations` rounds of merging `pixels` grid pixels with the current curve, then setting
+    /// g(z) to the mean of ln(E·Δt) over every observation of code z.
+    Robertson { iterations: u32, pixels: usize },
+}
+
+/// Alignment of handheld brackets before the merge (`align.rs`).
+///
+/// Off by default for now (issue 14 asks for on): on the shipped synthetic tripod bracket the
+/// shortest exposure, nearly all black, measures a spurious (−12, −9), so plain MTB is not yet
+/// safe to apply unasked.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum Align {
+    /// The exposures are used as they are (a tripod, or aligned elsewhere).
+    #[default]
+    None,
+    /// Ward's median threshold bitmaps, as OpenCV's AlignMTB: `max_bits` pyramid levels (shifts
+    /// up to ±(2^max_bits − 1) px), pixels within `exclude` codes of the median left out.
+    Mtb { max_bits: u32, exclude: u8 },
+}
+
+impl Align {
+    /// OpenCV AlignMTB's defaults.
+    pub const OPENCV_DEFAULTS: Align = Align::Mtb {
+        max_bits: 6,
+        exclude: 4,
+    };
+}
+
+/// Ghost suppression (module doc).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+pub enum Ghosts {
+    /// Every usable exposure of a pixel is merged.
+    #[default]
+    Off,
+    /// An exposure whose ln radiance at a pixel differs from the reference exposure's by more
+    /// than `tolerance` (plus two codes of noise of each) is left out of that pixel.
+    Suppress { tolerance: f64 },
 }
 
 /// The merge's weight per code (module doc).
@@ -319,6 +428,77 @@ pub fn recover_response(
     Ok(g)
 }
 
+/// Robertson-style refinement of 8-bit curves `g[c]` (module doc): `pixels` pixels on a
+/// regular grid; each round merges them with the current curves and the merge weights, then
+/// sets g(z), for the codes 1..=254, to the mean of ln E + ln Δt over the observations of z
+/// (codes seen fewer than 8 times keep their value), and re-anchors g(128) = 0 as D&M do.
+/// Sequential sums in a fixed order: deterministic.
+fn refine_robertson(
+    stack: &ExposureStack,
+    g: &mut [Vec<f64>],
+    weights: Weights,
+    iterations: u32,
+    pixels: usize,
+) {
+    let first = &stack.exposures[0];
+    let (w, h, ch) = (first.width, first.height, first.channels);
+    let stride = (((w * h) as f64 / pixels.max(1) as f64).sqrt().floor() as usize).max(1);
+    let grid: Vec<usize> = (stride / 2..h)
+        .step_by(stride)
+        .flat_map(|y| (stride / 2..w).step_by(stride).map(move |x| y * w + x))
+        .collect();
+    let ln_t: Vec<f64> = stack.exposures.iter().map(|e| e.time.ln()).collect();
+    for _ in 0..iterations {
+        for (c, gc) in g.iter_mut().enumerate() {
+            let wt = weight_table(gc, 255, weights);
+            let mut sum = vec![0.0f64; LEVELS];
+            let mut count = vec![0usize; LEVELS];
+            for &p in &grid {
+                let (mut num, mut den) = (0.0, 0.0);
+                for (j, e) in stack.exposures.iter().enumerate() {
+                    let z = usize::from(e.data[p * ch + c]);
+                    num += wt[z] * (gc[z] - ln_t[j]);
+                    den += wt[z];
+                }
+                if den <= 0.0 {
+                    continue;
+                }
+                let ln_e = num / den;
+                for (j, e) in stack.exposures.iter().enumerate() {
+                    let z = usize::from(e.data[p * ch + c]);
+                    sum[z] += ln_e + ln_t[j];
+                    count[z] += 1;
+                }
+            }
+            for ((v, s), &n) in gc.iter_mut().zip(&sum).zip(&count).take(LEVELS - 1).skip(1) {
+                if n >= 8 {
+                    *v = s / n as f64;
+                }
+            }
+            let mid = gc[LEVELS / 2];
+            gc.iter_mut().for_each(|v| *v -= mid);
+        }
+    }
+}
+
+/// The least-squares non-decreasing fit to `g` (pool adjacent violators).
+fn make_monotone(g: &mut [f64]) {
+    let mut blocks: Vec<(f64, usize)> = Vec::with_capacity(g.len());
+    for &v in g.iter() {
+        blocks.push((v, 1));
+        while blocks.len() > 1 && blocks[blocks.len() - 2].0 > blocks[blocks.len() - 1].0 {
+            let (b, nb) = blocks.pop().unwrap_or((0.0, 0));
+            let (a, na) = blocks.pop().unwrap_or((0.0, 0));
+            blocks.push(((a * na as f64 + b * nb as f64) / (na + nb) as f64, na + nb));
+        }
+    }
+    let mut i = 0;
+    for (v, n) in blocks {
+        g[i..i + n].iter_mut().for_each(|x| *x = v);
+        i += n;
+    }
+}
+
 /// Per-channel g = ln(exposure) for every code 0..=max.
 struct Curves {
     /// `g[c][z]`.
@@ -441,59 +621,113 @@ fn read_response_csv(
     })
 }
 
-/// Counts of the pixels no exposure saw properly.
+/// Counts of the pixels no exposure saw properly, and of those where ghost suppression left
+/// an exposure out.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct MergeStats {
     pub saturated: usize,
     pub black: usize,
+    pub ghosts: usize,
 }
 
-/// D&M eq. 6 per pixel and channel (module doc), deterministic for any thread count.
-fn merge(stack: &ExposureStack, curves: &Curves, weights: Weights) -> (Vec<f32>, MergeStats) {
+/// |g′(z)| by central differences (one-sided at the ends): ln E per code.
+fn slope_table(g: &[f64]) -> Vec<f64> {
+    (0..g.len())
+        .map(|z| {
+            let (a, b) = (z.saturating_sub(1), (z + 1).min(g.len() - 1));
+            if b > a {
+                ((g[b] - g[a]) / (b - a) as f64).abs()
+            } else {
+                0.0
+            }
+        })
+        .collect()
+}
+
+/// D&M eq. 6 per pixel and channel (module doc), deterministic for any thread count. With
+/// `ghost_tolerance`, each pixel first picks its reference: the exposure nearest the middle one
+/// that is usable (weight > 0) in every channel; an exposure whose ln E differs from the
+/// reference's in some channel by more than the tolerance plus two codes' worth of each
+/// (2·|g′|, the quantisation and noise allowance) is left out of that pixel.
+fn merge(
+    stack: &ExposureStack,
+    curves: &Curves,
+    weights: Weights,
+    ghost_tolerance: Option<f64>,
+) -> (Vec<f32>, MergeStats) {
     use rayon::prelude::*;
     let first = &stack.exposures[0];
     let (w, h, ch) = (first.width, first.height, first.channels);
     let max = if first.bit_depth == 8 { 255u32 } else { 65535 };
+    let n = stack.exposures.len();
     let ln_t: Vec<f64> = stack.exposures.iter().map(|e| e.time.ln()).collect();
-    let (shortest, longest) = (0, stack.exposures.len() - 1);
+    let (shortest, longest) = (0, n - 1);
     let wtab: Vec<Vec<f64>> = curves
         .g
         .iter()
         .map(|g| weight_table(g, max, weights))
         .collect();
+    let dg: Vec<Vec<f64>> = curves.g.iter().map(|g| slope_table(g)).collect();
+    // Candidate references, nearest the middle exposure first (shorter first on ties).
+    let pivot = n / 2;
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by_key(|&j| (j.abs_diff(pivot), j));
     let mut out = vec![0f32; w * h * ch];
-    let flags: Vec<(bool, bool)> = out
+    let flags: Vec<(bool, bool, bool)> = out
         .par_chunks_mut(w * ch)
         .enumerate()
         .flat_map_iter(|(y, row)| {
             let mut f = Vec::with_capacity(w);
+            let mut keep = vec![true; n];
             for x in 0..w {
                 let p = y * w + x;
-                let (mut sat, mut blk) = (false, false);
+                let (mut sat, mut blk, mut ghost) = (false, false, false);
+                keep.iter_mut().for_each(|k| *k = true);
+                let code = |j: usize, c: usize| usize::from(stack.exposures[j].data[p * ch + c]);
+                if let Some(tol) = ghost_tolerance {
+                    let usable = |j: usize| (0..ch).all(|c| wtab[c][code(j, c)] > 0.0);
+                    if let Some(&r) = order.iter().find(|&&j| usable(j)) {
+                        for (j, k) in keep.iter_mut().enumerate() {
+                            if j == r {
+                                continue;
+                            }
+                            *k = (0..ch).all(|c| {
+                                let (zj, zr) = (code(j, c), code(r, c));
+                                if wtab[c][zj] == 0.0 {
+                                    return true;
+                                }
+                                let d = (curves.g[c][zj] - ln_t[j]) - (curves.g[c][zr] - ln_t[r]);
+                                d.abs() <= tol + 2.0 * (dg[c][zj] + dg[c][zr])
+                            });
+                            ghost |= !*k;
+                        }
+                    }
+                }
                 for c in 0..ch {
                     let (mut num, mut den) = (0.0, 0.0);
                     let mut any_max = false;
-                    for (j, e) in stack.exposures.iter().enumerate() {
-                        let z = e.data[p * ch + c];
-                        any_max |= u32::from(z) >= max;
-                        let wz = wtab[c][usize::from(z)];
-                        num += wz * (curves.g[c][usize::from(z)] - ln_t[j]);
+                    for (j, &kept) in keep.iter().enumerate() {
+                        let z = code(j, c);
+                        any_max |= z as u32 >= max;
+                        if !kept {
+                            continue;
+                        }
+                        let wz = wtab[c][z];
+                        num += wz * (curves.g[c][z] - ln_t[j]);
                         den += wz;
                     }
                     let ln_e = if den > 0.0 {
                         num / den
                     } else if any_max {
                         sat = true;
-                        let z = stack.exposures[shortest].data[p * ch + c];
-                        curves.g[c][usize::from(z)] - ln_t[shortest]
+                        curves.g[c][code(shortest, c)] - ln_t[shortest]
                     } else {
                         blk = true;
-                        let z = stack.exposures[longest].data[p * ch + c];
-                        curves.g[c][usize::from(z)] - ln_t[longest]
+                        curves.g[c][code(longest, c)] - ln_t[longest]
                     };
                     row[x * ch + c] = ln_e.exp() as f32;
                 }
-                f.push((sat, blk));
+                f.push((sat, blk, ghost));
             }
             f
         })
@@ -501,6 +735,7 @@ fn merge(stack: &ExposureStack, curves: &Curves, weights: Weights) -> (Vec<f32>,
     let stats = MergeStats {
         saturated: flags.iter().filter(|f| f.0).count(),
         black: flags.iter().filter(|f| f.1 && !f.0).count(),
+        ghosts: flags.iter().filter(|f| f.2).count(),
     };
     (out, stats)
 }
@@ -522,6 +757,93 @@ pub fn merge_stack_weighted(
     weights: Weights,
     base: &std::path::Path,
 ) -> Result<(Image, Table, MergeStats), NodeError> {
+    let node = HdrMerge {
+        response: response.clone(),
+        weights,
+        align: Align::None,
+        ..Default::default()
+    };
+    merge_aligned(stack, &node, base)
+}
+
+/// What [`HdrMerge::run`] produced besides the image and the response table.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MergeReport {
+    pub stats: MergeStats,
+    /// The shift (dx, dy) that moved each exposure (in stack order) onto the reference.
+    pub shifts: Vec<(i64, i64)>,
+    /// The `white` factor applied.
+    pub scale: f64,
+}
+
+impl HdrMerge {
+    /// Align (per `align`), recover or read the response, merge (with `weights`, `ghosts`) and
+    /// put on the `white` scale: the whole node without the graph. Shared by the node, the
+    /// tests and the benchmark.
+    pub fn run(
+        &self,
+        stack: &ExposureStack,
+        base: &std::path::Path,
+    ) -> Result<(Image, Table, MergeReport), NodeError> {
+        self.check().map_err(NodeError::invalid)?;
+        let (aligned, shifts);
+        let stack = match self.align {
+            Align::None => {
+                shifts = vec![(0, 0); stack.exposures.len()];
+                stack
+            }
+            Align::Mtb { max_bits, exclude } => {
+                if stack.exposures.is_empty() {
+                    return Err(NodeError::invalid("the exposure stack is empty"));
+                }
+                shifts = super::align::mtb_shifts(stack, max_bits, exclude);
+                aligned = super::align::apply_shifts(stack, &shifts);
+                &aligned
+            }
+        };
+        let (mut img, table, stats) = merge_aligned(stack, self, base)?;
+        let scale = self.white.factor(&img).map_err(NodeError::invalid)?;
+        if scale != 1.0 {
+            let k = scale as f32;
+            let data: Vec<f32> = img.data.iter().map(|v| v * k).collect();
+            img.data = std::sync::Arc::new(data);
+            let how = match self.white {
+                White::Patch { .. } => "white patch",
+                White::Auto { .. } => "white Auto percentile",
+                _ => "white Scale",
+            };
+            img.attrs
+                .insert("exposure_scale".into(), format!("{k:e} ({how})"));
+        }
+        if shifts.iter().any(|s| *s != (0, 0)) {
+            img.attrs.insert(
+                "alignment_shifts".into(),
+                shifts
+                    .iter()
+                    .map(|(x, y)| format!("{x},{y}"))
+                    .collect::<Vec<_>>()
+                    .join(" "),
+            );
+        }
+        Ok((
+            img,
+            table,
+            MergeReport {
+                stats,
+                shifts,
+                scale,
+            },
+        ))
+    }
+}
+
+/// The merge of an (already aligned) stack.
+fn merge_aligned(
+    stack: &ExposureStack,
+    node: &HdrMerge,
+    base: &std::path::Path,
+) -> Result<(Image, Table, MergeStats), NodeError> {
+    let (response, weights, ghosts) = (&node.response, node.weights, node.ghosts);
     let first = stack
         .exposures
         .first()
@@ -558,12 +880,17 @@ pub fn merge_stack_weighted(
                     "Recover needs lambda ≥ 0 and samples ≥ 2",
                 ));
             }
-            (0..ch)
-                .map(|c| {
-                    recover_response(stack, c, *lambda, *samples).map(|g| expand_levels(&g, bit))
-                })
+            let mut g: Vec<Vec<f64>> = (0..ch)
+                .map(|c| recover_response(stack, c, *lambda, *samples))
                 .collect::<Result<_, _>>()
-                .map_err(NodeError::Invalid)?
+                .map_err(NodeError::Invalid)?;
+            if let (Refine::Robertson { iterations, pixels }, 8) = (node.refine, bit) {
+                refine_robertson(stack, &mut g, weights, iterations, pixels);
+            }
+            if node.monotone {
+                g.iter_mut().for_each(|g| make_monotone(g));
+            }
+            g.into_iter().map(|g| expand_levels(&g, bit)).collect()
         }
         Response::Csv(p) => {
             read_response_csv(&specgraph_core::node::resolve_path(base, p), ch, max)?
@@ -586,7 +913,11 @@ pub fn merge_stack_weighted(
         }
     };
     let curves = Curves { g };
-    let (data, stats) = merge(stack, &curves, weights);
+    let tolerance = match ghosts {
+        Ghosts::Off => None,
+        Ghosts::Suppress { tolerance } => Some(tolerance),
+    };
+    let (data, stats) = merge(stack, &curves, weights, tolerance);
     let layout = if ch == 3 {
         ChannelLayout::CameraRgb {
             camera: stack.camera.clone(),
@@ -596,6 +927,13 @@ pub fn merge_stack_weighted(
     };
     let mut img = Image::new(first.width, first.height, layout, data);
     img.attrs.insert("source".into(), "hdr_merge".into());
+    let paths = stack.exposures.iter().map(|e| e.path.as_path());
+    if let Some(f) = crate::estimation::camera::display_referred_format(paths) {
+        (img.attrs).insert(
+            crate::estimation::camera::CAPTURE_FORMAT_ATTR.into(),
+            f.into(),
+        );
+    }
     let names: Vec<String> = if ch == 3 {
         vec!["R".into(), "G".into(), "B".into()]
     } else {
@@ -618,7 +956,7 @@ pub fn merge_stack_weighted(
 
 impl Node for HdrMerge {
     const TYPE: &'static str = "hdr_merge";
-    const VERSION: u32 = 3;
+    const VERSION: u32 = 4;
     const DOC: &'static str = DOC;
 
     fn inputs() -> Vec<PortSpec> {
@@ -654,8 +992,23 @@ impl Node for HdrMerge {
             Response::Gamma(g) if !(g.is_finite() && *g > 0.0) => {
                 Err(format!("Gamma must be positive, got {g}"))
             }
-            _ => self.white.check(),
+            _ => Ok(()),
+        }?;
+        if let Align::Mtb { max_bits, .. } = self.align {
+            if !(1..=10).contains(&max_bits) {
+                return Err(format!(
+                    "align: Mtb max_bits must be 1..=10 (shifts up to ±1023 px), got {max_bits}"
+                ));
+            }
         }
+        if let Ghosts::Suppress { tolerance } = self.ghosts {
+            if !(tolerance.is_finite() && tolerance >= 0.0) {
+                return Err(format!(
+                    "ghosts: Suppress tolerance must be ≥ 0 (ln radiance), got {tolerance}"
+                ));
+            }
+        }
+        self.white.check()
     }
     fn files(&self, _base_dir: &std::path::Path) -> Vec<PathBuf> {
         match &self.response {
@@ -665,16 +1018,47 @@ impl Node for HdrMerge {
     }
     fn evaluate(&self, ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError> {
         let stack = inputs.exposures("exposures")?;
-        let (mut img, table, stats) =
-            merge_stack_weighted(stack, &self.response, self.weights, &ctx.base_dir)?;
-        let k = self.white.factor(&img).map_err(NodeError::invalid)?;
-        if k != 1.0 {
-            let k = k as f32;
-            let data: Vec<f32> = img.data.iter().map(|v| v * k).collect();
-            img.data = std::sync::Arc::new(data);
-            img.attrs
-                .insert("exposure_scale".into(), format!("{k:e} (white patch)"));
+        let (img, table, report) = self.run(stack, &ctx.base_dir)?;
+        let stats = report.stats;
+        if let Align::Mtb { .. } = self.align {
+            let pivot = stack.exposures.len() / 2;
+            let name = |j: usize| {
+                stack.exposures[j]
+                    .path
+                    .file_name()
+                    .map(|f| f.to_string_lossy().to_string())
+                    .unwrap_or_else(|| format!("#{j}"))
+            };
+            ctx.note(format!(
+                "aligned (Ward's MTB) onto {}: shift (dx, dy) per exposure: {}",
+                name(pivot),
+                report
+                    .shifts
+                    .iter()
+                    .enumerate()
+                    .map(|(j, (x, y))| format!("{} ({x}, {y})", name(j)))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ));
         }
+        if let Ghosts::Suppress { .. } = self.ghosts {
+            ctx.note(format!(
+                "ghost suppression left an exposure out at {} pixel(s)",
+                stats.ghosts
+            ));
+        }
+        ctx.note(format!(
+            "exposure scale {:e} ({}); {} pixel(s) saturated and {} black in every exposure",
+            report.scale,
+            match self.white {
+                White::None => "white: None",
+                White::Patch { .. } => "white: Patch",
+                White::Scale(_) => "white: Scale",
+                White::Auto { .. } => "white: Auto",
+            },
+            stats.saturated,
+            stats.black
+        ));
         if stats.saturated > 0 {
             ctx.warn(format!(
                 "{} pixel(s) saturated in every exposure: their radiance is a lower bound (shortest exposure)",
@@ -944,7 +1328,8 @@ mod tests {
             stats,
             MergeStats {
                 saturated: 1,
-                black: 1
+                black: 1,
+                ghosts: 0
             }
         );
         // Saturated: from the shortest exposure, (255/255)^2.2 / 0.5 = 2 (analytic).
@@ -1004,5 +1389,226 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("r.csv") && e.contains("line 3"), "{e}");
+    }
+
+    /// Pixels where some channel of `a` is off from `b` by more than 5 %.
+    fn pixels_off(a: &Image, b: &Image) -> usize {
+        a.data
+            .chunks_exact(3)
+            .zip(b.data.chunks_exact(3))
+            .filter(|(p, q)| {
+                p.iter()
+                    .zip(*q)
+                    .any(|(x, y)| (x - y).abs() > 0.05 * y.abs())
+            })
+            .count()
+    }
+
+    #[test]
+    fn handheld_shifts_are_measured_exactly_and_the_overlap_equals_the_tripod_merge() {
+        // Issue 14: the synthetic bracket moved by known offsets up to ±20 px (ground truth by
+        // construction; the middle exposure is the reference and stays put). The default
+        // alignment must measure the opposite offsets exactly, and with the response fixed (the
+        // true one, `Csv`) the merge must equal the unmoved merge bit for bit on the overlap of
+        // all frames; with `Recover` (samples drawn from fewer pixels) within 0.5 %.
+        let dir = tempfile::tempdir().unwrap();
+        let (stack, _, resp) = capture(dir.path(), 256, true);
+        std::fs::write(dir.path().join("true.csv"), table_csv(&resp)).unwrap();
+        // The two shortest exposures (1/64 and 1/16 of the reference's, mostly black at these
+        // codes) stay put: their median threshold bitmaps hold too little to align (moved by
+        // (−20, 7) and (13, −20) they measured (21, −27) and (−15, −1)), a limit of MTB itself.
+        let moves: [(i64, i64); 7] = [(0, 0), (0, 0), (5, 3), (0, 0), (20, 20), (-8, -15), (11, 0)];
+        let moved = ExposureStack {
+            exposures: stack
+                .exposures
+                .iter()
+                .zip(moves)
+                .map(|(e, m)| super::super::align::shift_exposure(e, m))
+                .collect(),
+            camera: stack.camera.clone(),
+        };
+        let (w, h) = (256i64, 128i64);
+        let x0 = moves.iter().map(|m| -m.0).max().unwrap().max(0);
+        let x1 = moves.iter().map(|m| w - m.0).min().unwrap().min(w);
+        let y0 = moves.iter().map(|m| -m.1).max().unwrap().max(0);
+        let y1 = moves.iter().map(|m| h - m.1).min().unwrap().min(h);
+        let overlap = |img: &Image| -> Vec<f32> {
+            (y0..y1)
+                .flat_map(|y| (x0..x1).map(move |x| (y * w + x) as usize))
+                .flat_map(|p| img.data[3 * p..3 * p + 3].to_vec())
+                .collect()
+        };
+        for response in [Response::Csv("true.csv".into()), Response::default()] {
+            let node = HdrMerge {
+                response: response.clone(),
+                align: Align::OPENCV_DEFAULTS,
+                ..Default::default()
+            };
+            let (img, _, report) = node.run(&moved, dir.path()).unwrap();
+            let expect: Vec<(i64, i64)> = moves.iter().map(|m| (-m.0, -m.1)).collect();
+            assert_eq!(report.shifts, expect, "{response:?}");
+            let tripod = HdrMerge {
+                response: response.clone(),
+                align: Align::None,
+                ..Default::default()
+            };
+            let (still, _, still_report) = tripod.run(&stack, dir.path()).unwrap();
+            let (a, b) = (overlap(&img), overlap(&still));
+            if let Response::Csv(_) = response {
+                assert!(a == b, "Csv: the overlap differs from the unmoved merge");
+            } else {
+                let (med, p95) = relative_errors(&a, &b);
+                assert!(med < 0.005 && p95 < 0.005, "Recover: {med} {p95}");
+            }
+            // This tripod series measures zero shift and is unchanged by the alignment.
+            let (again, _, r) = HdrMerge {
+                response,
+                align: Align::OPENCV_DEFAULTS,
+                ..Default::default()
+            }
+            .run(&stack, dir.path())
+            .unwrap();
+            assert!(r.shifts.iter().all(|s| *s == (0, 0)), "{:?}", r.shifts);
+            assert!(again.data == still.data && r.stats == still_report.stats);
+        }
+        // Without alignment the moved bracket is far off on the same overlap: the check can fail.
+        let (blur, _, _) = HdrMerge {
+            response: Response::Csv("true.csv".into()),
+            align: Align::None,
+            ..Default::default()
+        }
+        .run(&moved, dir.path())
+        .unwrap();
+        let (still, _, _) = HdrMerge {
+            response: Response::Csv("true.csv".into()),
+            align: Align::None,
+            ..Default::default()
+        }
+        .run(&stack, dir.path())
+        .unwrap();
+        let (_, p95) = relative_errors(&overlap(&blur), &overlap(&still));
+        assert!(p95 > 0.1, "{p95}");
+    }
+
+    #[test]
+    fn a_moving_object_leaves_no_trace_with_ghost_suppression() {
+        // Issue 14: a "moving object" — a 20×20 patch of the scene's own pixels (so its radiance
+        // is physically consistent across exposures) pasted at a different place in every
+        // exposure but the reference (the middle one). With ghost suppression the merge must
+        // match the clean merge (no object) within 5 % at every pixel but a handful; without,
+        // the object's trails are plain.
+        let dir = tempfile::tempdir().unwrap();
+        let (stack, _, _) = capture(dir.path(), 256, true);
+        let (w, ch) = (256usize, 3usize);
+        let mut ghosted = stack.clone();
+        let pivot = stack.exposures.len() / 2;
+        let (sx, sy) = (200usize, 10usize);
+        for (j, e) in ghosted.exposures.iter_mut().enumerate() {
+            if j == pivot {
+                continue;
+            }
+            let (dx, dy) = (20 + 30 * j, 70 + 4 * j);
+            for y in 0..20 {
+                for x in 0..20 {
+                    for c in 0..ch {
+                        e.data[((dy + y) * w + dx + x) * ch + c] =
+                            stack.exposures[j].data[((sy + y) * w + sx + x) * ch + c];
+                    }
+                }
+            }
+        }
+        let node = |ghosts| HdrMerge {
+            align: Align::None,
+            ghosts,
+            ..Default::default()
+        };
+        let (clean, _, _) = node(Ghosts::Off).run(&stack, dir.path()).unwrap();
+        let (plain, _, _) = node(Ghosts::Off).run(&ghosted, dir.path()).unwrap();
+        let suppress = Ghosts::Suppress { tolerance: 0.1 };
+        let (fixed, _, report) = node(suppress).run(&ghosted, dir.path()).unwrap();
+        let (before, after) = (pixels_off(&plain, &clean), pixels_off(&fixed, &clean));
+        assert!(
+            before > 1000,
+            "the pasted object shows without suppression: {before}"
+        );
+        assert!(
+            after <= 20,
+            "{after} pixels off by > 5 % with suppression ({before} without)"
+        );
+        assert!(report.stats.ghosts >= 6 * 400, "{:?}", report.stats);
+        // On the clean stack suppression changes next to nothing.
+        let (same, _, _) = node(suppress).run(&stack, dir.path()).unwrap();
+        assert!(pixels_off(&same, &clean) <= 20);
+    }
+
+    #[test]
+    fn white_scale_and_auto_set_the_factor_and_the_report_says_so() {
+        let dir = tempfile::tempdir().unwrap();
+        let (stack, _, _) = capture(dir.path(), 128, true);
+        let ctx = EvalContext::standalone(SpectralGrid::DEFAULT, dir.path());
+        let merged = |white| {
+            let node = HdrMerge {
+                white,
+                ..Default::default()
+            };
+            let mut o = node
+                .evaluate(
+                    &ctx,
+                    &Inputs::new().with("exposures", Value::Exposures(stack.clone())),
+                )
+                .unwrap();
+            let Some(Value::Image(img)) = o.take("out") else {
+                panic!()
+            };
+            img
+        };
+        let plain = merged(White::None);
+        ctx.take_notes();
+        // Scale(k): every value exactly k times the unscaled one.
+        let scaled = merged(White::Scale(2.5));
+        assert!(scaled
+            .data
+            .iter()
+            .zip(plain.data.iter())
+            .all(|(a, b)| *a == b * 2.5f32));
+        let notes = ctx.take_notes().join("\n");
+        assert!(
+            notes.contains("exposure scale 2.5e0 (white: Scale)")
+                && notes.contains("0 pixel(s) saturated and 0 black"),
+            "{notes}"
+        );
+        // Auto: the 99th percentile of the brightest channel, found here by brute force on the
+        // output, is the stated reflectance.
+        let auto = merged(White::Auto {
+            percentile: 99.0,
+            reflectance: 0.9,
+        });
+        let mut peaks: Vec<f32> = auto
+            .data
+            .chunks_exact(3)
+            .map(|p| p[0].max(p[1]).max(p[2]))
+            .collect();
+        peaks.sort_by(f32::total_cmp);
+        let p99 = peaks[((peaks.len() - 1) as f64 * 0.99).round() as usize];
+        assert!((p99 - 0.9).abs() < 1e-6, "{p99}");
+        assert!(ctx.take_notes().join(" ").contains("white: Auto"));
+        for bad in [
+            White::Scale(0.0),
+            White::Auto {
+                percentile: 101.0,
+                reflectance: 0.9,
+            },
+            White::Auto {
+                percentile: 50.0,
+                reflectance: -1.0,
+            },
+        ] {
+            assert!(HdrMerge {
+                white: bad,
+                ..Default::default()
+            }
+            .check()
+            .is_err());
+        }
     }
 }

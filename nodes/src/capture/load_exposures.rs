@@ -5,6 +5,7 @@
 //! | `paths` | `[]` | files or glob patterns (`"bracket/*.png"`), relative to the graph's folder; a pattern's matches are taken in name order |
 //! | `times` | `[]` | exposure times in seconds, one per file in the order listed (after glob expansion); used for files without EXIF `ExposureTime` |
 //! | `camera` | `"camera"` | the camera's name, carried into the HDR image's `CameraRgb` layout |
+//! | `orientation` | `Apply` | `Apply` turns each file's pixels as its EXIF/TIFF `Orientation` tag says (all 8 values, as OpenCV's `imread` and every viewer do; the tags applied are noted in the run report); `Ignore` keeps the stored pixel order |
 //!
 //! Exposure times come from each file's EXIF `ExposureTime` when it has one, else from `times`
 //! (a `times` entry that disagrees with the EXIF by more than 1 % is reported as a warning and the
@@ -20,7 +21,7 @@ use specgraph_core::{
     Value,
 };
 
-use super::raster::{exif_exposure_time, read_codes};
+use super::raster::{exif_exposure_time, read_codes_oriented, Orientation};
 
 pub const DOC: &str = "Reads bracketed exposures (8/16-bit PNG, JPEG, TIFF; paths or globs) with their \
 times (EXIF ExposureTime, else `times`). At least 2 images of one size, channel count and bit depth, \
@@ -32,6 +33,7 @@ pub struct LoadExposures {
     pub paths: Vec<String>,
     pub times: Vec<f64>,
     pub camera: String,
+    pub orientation: Orientation,
 }
 
 impl Default for LoadExposures {
@@ -40,6 +42,7 @@ impl Default for LoadExposures {
             paths: Vec::new(),
             times: Vec::new(),
             camera: "camera".into(),
+            orientation: Orientation::Apply,
         }
     }
 }
@@ -84,7 +87,7 @@ impl LoadExposures {
 
 impl Node for LoadExposures {
     const TYPE: &'static str = "load_exposures";
-    const VERSION: u32 = 1;
+    const VERSION: u32 = 2;
     const DOC: &'static str = DOC;
 
     fn inputs() -> Vec<PortSpec> {
@@ -163,9 +166,13 @@ impl Node for LoadExposures {
             )));
         }
         let mut exposures: Vec<Exposure> = Vec::with_capacity(files.len());
+        let mut turned = Vec::new();
         for (i, path) in files.iter().enumerate() {
             ctx.check_cancel()?;
-            let codes = read_codes(path)?;
+            let (codes, tag) = read_codes_oriented(path, self.orientation)?;
+            if tag != 1 {
+                turned.push(format!("{} ({tag})", path.display()));
+            }
             if let Some(first) = exposures.first() {
                 if (codes.width, codes.height) != (first.width, first.height) {
                     return Err(NodeError::file(
@@ -240,6 +247,9 @@ impl Node for LoadExposures {
                 bit_depth: codes.bit_depth,
                 data: codes.data,
             });
+        }
+        if !turned.is_empty() {
+            ctx.note(format!("EXIF Orientation applied: {}", turned.join(", ")));
         }
         exposures.sort_by(|a, b| a.time.total_cmp(&b.time));
         for pair in exposures.windows(2) {

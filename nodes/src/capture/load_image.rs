@@ -5,6 +5,7 @@
 //! |---|---|---|
 //! | `path` | `"image.exr"` | the file, relative to the graph's folder |
 //! | `camera` | `""` | label RGB data as this camera's linear RGB (`CameraRgb`); empty = keep what the file says |
+//! | `orientation` | `Apply` | PNG/JPEG/TIFF: `Apply` turns the pixels as the EXIF/TIFF `Orientation` tag says (all 8 values, as OpenCV's `imread` does) and records the tag in the image's `exif_orientation` attribute; `Ignore` keeps the stored pixel order |
 //!
 //! Layout of the output:
 //! - EXR with spectral channels (`T.…nm` or `S0.…nm`): `Spectral(grid)` of the file's
@@ -43,6 +44,7 @@ when their wavelengths differ. `camera` labels RGB data as that camera's linear 
 pub struct LoadImage {
     pub path: PathBuf,
     pub camera: String,
+    pub orientation: raster::Orientation,
 }
 
 impl Default for LoadImage {
@@ -50,6 +52,7 @@ impl Default for LoadImage {
         LoadImage {
             path: "image.exr".into(),
             camera: String::new(),
+            orientation: raster::Orientation::Apply,
         }
     }
 }
@@ -81,7 +84,7 @@ pub fn resample_spectral_image(img: &Image, from: &SpectralGrid, to: &SpectralGr
 
 impl Node for LoadImage {
     const TYPE: &'static str = "load_image";
-    const VERSION: u32 = 1;
+    const VERSION: u32 = 2;
     const DOC: &'static str = DOC;
 
     fn inputs() -> Vec<PortSpec> {
@@ -109,7 +112,7 @@ impl Node for LoadImage {
         let mut img = if is_exr {
             exr_io::read(&path)?
         } else {
-            let codes = raster::read_codes(&path)?;
+            let (codes, tag) = raster::read_codes_oriented(&path, self.orientation)?;
             let max = f32::from(codes.max_code());
             let layout = match codes.channels {
                 1 => ChannelLayout::Mask,
@@ -119,7 +122,11 @@ impl Node for LoadImage {
                 },
             };
             let data = codes.data.iter().map(|&c| f32::from(c) / max).collect();
-            Image::new(codes.width, codes.height, layout, data)
+            let mut img = Image::new(codes.width, codes.height, layout, data);
+            if tag != 1 {
+                img.attrs.insert("exif_orientation".into(), tag.to_string());
+            }
+            img
         };
         if !self.camera.is_empty() && img.stored_channels() == 3 {
             if let ChannelLayout::CameraRgb { .. } | ChannelLayout::DisplayRgb { .. } = img.layout {
@@ -195,5 +202,114 @@ mod tests {
             let e = node.evaluate(&ctx, &Inputs::new()).unwrap_err().to_string();
             assert!(e.contains(name), "{e}");
         }
+    }
+
+    /// `jpeg` with an EXIF APP1 segment holding only `Orientation = tag`, right after SOI
+    /// (EXIF 2.3 §4.5.4: big-endian TIFF header, one IFD0 entry 0x0112 SHORT).
+    fn with_orientation(jpeg: &[u8], tag: u16) -> Vec<u8> {
+        let mut app1 = vec![0xFF, 0xE1, 0, 34];
+        app1.extend_from_slice(b"Exif\0\0MM\0\x2A\0\0\0\x08");
+        app1.extend_from_slice(&[0, 1, 0x01, 0x12, 0, 3, 0, 0, 0, 1]);
+        app1.extend_from_slice(&tag.to_be_bytes());
+        app1.extend_from_slice(&[0, 0, 0, 0, 0, 0]);
+        assert_eq!(app1.len(), 36);
+        let mut out = jpeg[..2].to_vec();
+        out.extend_from_slice(&app1);
+        out.extend_from_slice(&jpeg[2..]);
+        out
+    }
+
+    #[test]
+    fn each_exif_orientation_loads_as_opencv_and_viewers_show_it() {
+        // A 48×32 JPEG of six 16×16 blocks of distinct colours (JPEG keeps flat blocks close).
+        // Each of the 8 tags must load as the image crate's own `apply_orientation` shows the
+        // stored pixels (an independent implementation of the same EXIF table OpenCV's imread
+        // applies), pixel for pixel, and the displayed top-left block must be the stored one the
+        // EXIF spec names for that tag (hand-written from EXIF 2.3 §4.6.4 Table 9).
+        let colours: [[u8; 3]; 6] = [
+            [230, 20, 20],
+            [20, 230, 20],
+            [20, 20, 230],
+            [230, 230, 20],
+            [20, 230, 230],
+            [230, 20, 230],
+        ];
+        let img = image::RgbImage::from_fn(48, 32, |x, y| {
+            image::Rgb(colours[(y / 16 * 3 + x / 16) as usize])
+        });
+        let mut jpeg = Vec::new();
+        image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpeg, 95)
+            .encode_image(&img)
+            .unwrap();
+        let stored = image::load_from_memory(&jpeg).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let ctx = EvalContext::standalone(SpectralGrid::DEFAULT, dir.path());
+        // Stored block (column, row) shown at the top-left, per tag.
+        let top_left = [
+            (0, 0),
+            (2, 0),
+            (2, 1),
+            (0, 1),
+            (0, 0),
+            (0, 1),
+            (2, 1),
+            (2, 0),
+        ];
+        for tag in 1u16..=8 {
+            let name = format!("o{tag}.jpg");
+            std::fs::write(dir.path().join(&name), with_orientation(&jpeg, tag)).unwrap();
+            let node = LoadImage {
+                path: name.clone().into(),
+                ..Default::default()
+            };
+            let mut out = node.evaluate(&ctx, &Inputs::new()).unwrap();
+            let Some(Value::Image(got)) = out.take("out") else {
+                panic!()
+            };
+            let mut expect = stored.clone();
+            expect.apply_orientation(image::metadata::Orientation::from_exif(tag as u8).unwrap());
+            let expect = expect.to_rgb8();
+            assert_eq!(
+                (got.width as u32, got.height as u32),
+                expect.dimensions(),
+                "tag {tag}"
+            );
+            let codes: Vec<u8> = got.data.iter().map(|v| (v * 255.0).round() as u8).collect();
+            assert_eq!(codes, expect.as_raw().as_slice(), "tag {tag}");
+            let (bx, by) = top_left[usize::from(tag - 1)];
+            let c = colours[by * 3 + bx];
+            for (k, &ck) in c.iter().enumerate() {
+                assert!(
+                    codes[3 * (8 * got.width + 8) + k].abs_diff(ck) < 12,
+                    "tag {tag}"
+                );
+            }
+            let recorded = got.attrs.get("exif_orientation").cloned();
+            assert_eq!(recorded, (tag != 1).then(|| tag.to_string()), "tag {tag}");
+            // `Ignore` keeps the stored order.
+            let raw = LoadImage {
+                path: name.into(),
+                orientation: raster::Orientation::Ignore,
+                ..Default::default()
+            };
+            let mut out = raw.evaluate(&ctx, &Inputs::new()).unwrap();
+            let Some(Value::Image(raw)) = out.take("out") else {
+                panic!()
+            };
+            let codes: Vec<u8> = raw.data.iter().map(|v| (v * 255.0).round() as u8).collect();
+            assert_eq!(codes, stored.to_rgb8().as_raw().as_slice(), "tag {tag}");
+        }
+        // load_exposures turns them the same way (one shared reader).
+        let stack = crate::capture::load_exposures::LoadExposures {
+            paths: vec!["o6.jpg".into(), "o8.jpg".into()],
+            times: vec![1.0, 2.0],
+            ..Default::default()
+        };
+        let mut out = stack.evaluate(&ctx, &Inputs::new()).unwrap();
+        let Some(Value::Exposures(s)) = out.take("out") else {
+            panic!()
+        };
+        assert_eq!((s.exposures[0].width, s.exposures[0].height), (32, 48));
+        assert!(ctx.take_notes().iter().any(|n| n.contains("o6.jpg (6)")));
     }
 }

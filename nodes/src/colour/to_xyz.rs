@@ -3,7 +3,7 @@
 //! | param | default | meaning |
 //! |---|---|---|
 //! | `observer` | `CIE1931_2` | `CIE1931_2`, `CIE1964_10`, `CIE2015_2`, `CIE2015_10` |
-//! | `integration` | `Fine` | `Fine`: sum at ≤ 1 nm with the SPD at its source resolution and the reflectance Sprague-interpolated (exact for spiky SPDs on coarse grids); `Grid`: plain sum on the run grid |
+//! | `integration` | `Auto` | `Auto`: the CIE 015 sum on the run grid (`Grid`) when the grid samples every datum of the illuminant (FL11's 5 nm table on a 5 nm grid — what colour-science computes), else `Fine`; `Fine`: sum at ≤ 1 nm with the SPD at its source resolution and the reflectance Sprague-interpolated (right for spiky SPDs on grids coarser than their data, FL11 on 10 nm); `Grid`: plain sum on the run grid (`colour::xyz` module doc) |
 //!
 //! Inputs: `spectra` — spectral Samples **or an Image** (its logical layout spectral, e.g.
 //! `wiener_estimate` → `illuminant_multiply`); `illuminant`. Output `out`: the same kind with an
@@ -31,9 +31,10 @@ use super::observer::Observer;
 use super::xyz::{Integration, TristimulusWeights};
 
 pub const DOC: &str = "Spectra × illuminant × CIE observer → XYZ, normalised so the perfect \
-reflecting diffuser has Y = 100 (CIE 015:2018 eq. 7.1–7.3). `integration: Fine` (default) sums at \
-1 nm with the SPD at its source resolution, so FL-type lines survive a 10 nm grid; `Grid` sums on \
-the run grid. Accepts spectral Samples or Images (composed into the pending per-pixel map); \
+reflecting diffuser has Y = 100 (CIE 015:2018 eq. 7.1–7.3). `integration: Auto` (default) is the \
+CIE 015 sum on the run grid when the grid samples all the illuminant's data (e.g. FL11 on 5 nm, as \
+colour-science) and `Fine` on coarser grids; `Fine` sums at 1 nm with the SPD at its source \
+resolution, so FL-type lines survive a 10 nm grid; `Grid` always sums on the run grid. Accepts spectral Samples or Images (composed into the pending per-pixel map); \
 emissive inputs (from `illuminant_multiply`) are weighted by the CMFs only. Params: `observer` (CIE1931_2, CIE1964_10, CIE2015_2, CIE2015_10), `integration`.";
 
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -45,7 +46,7 @@ pub struct ToXyz {
 
 impl Node for ToXyz {
     const TYPE: &'static str = "to_xyz";
-    const VERSION: u32 = 3;
+    const VERSION: u32 = 4;
     const DOC: &'static str = DOC;
 
     fn inputs() -> Vec<PortSpec> {

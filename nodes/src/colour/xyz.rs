@@ -4,8 +4,15 @@
 //!
 //! so that the perfect reflecting diffuser (R = 1) has Y = 100. Δλ cancels in the ratio.
 //!
-//! Two ways to sum (`Integration`):
-//! - `Fine` (default): the sum runs at ≤ 1 nm (CIE 015 §7.1 recommends 1 nm) whatever the run
+//! Three settings (`Integration`):
+//! - `Auto` (default): `Grid` — the CIE 015 sum, what colour-science's `sd_to_XYZ` and the
+//!   CIE's own tables compute — whenever the run grid samples every datum of the illuminant
+//!   (its table or CSV rows within the run's range all lie on the grid: FL11's 5 nm table on a
+//!   5 or 1 nm grid; an analytic E or Planck SPD on a grid of ≤ 5 nm, the CIE 015 §7.1 step; an
+//!   SPD computed by another node, known only on the grid); `Fine` otherwise, i.e. on grids
+//!   coarser than the data (FL11 on 10 nm), where the plain sum would miss lines that fall
+//!   between samples. [`Integration::resolve`] makes the choice.
+//! - `Fine`: the sum runs at ≤ 1 nm (CIE 015 §7.1 recommends 1 nm) whatever the run
 //!   grid. The SPD is taken at its source resolution (re-evaluated from its spec, linearly
 //!   interpolated, see `spectral::illuminants::fine_spd`), the CMFs at their native 1 nm, and
 //!   the reflectance — known only on the run grid — is Sprague-interpolated (CIE 167). Because
@@ -22,16 +29,66 @@ use serde::{Deserialize, Serialize};
 use specgraph_core::{ChannelLayout, Illuminant, LinearMap, SpectralGrid};
 
 use super::observer::{Cmfs, Observer};
-use crate::spectral::illuminants::fine_spd;
+use crate::spectral::illuminants::{fine_spd, IlluminantSpec};
 use crate::spectral::resample::{fine_grid, interpolation_matrix, Interpolation};
 use crate::spectral::table::TableError;
 
 /// How tristimulus sums are taken; see the module doc. In RON: `integration: Fine`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum Integration {
+    /// `Grid` when the run grid samples all the illuminant's data, else `Fine`.
     #[default]
+    Auto,
     Fine,
     Grid,
+}
+
+/// Largest grid step at which an analytic SPD (E, Planck) is summed on the grid by `Auto`:
+/// CIE 015:2018 §7.1 gives 5 nm as the interval for summation of smooth spectra.
+pub const AUTO_ANALYTIC_MAX_STEP_NM: f64 = 5.0;
+
+impl Integration {
+    /// `Grid` or `Fine`: what `self` means for `illum` (module doc). `Auto` picks `Grid` when
+    /// every wavelength at which the illuminant's spec is tabulated, inside the run's range,
+    /// is a sample of the run grid — the plain sum then sees every datum, and it is the CIE 015
+    /// sum colour-science computes — and `Fine` when the grid is coarser than the data or
+    /// falls between them. An illuminant whose name is no spec (computed by another node) is
+    /// known only on the grid: `Grid`.
+    pub fn resolve(self, illum: &Illuminant, base: &Path) -> Integration {
+        if self != Integration::Auto {
+            return self;
+        }
+        let grid = illum.grid;
+        let Ok(spec) = IlluminantSpec::parse(&illum.name) else {
+            return Integration::Grid;
+        };
+        match spec.tabulated_wavelengths(base) {
+            Ok(None) => {
+                if grid.step <= AUTO_ANALYTIC_MAX_STEP_NM + 1e-9 {
+                    Integration::Grid
+                } else {
+                    Integration::Fine
+                }
+            }
+            Ok(Some(wl)) => {
+                let eps = 1e-6;
+                let on_grid = wl
+                    .iter()
+                    .filter(|&&w| w >= grid.start - eps && w <= grid.end + eps)
+                    .all(|&w| {
+                        let k = (w - grid.start) / grid.step;
+                        (k - k.round()).abs() * grid.step < eps
+                    });
+                if on_grid {
+                    Integration::Grid
+                } else {
+                    Integration::Fine
+                }
+            }
+            // Unreadable data: the fine route falls back to the grid values itself.
+            Err(_) => Integration::Fine,
+        }
+    }
 }
 
 /// Per-wavelength weights `k S(λ) x̄(λ)` (and ȳ, z̄) on the run grid: tristimulus values are
@@ -115,8 +172,8 @@ impl TristimulusWeights {
         how: Integration,
     ) -> Result<TristimulusWeights, TableError> {
         let grid = illum.grid;
-        match how {
-            Integration::Grid => Ok(TristimulusWeights::new(
+        match how.resolve(illum, base) {
+            Integration::Grid | Integration::Auto => Ok(TristimulusWeights::new(
                 &observer.cmfs(&grid)?,
                 &illum.values,
             )),
@@ -143,8 +200,10 @@ impl TristimulusWeights {
         how: Integration,
     ) -> Result<TristimulusWeights, TableError> {
         let grid = illum.grid;
-        let (fine, cmfs, spd) = match how {
-            Integration::Grid => (grid, observer.cmfs(&grid)?, illum.values.clone()),
+        let (fine, cmfs, spd) = match how.resolve(illum, base) {
+            Integration::Grid | Integration::Auto => {
+                (grid, observer.cmfs(&grid)?, illum.values.clone())
+            }
             Integration::Fine => {
                 let fine = fine_grid(&grid);
                 let cmfs = observer.cmfs(&fine)?;

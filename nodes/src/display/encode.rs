@@ -187,6 +187,12 @@ impl CodeTable {
         }
     }
 
+    /// The decision thresholds t_1 … t_255 (code(v) = #{k : v ≥ t_k} for v clamped to
+    /// [0, 1]): for evaluators outside this kernel, e.g. `specgraph view`'s shader.
+    pub fn thresholds(&self) -> &[f32] {
+        &self.thresholds[1..256]
+    }
+
     /// Whether one comparison after the table lookup is always enough (see the field).
     pub fn is_single(&self) -> bool {
         self.single

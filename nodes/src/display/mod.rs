@@ -10,3 +10,4 @@ pub mod relight;
 pub mod chromaticity_plot;
 pub mod contact_sheet;
 pub mod to_display;
+pub mod tone_map;

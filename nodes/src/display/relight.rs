@@ -146,6 +146,17 @@ pub fn relight_image(
     opts: &RelightOptions,
     base_dir: &Path,
 ) -> Result<(Image, Vec<String>), RelightError> {
+    let (_, out, warnings) = step_b(image, opts, base_dir, false)?;
+    Ok((out, warnings))
+}
+
+/// [`relight_image`]'s chain; with `keep_xyz` also the (deferred) XYZ image `to_xyz` gave.
+fn step_b(
+    image: &Image,
+    opts: &RelightOptions,
+    base_dir: &Path,
+    keep_xyz: bool,
+) -> Result<(Option<Image>, Image, Vec<String>), RelightError> {
     let recon = reconstruction(image).map_err(RelightError::Step)?;
     let grid = match (&recon, image.logical_layout()) {
         (Some(m), _) => match &m.output {
@@ -221,6 +232,10 @@ pub fn relight_image(
         .map_err(step)?,
         "out",
     )?;
+    let kept = match (&xyz, keep_xyz) {
+        (Value::Image(i), true) => Some(i.clone()),
+        _ => None,
+    };
     let out = take(
         display
             .evaluate(&ctx, &Inputs::new().with("colours", xyz))
@@ -230,7 +245,81 @@ pub fn relight_image(
     let Value::Image(out) = out else {
         return Err(RelightError::Step("display gave no image".into()));
     };
-    Ok((out, ctx.take_warnings()))
+    Ok((kept, out, ctx.take_warnings()))
+}
+
+/// The whole per-pixel work of a relight as data, for a per-pixel evaluator that is not the
+/// CPU kernel (`specgraph view`'s WebGL shader): the composed 3×C maps and the encoding.
+///
+/// The maps are the very pending maps [`relight_image`] composes (display ∘ CMF ∘ diag(E) ∘ W_v,
+/// with the same adaptation, `y_white` and observer), taken from a ONE-pixel image with the
+/// input's layout and metadata: a pending map never depends on the pixel values, so this costs
+/// the matrix products only, whatever the image size.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct RelightPlan {
+    /// The illuminant spec this plan relights under.
+    pub illuminant: String,
+    /// Stored channels of the input (N bands, or L spectral samples).
+    pub channels: usize,
+    /// Columns of the maps: `channels`, + 1 for an affine (mean-centred) W_v whose last column
+    /// multiplies the constant 1.
+    pub cols: usize,
+    /// Row-major 3 × `cols`, f32 as the kernel uses it: stored values → linear display RGB
+    /// (before gamut handling; 1 = display white).
+    pub rgb: Vec<f32>,
+    /// Row-major 3 × `cols`: stored values → CIE XYZ (Y = 100 for the perfect diffuser).
+    pub xyz: Vec<f64>,
+    /// XYZ of the illuminant's white (Y = 100): CIELAB's reference white.
+    pub white: [f64; 3],
+    /// Gamut mode, luminance row, transfer (as the PNG writer gets them).
+    pub encoding: DisplayEncoding,
+    /// Per channel, the 8-bit decision thresholds t_1 … t_255 of the transfer curve: the code
+    /// of a clamped linear value v is #{k : v ≥ t_k} (`encode::CodeTable`), so an evaluator
+    /// that counts them gives the kernel's codes exactly.
+    pub thresholds: [Vec<f32>; 3],
+    pub warnings: Vec<String>,
+}
+
+/// The [`RelightPlan`] of `image` (any size; only its layout and attrs are read) under `opts`.
+pub fn relight_plan(
+    image: &Image,
+    opts: &RelightOptions,
+    base_dir: &Path,
+) -> Result<RelightPlan, RelightError> {
+    let channels = image.stored_channels();
+    let mut one = Image::new(1, 1, image.layout.clone(), vec![0.0; channels]);
+    one.attrs = image.attrs.clone();
+    let (xyz, out, warnings) = step_b(&one, opts, base_dir, true)?;
+    let xyz = xyz.ok_or_else(|| RelightError::Step("to_xyz gave no image".into()))?;
+    let enc = DisplayEncoding::of(&out)
+        .map_err(|e| RelightError::Step(e.to_string()))?
+        .ok_or_else(|| RelightError::Step("display did not defer its encoding".into()))?;
+    let map = |i: &Image| -> Result<Vec<f64>, RelightError> {
+        let cols = i.stored_channels();
+        match &i.pending {
+            Some(p) if p.rows() == 3 && p.cols() == cols => Ok(p.data.clone()),
+            None if cols == 3 => Ok((0..9).map(|k| f64::from(k / 3 == k % 3)).collect()),
+            _ => Err(RelightError::Step(
+                "the chain did not compose into one 3-row map".into(),
+            )),
+        }
+    };
+    let white = match xyz.logical_layout() {
+        ChannelLayout::Xyz { white, .. } => *white,
+        _ => return Err(RelightError::Step("to_xyz did not give XYZ".into())),
+    };
+    let encoder = enc.encoder();
+    Ok(RelightPlan {
+        illuminant: opts.illuminant.clone(),
+        channels,
+        cols: out.stored_channels(),
+        rgb: map(&out)?.iter().map(|&v| v as f32).collect(),
+        xyz: map(&xyz)?,
+        white,
+        thresholds: [0, 1, 2].map(|c| encoder.table(c).thresholds().to_vec()),
+        encoding: enc,
+        warnings,
+    })
 }
 
 /// Relight `input` (an EXR) and write the PNG `output` atomically: on any error nothing is
@@ -415,6 +504,53 @@ mod tests {
                 // Not a degenerate picture: the codes spread over the range.
                 let distinct: std::collections::BTreeSet<u8> = fused.iter().copied().collect();
                 assert!(distinct.len() > 50, "{}", distinct.len());
+            }
+        }
+    }
+
+    #[test]
+    fn the_plan_evaluated_pixel_by_pixel_gives_the_kernels_codes_and_xyz() {
+        // What the viewer's shader does, written plainly: M · b (+ the constant column), clip,
+        // count the thresholds at or below. It must give the fused kernel's bytes exactly, and
+        // the XYZ map the materialised `to_xyz` image's values.
+        for centred in [false, true] {
+            let (img, _) = render(24, 16, centred);
+            for spec in ["D65", "A", "F11", "daylight:3000"] {
+                let opts = RelightOptions {
+                    illuminant: spec.into(),
+                    ..Default::default()
+                };
+                let plan = relight_plan(&img, &opts, Path::new(".")).unwrap();
+                assert_eq!(plan.channels, 6);
+                assert_eq!(plan.cols, 6 + usize::from(centred));
+                let (deferred, _) = relight_image(&img, &opts, Path::new(".")).unwrap();
+                let enc = DisplayEncoding::of(&deferred).unwrap().unwrap();
+                let (fused, _) = encode_u8(&deferred, &enc).unwrap();
+                let (xyz_img, _, _) = step_b(&img, &opts, Path::new("."), true).unwrap();
+                let xyz_img = xyz_img.unwrap().materialize();
+                let mut codes = Vec::new();
+                for (p, px) in img.data.chunks_exact(6).enumerate() {
+                    let mut b = px.to_vec();
+                    if centred {
+                        b.push(1.0);
+                    }
+                    for r in 0..3 {
+                        let row = &plan.rgb[r * plan.cols..(r + 1) * plan.cols];
+                        let v = row.iter().zip(&b).fold(0.0f32, |acc, (m, x)| acc + m * x);
+                        let v = if v >= 0.0 { v.min(1.0) } else { 0.0 };
+                        codes.push(plan.thresholds[r].iter().filter(|&&t| v >= t).count() as u8);
+                        let xr = &plan.xyz[r * plan.cols..(r + 1) * plan.cols];
+                        let x: f64 = xr.iter().zip(&b).map(|(m, x)| m * f64::from(*x)).sum();
+                        let want = f64::from(xyz_img.data[p * 3 + r]);
+                        assert!((x - want).abs() <= 1e-4 * want.abs().max(1.0), "{x} {want}");
+                    }
+                }
+                assert_eq!(codes, fused, "{spec} centred={centred}");
+                assert!(
+                    plan.white[1] > 99.9 && plan.white[1] < 100.1,
+                    "{:?}",
+                    plan.white
+                );
             }
         }
     }

@@ -139,14 +139,14 @@ impl Display {
                         self.observer,
                         illum,
                         &ctx.base_dir,
-                        Integration::Fine,
+                        Integration::Auto,
                     )
                 } else {
                     TristimulusWeights::for_illuminant(
                         self.observer,
                         illum,
                         &ctx.base_dir,
-                        Integration::Fine,
+                        Integration::Auto,
                     )
                 }
                 .map_err(NodeError::invalid)?;
@@ -230,7 +230,7 @@ fn gamut_table(count: usize, out: usize) -> Table {
 
 impl Node for Display {
     const TYPE: &'static str = "display";
-    const VERSION: u32 = 2;
+    const VERSION: u32 = 3;
     const DOC: &'static str = DOC;
 
     fn inputs() -> Vec<PortSpec> {

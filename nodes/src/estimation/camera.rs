@@ -8,6 +8,23 @@
 //!   extrapolated: the Sigma data stops at 400 and 680 nm). Scaled by one factor for all
 //!   channels so that the brightest channel's weights sum to 1: a perfect white under a flat
 //!   illuminant reads 1 in its brightest channel. Channel ratios are kept.
+//! - `builtin:srgb`, `builtin:display_p3`: **display-referred capture models**, for JPEG/PNG
+//!   brackets from phones and cameras' in-camera processing. Such files are white-balanced and
+//!   rendered to the display's primaries in the camera, so after the merge undoes the tone curve
+//!   their "camera RGB" is linear display RGB, not a sensor's raw response. The rows are the
+//!   display's XYZ → linear RGB matrix times the CIE 1931 2° CMFs on the grid,
+//!   S = M_XYZ→RGB · [x̄ ȳ z̄]ᵀ / k (IEC 61966-2-1 for sRGB, SMPTE EG 432-1 for Display P3; the
+//!   matrices of `display::profile`). **Negative lobes are kept**: linear RGB = M · XYZ holds
+//!   for every spectrum only with them (the red row is negative around 440–540 nm), the Wiener
+//!   estimate is linear and assumes no positivity, and a clamped "camera" would disagree with
+//!   the display encoding even for in-gamut colours; out-of-gamut colours were clipped to 0 by
+//!   the camera's JPEG anyway. **White:** k = Σ_λ ȳ(λ) D65(λ) (the CIE D65 table on the grid, 100
+//!   at 560 nm), so the perfect white under that D65 — the white both displays are defined
+//!   with — reads RGB = M · XYZ_D65 / Y_D65 = (1, 1, 1) to 3e-4 (the tabulated D65's
+//!   chromaticity on the grid against the standards' rounded 0.3127, 0.3290), i.e. a
+//!   white-balanced JPEG's white. Pair it with
+//!   the capture illuminant D65 in `wiener_matrix`: the camera's white balance has already
+//!   mapped the scene's white to the display white, whatever the light was.
 //! - `csv:<path>`: a sensitivity table (first column `wavelength_nm`, one column per channel,
 //!   the `spectra` CSV format); 3 columns give camera RGB, any other count gives bands named after
 //!   the columns. Same normalisation as the measured cameras.
@@ -32,8 +49,11 @@ use std::sync::Arc;
 
 use specgraph_core::{BandSet, ChannelLayout, Sensitivity, SpectralGrid};
 
+use crate::colour::observer::Observer;
+use crate::display::profile::DisplayProfile;
 use crate::spectral::builtin;
 use crate::spectral::data;
+use crate::spectral::illuminants::IlluminantSpec;
 use crate::spectral::resample::{resample, Interpolation};
 use crate::spectral::table::SpectralTable;
 
@@ -43,6 +63,11 @@ pub enum CameraSpec {
     Builtin {
         name: String,
         file: &'static str,
+    },
+    /// A display-referred model: linear display RGB (`DISPLAY_REFERRED`).
+    DisplayReferred {
+        /// `srgb` or `display_p3`: the `display::profile` built-in.
+        name: &'static str,
     },
     Csv {
         path: PathBuf,
@@ -60,6 +85,67 @@ pub enum CameraSpec {
     },
     /// One band per grid sample: S_v = I (L×L).
     Identity,
+}
+
+/// The display-referred capture models `builtin:<name>` (module doc): linear display RGB.
+pub const DISPLAY_REFERRED: &[&str] = &["srgb", "display_p3"];
+
+/// Whether a camera name (a `CameraRgb` layout's `camera`) is a measured raw sensor shipped
+/// in `nodes/data` — the wrong model for display-referred JPEG/PNG brackets.
+pub fn is_raw_sensor(name: &str) -> bool {
+    builtin::CAMERAS.iter().any(|(n, _, _)| *n == name)
+}
+
+/// Image attr set by `hdr_merge` when every bracket was a JPEG or PNG file: `JPEG`, `PNG` or
+/// `JPEG+PNG` (display-referred formats: in-camera white balance, primaries and tone curve).
+pub const CAPTURE_FORMAT_ATTR: &str = "capture_format";
+
+/// The [`CAPTURE_FORMAT_ATTR`] value for brackets read from `paths`, by file extension: `None`
+/// unless all are JPEG/PNG (TIFF and EXR may hold linear raw developments).
+pub fn display_referred_format<'a>(
+    paths: impl IntoIterator<Item = &'a Path>,
+) -> Option<&'static str> {
+    let (mut jpeg, mut png) = (false, false);
+    for p in paths {
+        let ext = p.extension()?.to_str()?.to_ascii_lowercase();
+        match ext.as_str() {
+            "jpg" | "jpeg" => jpeg = true,
+            "png" => png = true,
+            _ => return None,
+        }
+    }
+    match (jpeg, png) {
+        (true, true) => Some("JPEG+PNG"),
+        (true, false) => Some("JPEG"),
+        (false, true) => Some("PNG"),
+        _ => None,
+    }
+}
+
+/// The warning for display-referred brackets (`image_attrs` from `hdr_merge`, layout
+/// `image_layout`) estimated through a map made for `map_input`: when the map's camera is a
+/// measured raw sensor that the brackets were not declared to come from (`load_exposures`'
+/// `camera` naming that sensor, as `synthetic_capture`'s renderings of it do).
+pub fn raw_sensor_warning(
+    image_attrs: &std::collections::BTreeMap<String, String>,
+    image_layout: &ChannelLayout,
+    map_input: &ChannelLayout,
+) -> Option<String> {
+    let format = image_attrs.get(CAPTURE_FORMAT_ATTR)?;
+    let ChannelLayout::CameraRgb { camera } = map_input else {
+        return None;
+    };
+    if !is_raw_sensor(camera) || *image_layout == *map_input {
+        return None;
+    }
+    Some(format!(
+        "the image was merged from {format} brackets, which are display-referred (white-balanced \
+         and rendered to the display's primaries and tone curve inside the camera), but the Wiener \
+         matrix models the raw sensor `{camera}`: the estimated spectra will carry a colour cast \
+         (magenta, typically). Use `sensitivity` with `camera: \"builtin:srgb\"` (or \
+         `builtin:display_p3` for a wide-gamut phone) and the capture illuminant D65; keep raw \
+         sensor models for linear raw developments (TIFF/EXR)"
+    ))
 }
 
 /// Largest number of virtual bands accepted.
@@ -106,8 +192,14 @@ impl CameraSpec {
     pub fn parse(spec: &str) -> Result<CameraSpec, String> {
         let s = spec.trim();
         if let Some(name) = s.strip_prefix("builtin:") {
+            if let Some(name) = DISPLAY_REFERRED.iter().find(|n| **n == name) {
+                return Ok(CameraSpec::DisplayReferred { name });
+            }
             let file = builtin::camera_file(name).ok_or_else(|| {
-                let names = builtin::CAMERAS.iter().map(|(n, _, _)| *n);
+                let names = builtin::CAMERAS
+                    .iter()
+                    .map(|(n, _, _)| *n)
+                    .chain(DISPLAY_REFERRED.iter().copied());
                 let hint = specgraph_core::registry::nearest(name, names)
                     .map(|n| format!(" (did you mean `builtin:{n}`?)"))
                     .unwrap_or_default();
@@ -183,6 +275,7 @@ impl CameraSpec {
                 let t = data::table(file).map_err(|e| e.to_string())?;
                 measured(t, name, grid)
             }
+            CameraSpec::DisplayReferred { name } => display_referred(name, grid),
             CameraSpec::Csv { path } => {
                 let p = specgraph_core::node::resolve_path(base, path);
                 let t = SpectralTable::read(&p).map_err(|e| e.to_string())?;
@@ -297,6 +390,36 @@ fn virtual_bands(
     };
     Ok(Sensitivity {
         output: ChannelLayout::Bands(Arc::new(bands)),
+        grid: *grid,
+        data,
+    })
+}
+
+/// S = M_XYZ→RGB · CMFs / k with the D65 white reading (1, 1, 1) (module doc).
+fn display_referred(name: &str, grid: &SpectralGrid) -> Result<Sensitivity, String> {
+    let profile = DisplayProfile::builtin(name).map_err(|e| e.to_string())?;
+    let cmfs = Observer::CIE1931_2.cmfs(grid).map_err(|e| e.to_string())?;
+    let d65 = IlluminantSpec::parse("D65")
+        .and_then(|s| s.spd(grid, Path::new(".")))
+        .map_err(|e| e.to_string())?;
+    let k: f64 = cmfs.y.iter().zip(&d65).map(|(y, e)| y * e).sum::<f64>();
+    if !(k.is_finite() && k > 0.0) {
+        return Err(format!(
+            "camera `builtin:{name}`: the CIE 1931 ȳ is zero on the grid {grid}"
+        ));
+    }
+    let m = profile.xyz_to_rgb;
+    let l = grid.len();
+    let mut data = Vec::with_capacity(3 * l);
+    for row in &m {
+        data.extend(
+            (0..l).map(|i| (row[0] * cmfs.x[i] + row[1] * cmfs.y[i] + row[2] * cmfs.z[i]) / k),
+        );
+    }
+    Ok(Sensitivity {
+        output: ChannelLayout::CameraRgb {
+            camera: name.to_string(),
+        },
         grid: *grid,
         data,
     })
@@ -438,6 +561,56 @@ mod tests {
         let g = nikon.row(1);
         let peak = (0..81).max_by(|&a, &b| g[a].total_cmp(&g[b])).unwrap();
         assert!((515.0..=545.0).contains(&SpectralGrid::DEFAULT.wavelength(peak)));
+    }
+
+    #[test]
+    fn display_referred_cameras_read_linear_display_rgb() {
+        // Round trip through an independent route: for any spectrum, the sRGB / Display P3
+        // "camera" gives the display profile's XYZ → RGB of the spectrum's XYZ (CMF sum on the
+        // same grid), Y-normalised by D65; the D65 white reads (1, 1, 1) to 3e-4 (the tabulated
+        // D65's chromaticity against the standards' 0.3127, 0.3290); the red row has the
+        // negative lobe of the matrix (kept, module doc).
+        let grid = SpectralGrid::DEFAULT;
+        let d65 = IlluminantSpec::parse("D65")
+            .unwrap()
+            .spd(&grid, Path::new("."))
+            .unwrap();
+        let cmfs = Observer::CIE1931_2.cmfs(&grid).unwrap();
+        for name in ["srgb", "display_p3"] {
+            let s = sens(&format!("builtin:{name}"), &grid);
+            assert_eq!(
+                s.output,
+                ChannelLayout::CameraRgb {
+                    camera: name.into()
+                }
+            );
+            let white: Vec<f64> = (0..3)
+                .map(|c| s.row(c).iter().zip(&d65).map(|(a, e)| a * e).sum())
+                .collect();
+            assert!(
+                white.iter().all(|w| (w - 1.0).abs() < 3e-4),
+                "{name}: {white:?}"
+            );
+            let p = DisplayProfile::builtin(name).unwrap();
+            let wl = grid.wavelengths();
+            let r: Vec<f64> = wl
+                .iter()
+                .map(|l| 40.0 + 30.0 * ((l - 450.0) / 40.0).sin())
+                .collect();
+            let xyz = [&cmfs.x, &cmfs.y, &cmfs.z]
+                .map(|b| b.iter().zip(&r).map(|(a, v)| a * v).sum::<f64>());
+            let y_d65: f64 = cmfs.y.iter().zip(&d65).map(|(a, e)| a * e).sum::<f64>();
+            let want = crate::colour::adaptation::mat3_vec(&p.xyz_to_rgb, xyz);
+            for (c, w) in want.iter().enumerate() {
+                let got: f64 = s.row(c).iter().zip(&r).map(|(a, v)| a * v).sum();
+                assert!((got - w / y_d65).abs() < 1e-9 * w.abs().max(1.0));
+            }
+            assert!(s.row(0).iter().any(|&v| v < 0.0), "{name}: red lobe");
+        }
+        assert!(is_raw_sensor("canon_5d_mark_ii") && !is_raw_sensor("srgb"));
+        assert!(CameraSpec::parse("builtin:srbg")
+            .unwrap_err()
+            .contains("did you mean `builtin:srgb`"));
     }
 
     #[test]

@@ -2,7 +2,7 @@
 //!
 //! | param | default | meaning |
 //! |---|---|---|
-//! | `camera` | `"builtin:nikon_d5100"` | `builtin:nikon_d5100`, `builtin:canon_5d_mark_ii`, `builtin:sigma_sd_merrill`, `csv:<path>`, `gaussian:<N>:<start>-<end>:<fwhm>`, `box:<N>:<start>-<end>`, `identity` (one band per grid sample, S_v = I: full-spectral) |
+//! | `camera` | `"builtin:nikon_d5100"` | `builtin:nikon_d5100`, `builtin:canon_5d_mark_ii`, `builtin:sigma_sd_merrill` (raw sensors), `builtin:srgb`, `builtin:display_p3` (display-referred: linear display RGB, for JPEG/PNG brackets), `csv:<path>`, `gaussian:<N>:<start>-<end>:<fwhm>`, `box:<N>:<start>-<end>`, `identity` (one band per grid sample, S_v = I: full-spectral) |
 //!
 //! Output `out`: a C×L Sensitivity whose output layout is `CameraRgb { camera }` for a measured
 //! camera or `Bands(BandSet)` for a virtual one. Normalisation: each virtual band's weights sum
@@ -18,7 +18,9 @@ use specgraph_core::{EvalContext, Inputs, Node, NodeError, Outputs, PortSpec, Po
 use super::camera::CameraSpec;
 
 pub const DOC: &str = "The spectral sensitivity of a camera on the graph's grid: measured \
-(`builtin:nikon_d5100`, `builtin:canon_5d_mark_ii`, `builtin:sigma_sd_merrill`, `csv:<path>`) or \
+(`builtin:nikon_d5100`, `builtin:canon_5d_mark_ii`, `builtin:sigma_sd_merrill`, `csv:<path>`), \
+display-referred (`builtin:srgb`, `builtin:display_p3`: linear display RGB, the model for JPEG/PNG \
+brackets) or \
 virtual (`gaussian:<N>:<start>-<end>:<fwhm>`, `box:<N>:<start>-<end>`, `identity` = one band \
 per grid sample; each band sums to 1).";
 

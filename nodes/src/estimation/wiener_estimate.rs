@@ -50,6 +50,11 @@ pub fn apply_map(
     if let Some(w) = check_input(map, &layout).map_err(NodeError::Invalid)? {
         ctx.warn(w);
     }
+    if let Value::Image(i) = input {
+        if let Some(w) = super::camera::raw_sensor_warning(&i.attrs, &layout, &map.input) {
+            ctx.warn(w);
+        }
+    }
     Ok(match input {
         Value::Image(i) => Value::Image(apply_to_image(map, i)),
         Value::Samples(s) => Value::Samples(apply_to_samples(map, s)),
@@ -85,5 +90,55 @@ impl Node for WienerEstimate {
             port: "image".into(),
         })?;
         Ok(Outputs::one("out", apply_map(ctx, map, input, "image")?))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::estimation::camera::CAPTURE_FORMAT_ATTR;
+    use specgraph_core::{ChannelLayout, Image, LinearMap, SpectralGrid};
+    use std::path::Path;
+
+    fn warnings(format: Option<&str>, image_camera: &str, map_camera: &str) -> Vec<String> {
+        let g = SpectralGrid::DEFAULT;
+        let ctx = EvalContext::standalone(g, Path::new("."));
+        let mut img = Image::new(
+            2,
+            1,
+            ChannelLayout::CameraRgb {
+                camera: image_camera.into(),
+            },
+            vec![0.5; 6],
+        );
+        if let Some(f) = format {
+            img.attrs.insert(CAPTURE_FORMAT_ATTR.into(), f.into());
+        }
+        let map = LinearMap {
+            input: ChannelLayout::CameraRgb {
+                camera: map_camera.into(),
+            },
+            output: ChannelLayout::Spectral(g),
+            data: vec![0.01; 3 * g.len()],
+        };
+        apply_map(&ctx, &map, &Value::Image(img), "image").unwrap();
+        ctx.take_warnings()
+    }
+
+    #[test]
+    fn jpeg_brackets_through_a_raw_sensor_model_are_warned_about() {
+        // Issue 15: in-camera JPEGs are display-referred; a raw sensor's sensitivities are the
+        // wrong model for them. The warning names the fix; the display-referred model, raw
+        // files, and brackets declared as that sensor's own rendering are not warned about.
+        let w = warnings(Some("JPEG"), "camera", "canon_5d_mark_ii");
+        assert!(
+            w.iter()
+                .any(|m| m.contains("display-referred") && m.contains("builtin:srgb")),
+            "{w:?}"
+        );
+        let quiet = |w: Vec<String>| !w.iter().any(|m| m.contains("display-referred"));
+        assert!(quiet(warnings(Some("JPEG"), "srgb", "srgb")));
+        assert!(quiet(warnings(None, "camera", "canon_5d_mark_ii")));
+        assert!(quiet(warnings(Some("PNG"), "nikon_d5100", "nikon_d5100")));
     }
 }

@@ -3,7 +3,7 @@
 //!
 //! | param | default | meaning |
 //! |---|---|---|
-//! | `csv` | `"out/evaluation/evaluation.csv"` | `case,N,illuminant,pixels,mean,p95,max`, one line per connected row, in port order; `""` = no CSV |
+//! | `csv` | `"out/evaluation/evaluation.csv"` | `case,N,illuminant,pixels,mean,p95,max`, one line per row, in the list's order; `""` = no CSV |
 //! | `markdown` | `""` | optional Markdown table (one line per case and N, `mean / p95 / max` per illuminant), made from the CSV's rounded values so the two always agree |
 //! | `plot` | `"out/evaluation/delta_e_vs_n.png"` | two panels, mean and p95 ΔE00 against N, one line per illuminant; `""` = no plot |
 //! | `series` | `"nband"` | the case drawn as lines against N |
@@ -11,8 +11,9 @@
 //! | `title` | `"ΔE00 against a full-spectral render"` | the plot's caption |
 //! | `width`, `height` | `1100`, `480` | plot size in pixels (256–8192) |
 //!
-//! Inputs: `rows_01` … `rows_64` (Tables with the columns of `relight_delta_e.stats`; any number
-//! of rows each). Outputs: `table` (all rows, the CSV's columns and rounding) and `files`.
+//! Inputs: `rows`, a list input (`"rows": ["de_a.stats", "de_b.stats", …]`) of Tables with the
+//! columns of `relight_delta_e.stats` (any number of rows each), reported in the list's order.
+//! Outputs: `table` (all rows, the CSV's columns and rounding) and `files`.
 
 use std::path::PathBuf;
 
@@ -26,13 +27,11 @@ use specgraph_core::{
 use super::{csv_text, illuminants, markdown_table, parse_csv, rows_from_table, EvaluationRow};
 use crate::display::chromaticity_plot::register_font;
 
-pub const DOC: &str = "Collects relight_delta_e rows (inputs rows_01…rows_64) into a CSV \
+pub const DOC: &str =
+    "Collects relight_delta_e rows (the list input rows: [\"a.stats\", …]) into a CSV \
 (case,N,illuminant,pixels,mean,p95,max), an optional Markdown table for the docs, and a plot of \
 mean and p95 ΔE00 against N (one line per illuminant, baselines as horizontal lines). Params: \
 csv, markdown, plot, series, baselines, title, width, height.";
-
-/// Number of `rows_NN` input ports.
-pub const ROW_PORTS: usize = 64;
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -60,10 +59,6 @@ impl Default for EvaluationReport {
             height: 480,
         }
     }
-}
-
-fn port_name(i: usize) -> String {
-    format!("rows_{:02}", i + 1)
 }
 
 /// Line colours per illuminant, in first-seen order (Okabe–Ito, distinguishable in colour
@@ -233,15 +228,11 @@ impl Node for EvaluationReport {
     const SINK: bool = true;
 
     fn inputs() -> Vec<PortSpec> {
-        (0..ROW_PORTS)
-            .map(|i| {
-                PortSpec::optional(
-                    &port_name(i),
-                    PortType::Table,
-                    "rows of relight_delta_e.stats",
-                )
-            })
-            .collect()
+        vec![PortSpec::many(
+            "rows",
+            PortType::Table,
+            "a list of relight_delta_e.stats tables, reported in this order",
+        )]
     }
     fn outputs() -> Vec<PortSpec> {
         vec![
@@ -272,17 +263,14 @@ impl Node for EvaluationReport {
     fn evaluate(&self, ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError> {
         self.check().map_err(NodeError::Invalid)?;
         let mut rows = Vec::new();
-        for i in 0..ROW_PORTS {
-            let port = port_name(i);
-            if let Some(t) = inputs.table_opt(&port)? {
-                let r = rows_from_table(t)
-                    .map_err(|e| NodeError::invalid(format!("input `{port}`: {e}")))?;
-                rows.extend(r);
-            }
+        for (i, t) in inputs.tables("rows")?.into_iter().enumerate() {
+            let r = rows_from_table(t)
+                .map_err(|e| NodeError::invalid(format!("input `rows[{i}]`: {e}")))?;
+            rows.extend(r);
         }
         if rows.is_empty() {
             return Err(NodeError::invalid(
-                "no `rows_NN` input is connected: nothing to report",
+                "the list input `rows` is empty or not connected: nothing to report",
             ));
         }
         for r in &rows {
@@ -364,7 +352,7 @@ mod tests {
     }
 
     #[test]
-    fn rows_are_written_in_port_order_and_the_markdown_matches_the_csv() {
+    fn rows_are_written_in_list_order_and_the_markdown_matches_the_csv() {
         let dir = tempfile::tempdir().unwrap();
         let ctx = EvalContext::standalone(specgraph_core::SpectralGrid::DEFAULT, dir.path());
         let node = EvaluationReport {
@@ -374,15 +362,12 @@ mod tests {
             ..Default::default()
         };
         let inputs = Inputs::new()
-            .with(
-                "rows_02",
-                Value::Table(stats_row("nband", 6.0, "A", 0.123456)),
-            )
-            .with("rows_01", Value::Table(stats_row("nband", 3.0, "A", 1.5)))
-            .with("rows_03", Value::Table(stats_row("rgb_ibl", 3.0, "A", 0.9)));
+            .with_item("rows", Value::Table(stats_row("nband", 3.0, "A", 1.5)))
+            .with_item("rows", Value::Table(stats_row("nband", 6.0, "A", 0.123456)))
+            .with_item("rows", Value::Table(stats_row("rgb_ibl", 3.0, "A", 0.9)));
         node.evaluate(&ctx, &inputs).unwrap();
         let csv = std::fs::read_to_string(dir.path().join("e.csv")).unwrap();
-        // Port order (rows_01 first), p95 = 2·mean, max = 4·mean, 4 decimals.
+        // List order, p95 = 2·mean, max = 4·mean, 4 decimals.
         assert_eq!(
             csv,
             "case,N,illuminant,pixels,mean,p95,max\n\

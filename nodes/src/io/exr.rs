@@ -235,11 +235,9 @@ pub fn encode(image: &Image, compression: ExrCompression) -> Result<Vec<u8>, Exr
     if img.width == 0 || img.height == 0 {
         return Err(ExrError::Encode("the image is empty".into()));
     }
-    let n_px = img.pixels();
+    let planes = channel_planes(&img.data, c, img.pixels());
     let mut channels = Vec::with_capacity(c);
-    for (k, name) in names.iter().enumerate() {
-        let plane: Vec<f32> = img.data.iter().skip(k).step_by(c).copied().collect();
-        debug_assert_eq!(plane.len(), n_px);
+    for (name, plane) in names.iter().zip(planes) {
         channels.push(x::AnyChannel::new(text(name)?, x::FlatSamples::F32(plane)));
     }
     let mut attrs = x::LayerAttributes::default();
@@ -283,6 +281,45 @@ pub fn encode(image: &Image, compression: ExrCompression) -> Result<Vec<u8>, Exr
     let mut bytes = buf.into_inner();
     canonical_attribute_order(&mut bytes)?;
     Ok(bytes)
+}
+
+/// Pixels per task of [`channel_planes`]: 64 pixels × 81 bands of f32 are 20 KiB, an L1's worth.
+const PLANE_BLOCK: usize = 64;
+
+/// De-interleave `data` (`n_px` pixels × `c` channels) into one plane per channel, in parallel
+/// over pixel ranges and in cache-sized blocks: each block of interleaved pixels is read once
+/// and scattered into the `c` planes. (Gathering each plane with a stride of `c` floats read
+/// every cache line of the image `c` times: for an 81-band image that, not the compression,
+/// was most of the write time.) A pure copy: the bytes do not depend on the thread count.
+fn channel_planes(data: &[f32], c: usize, n_px: usize) -> Vec<Vec<f32>> {
+    use rayon::prelude::*;
+    let mut planes: Vec<Vec<f32>> = (0..c).map(|_| vec![0.0f32; n_px]).collect();
+    // Rows of work: ~16 tasks per thread, whole blocks each.
+    let per_task = (n_px / (16 * rayon::current_num_threads()).max(1))
+        .div_ceil(PLANE_BLOCK)
+        .max(1)
+        * PLANE_BLOCK;
+    let mut tasks: Vec<Vec<&mut [f32]>> =
+        (0..n_px.div_ceil(per_task)).map(|_| Vec::new()).collect();
+    for plane in planes.iter_mut() {
+        for (t, chunk) in plane.chunks_mut(per_task).enumerate() {
+            tasks[t].push(chunk);
+        }
+    }
+    tasks.into_par_iter().enumerate().for_each(|(t, mut outs)| {
+        let p0 = t * per_task;
+        let len = outs.first().map_or(0, |o| o.len());
+        let src = &data[p0 * c..(p0 + len) * c];
+        for b0 in (0..len).step_by(PLANE_BLOCK) {
+            let b1 = (b0 + PLANE_BLOCK).min(len);
+            for (k, out) in outs.iter_mut().enumerate() {
+                for (i, o) in out[b0..b1].iter_mut().enumerate() {
+                    *o = src[(b0 + i) * c + k];
+                }
+            }
+        }
+    });
+    planes
 }
 
 /// Rewrite the attribute list of a single-part EXR header in name order (module doc:
@@ -560,6 +597,23 @@ fn uniform_grid(nm: &[f64]) -> Result<SpectralGrid, ExrError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn channel_planes_deinterleave_exactly() {
+        // Brute force: plane k, pixel p is data[p·c + k], for sizes around the block and task
+        // boundaries.
+        for (c, n) in [(1, 1), (3, 63), (81, 65), (6, 1000), (81, 4097)] {
+            let data: Vec<f32> = (0..c * n).map(|v| v as f32).collect();
+            let planes = channel_planes(&data, c, n);
+            assert_eq!(planes.len(), c);
+            for (k, plane) in planes.iter().enumerate() {
+                assert_eq!(plane.len(), n);
+                for (p, v) in plane.iter().enumerate() {
+                    assert_eq!(*v, data[p * c + k]);
+                }
+            }
+        }
+    }
     use specgraph_core::BandSet;
 
     fn spectral_image(w: usize, h: usize, grid: SpectralGrid) -> Image {

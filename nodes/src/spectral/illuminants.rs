@@ -206,6 +206,29 @@ impl IlluminantSpec {
     }
 }
 
+impl IlluminantSpec {
+    /// The wavelengths this spec's data are tabulated at: a CIE table's or a CSV's rows, the
+    /// D-series' 5 nm components (CIE 015:2018 Table 5); `None` for the analytic spectra (E,
+    /// Planck), which are defined at every wavelength. `to_xyz`'s `Auto` integration uses it to
+    /// tell a run grid that samples every datum (the CIE 015 sum is then exact) from one that
+    /// falls between them.
+    pub fn tabulated_wavelengths(&self, base: &Path) -> Result<Option<Vec<f64>>, IlluminantError> {
+        match self {
+            IlluminantSpec::Table { file, .. } => Ok(Some(data::table(file)?.wavelengths.clone())),
+            IlluminantSpec::Daylight { .. } => Ok(Some(
+                data::table("cie_daylight_components_S0_S1_S2_300_830_5nm.csv")?
+                    .wavelengths
+                    .clone(),
+            )),
+            IlluminantSpec::Equal | IlluminantSpec::Blackbody { .. } => Ok(None),
+            IlluminantSpec::Csv { path, .. } => {
+                let path = specgraph_core::node::resolve_path(base, path);
+                Ok(Some(SpectralTable::read(&path)?.wavelengths))
+            }
+        }
+    }
+}
+
 /// Lowest CCT of the CIE's definition of the D-series (CIE 015:2018 §4.1.2).
 pub const DAYLIGHT_CIE_MIN_K: f64 = 4000.0;
 /// Lowest CCT `daylight:<K>` accepts: below [`DAYLIGHT_CIE_MIN_K`] it is an extrapolation.

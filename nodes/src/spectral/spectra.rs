@@ -108,6 +108,12 @@ impl Node for Spectra {
             }
         };
         table.check_overlap(&ctx.grid).map_err(NodeError::invalid)?;
+        // Only a user's file: the shipped sets are what their provenance says they are.
+        if matches!(parse_source(&self.source), Ok(Source::Csv(_))) {
+            for w in reflectance_warnings(table, &ctx.grid) {
+                ctx.warn(w);
+            }
+        }
         let indices: Vec<usize> = if self.select.is_empty() {
             (0..table.names.len()).collect()
         } else {
@@ -131,6 +137,38 @@ impl Node for Spectra {
     }
 }
 
+/// What a user's reflectance table may get wrong without being unreadable: values above 1 (a
+/// table in percent, not a fraction: every render would be ~100× too bright and not energy
+/// conserving) and a wavelength range short of the run's grid (CIE 015 holds the end values
+/// outside it, which is a guess the user should know about). Both are used as given.
+fn reflectance_warnings(table: &SpectralTable, grid: &specgraph_core::SpectralGrid) -> Vec<String> {
+    let mut out = Vec::new();
+    let (Some(&lo), Some(&hi)) = (table.wavelengths.first(), table.wavelengths.last()) else {
+        return out;
+    };
+    if lo > grid.start || hi < grid.end {
+        out.push(format!(
+            "{}: covers {lo}–{hi} nm, not the run's grid {grid}: the end values are repeated \
+             outside {lo}–{hi} nm (CIE 015 extrapolation)",
+            table.source
+        ));
+    }
+    for (name, column) in table.names.iter().zip(&table.columns) {
+        let Some((i, &max)) = column.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)) else {
+            continue;
+        };
+        if max > 1.0 {
+            let line = table.lines.get(i).copied().unwrap_or(0);
+            out.push(format!(
+                "{}:{line}: sample `{name}` is {max} at {} nm, above 1: reflectances are \
+                 fractions (0–1); if the file is in percent, divide it by 100. Used as given",
+                table.source, table.wavelengths[i]
+            ));
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -147,6 +185,42 @@ mod tests {
         assert_eq!(s.channels(), 81);
         // The Ohta table's first patch (dark skin) is 0.048 at 380 nm in the source file.
         assert!((s.row(0)[0] - 0.048).abs() < 1e-12, "{}", s.row(0)[0]);
+    }
+
+    #[test]
+    fn a_table_in_percent_or_short_of_the_grid_is_a_warning_naming_the_file() {
+        // A two-sample table: `a` is a fraction but covers only 400–700 nm of the default
+        // 380–780 nm grid; `b` is in percent (peaks at 87 at 550 nm, line 3 of the file).
+        let d = tempfile::tempdir().unwrap();
+        std::fs::write(
+            d.path().join("paint.csv"),
+            "wavelength_nm,a,b\n400,0.2,20\n550,0.5,87\n700,0.4,40\n",
+        )
+        .unwrap();
+        let ctx = EvalContext::standalone(SpectralGrid::DEFAULT, d.path());
+        let node = Spectra {
+            source: "csv:paint.csv".into(),
+            ..Default::default()
+        };
+        let mut out = node.evaluate(&ctx, &Inputs::new()).unwrap();
+        let w = ctx.take_warnings();
+        assert_eq!(w.len(), 2, "{w:?}");
+        assert!(
+            w[0].contains("paint.csv") && w[0].contains("400–700 nm"),
+            "{w:?}"
+        );
+        assert!(
+            w[1].contains("paint.csv:3:") && w[1].contains("`b` is 87 at 550 nm"),
+            "{w:?}"
+        );
+        // Used as given: the percent column is not silently rescaled.
+        let Some(Value::Samples(s)) = out.take("out") else {
+            panic!("no samples")
+        };
+        assert!(s.row(1).iter().any(|&v| v > 80.0));
+        // A shipped table raises neither.
+        Spectra::default().evaluate(&ctx, &Inputs::new()).unwrap();
+        assert!(ctx.take_warnings().is_empty());
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! Reading triangle meshes from Wavefront OBJ (tobj) and PLY (ply-rs-bw, the maintained fork of
 //! ply-rs), with errors that name the file.
 
-use std::io::BufReader;
+use std::io::{BufReader, Read};
 use std::path::Path;
 
 use glam::Vec3;
@@ -13,6 +13,40 @@ use super::mesh::TriangleMesh;
 
 /// Mesh files larger than this are refused before reading (4 GiB).
 pub const MAX_MESH_FILE_BYTES: u64 = 4 << 30;
+
+/// The first line of an OBJ text that is not a well-formed `v` or `f` statement: (1-based line,
+/// problem).
+fn obj_line_problem(text: &str) -> Result<(), (usize, String)> {
+    for (i, line) in text.lines().enumerate() {
+        let line = line.split('#').next().unwrap_or("");
+        let mut words = line.split_whitespace();
+        match words.next() {
+            Some("v") => {
+                let coords: Vec<&str> = words.collect();
+                if coords.len() < 3 {
+                    return Err((
+                        i + 1,
+                        format!("a vertex needs 3 coordinates, found {}", coords.len()),
+                    ));
+                }
+                if let Some(bad) = coords.iter().find(|c| c.parse::<f32>().is_err()) {
+                    return Err((i + 1, format!("vertex coordinate `{bad}` is not a number")));
+                }
+            }
+            Some("f") => {
+                let n = words.count();
+                if n < 3 {
+                    return Err((
+                        i + 1,
+                        format!("a face needs at least 3 vertices, found {n}"),
+                    ));
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
 
 fn open_checked(path: &Path) -> Result<std::fs::File, NodeError> {
     let meta = std::fs::metadata(path).map_err(|e| NodeError::file(path, e))?;
@@ -52,7 +86,16 @@ pub fn load_mesh(path: &Path) -> Result<TriangleMesh, NodeError> {
 /// scene assigns an N-band material to the whole mesh.
 pub fn load_obj(path: &Path) -> Result<TriangleMesh, NodeError> {
     let file = open_checked(path)?;
-    let mut reader = BufReader::new(file);
+    let mut text = String::new();
+    BufReader::new(file)
+        .read_to_string(&mut text)
+        .map_err(|e| NodeError::file(path, format!("cannot read: {e}")))?;
+    // tobj's errors carry no line number; check the lines it would reject first, so the
+    // error says where (and a face with fewer than 3 vertices is an error, not skipped).
+    obj_line_problem(&text).map_err(|(line, msg)| {
+        NodeError::file(path, format!("malformed OBJ: line {line}: {msg}"))
+    })?;
+    let mut reader = BufReader::new(text.as_bytes());
     let opts = tobj::LoadOptions {
         triangulate: true,
         single_index: true,

@@ -54,7 +54,7 @@ pub const MAX_SPP: u32 = 1 << 20;
 pub const MAX_DEPTH: u32 = 1024;
 
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
-#[serde(default, deny_unknown_fields)]
+#[serde(default, deny_unknown_fields, rename = "nband_trace")]
 pub struct NBandTrace {
     pub width: u32,
     pub height: u32,
@@ -197,9 +197,17 @@ outputs: image (N-band, env's layout), mask (object coverage)";
     fn evaluate(&self, ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError> {
         self.check_settings().map_err(NodeError::invalid)?;
         let env = inputs.image("env")?;
+        if env.width != 2 * env.height {
+            ctx.warn(format!(
+                "the `env` image is {}×{}, not 2:1: it is probably not an equirectangular \
+                 panorama (docs/scene.md, environment mapping); it is used as one",
+                env.width, env.height
+            ));
+        }
         let samples = inputs.samples_opt("materials")?;
         let guide = inputs.image_opt("guide")?;
         let (desc, mesh_dir) = load_scene(&self.scene, &ctx.base_dir)?;
+        let desc = desc.with_defaults();
         let mut scene = prepare(
             &desc,
             &mesh_dir,
@@ -303,6 +311,27 @@ mod tests {
             Ok(n) => n,
             Err(e) => panic!("{params}\n{}:{} {}", e.line, e.col, e.message),
         }
+    }
+
+    #[test]
+    fn a_positional_shape_says_which_form_is_expected() {
+        // `Obj("x.obj")` for `Obj(path: "x.obj")`: ron alone says "Expected identifier".
+        let e = params_from_ron::<NBandTrace>("(scene: (objects: [(shape: Obj(\"x.obj\"))]))")
+            .unwrap_err();
+        assert_eq!(
+            e.help.as_deref(),
+            Some("`Obj` is written with named fields: `Obj(path: …)`"),
+            "{e:?}"
+        );
+        let e = params_from_ron::<NBandTrace>("(scene: (objects: [(shape: UvSphere(1, 8, 4))]))")
+            .unwrap_err();
+        assert_eq!(
+            e.help.as_deref(),
+            Some("`UvSphere` is written with named fields: `UvSphere(radius: …)`"),
+            "{e:?}"
+        );
+        // The named form parses.
+        node("(scene: (objects: [(shape: Obj(path: \"x.obj\"))]))");
     }
 
     fn run_in(

@@ -21,7 +21,11 @@
 //! ```
 //!
 //! Every struct denies unknown fields, so a typo is an error with a position, not a silently
-//! ignored setting (pbrt-v4's `ReportUnused`).
+//! ignored setting (pbrt-v4's `ReportUnused`). Every field has a default, so `(objects:
+//! [(shape: UvSphere(…))])` alone renders: the default camera, and objects without a
+//! `material` get [`DEFAULT_MATERIAL`], a grey diffuse. Each struct is renamed for serde to
+//! the field a user writes, so errors say "in `camera`", not a Rust type name. The user's
+//! guide is `docs/scene.md`; its examples are run by the tests.
 
 use std::collections::BTreeMap;
 use std::f32::consts::PI;
@@ -43,12 +47,19 @@ fn up_y() -> [f32; 3] {
 fn ior_default() -> f32 {
     1.5
 }
+fn default_material_name() -> String {
+    DEFAULT_MATERIAL.to_string()
+}
+
+/// The material of an object that names none: `Diffuse(reflectance: Flat(0.5))`, unless the
+/// scene defines a material of this name itself.
+pub const DEFAULT_MATERIAL: &str = "default";
 
 /// A pinhole camera. The image size is the node's `width` × `height` params (one source of
 /// truth, so `--set trace.width=…` always wins); `vfov_deg` is the *vertical* field of view
 /// (Mitsuba 3: `fov_axis = "y"`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default, rename = "camera")]
 pub struct CameraDesc {
     pub look_from: [f32; 3],
     pub look_at: [f32; 3],
@@ -57,8 +68,21 @@ pub struct CameraDesc {
     pub vfov_deg: f32,
 }
 
+/// From (0, 1, 4) towards the origin (looking along −Z, 14° down), 35° vertical field.
+impl Default for CameraDesc {
+    fn default() -> Self {
+        CameraDesc {
+            look_from: [0.0, 1.0, 4.0],
+            look_at: [0.0; 3],
+            up: up_y(),
+            vfov_deg: 35.0,
+        }
+    }
+}
+
 /// Where an N-band reflectance comes from.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename = "reflectance")]
 pub enum Reflectance {
     /// A named sample of the `materials` input (N-band values from `band_project`).
     Sample(String),
@@ -71,7 +95,7 @@ pub enum Reflectance {
 /// An N-band material. `roughness` is the GGX α (Mitsuba 3's `alpha`, pbrt's unremapped
 /// roughness); 0 makes the lobe a perfect mirror.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, rename = "material")]
 pub enum MaterialDesc {
     /// Lambertian, f = ρ/π.
     Diffuse { reflectance: Reflectance },
@@ -110,7 +134,7 @@ impl MaterialDesc {
 
 /// Object-to-world: scale, then rotate about X, then Y, then Z (degrees), then translate.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[serde(deny_unknown_fields, default, rename = "transform")]
 pub struct TransformDesc {
     pub translate: [f32; 3],
     pub rotate_deg: [f32; 3],
@@ -138,10 +162,11 @@ impl TransformDesc {
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, rename = "object")]
 pub struct ObjectDesc {
     pub shape: Shape,
-    /// A key of the scene's `materials`.
+    /// A key of the scene's `materials`; default [`DEFAULT_MATERIAL`].
+    #[serde(default = "default_material_name")]
     pub material: String,
     #[serde(default)]
     pub transform: TransformDesc,
@@ -149,9 +174,10 @@ pub struct ObjectDesc {
 
 /// How the `env` input is placed: rotated by `rotation_deg` about the world's +Y axis and
 /// multiplied by `scale`. The mapping is Mitsuba 3's `envmap`: u = atan2(x, −z)/2π,
-/// v = acos(y)/π, row 0 at the zenith.
+/// v = acos(y)/π, row 0 at the zenith. So the image centre (u = ½) faces +Z, u = ¼ faces +X,
+/// and the seam (the left and right edges, u = 0) lies towards −Z.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[serde(deny_unknown_fields, default, rename = "environment")]
 pub struct EnvironmentDesc {
     pub rotation_deg: f32,
     pub scale: f32,
@@ -168,7 +194,7 @@ impl Default for EnvironmentDesc {
 
 /// A flat light, `w = [k, …, k]` in every band (seed paper, Step A).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, rename = "illumination")]
 pub enum IlluminationDesc {
     /// A distant light travelling along `direction` (pbrt/Mitsuba convention: the direction
     /// of propagation) with irradiance k on a surface facing it.
@@ -179,8 +205,9 @@ pub enum IlluminationDesc {
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, rename = "scene")]
 pub struct SceneDesc {
+    #[serde(default)]
     pub camera: CameraDesc,
     #[serde(default)]
     pub materials: BTreeMap<String, MaterialDesc>,
@@ -246,7 +273,7 @@ impl SceneDesc {
             }
         }
         for (i, o) in self.objects.iter().enumerate() {
-            if !self.materials.contains_key(&o.material) {
+            if !self.materials.contains_key(&o.material) && o.material != DEFAULT_MATERIAL {
                 let known: Vec<&str> = self.materials.keys().map(|s| s.as_str()).collect();
                 return Err(format!(
                     "object {i}: unknown material `{}` (the scene defines: {})",
@@ -281,6 +308,21 @@ impl SceneDesc {
             _ => {}
         }
         Ok(())
+    }
+}
+
+impl SceneDesc {
+    /// The scene with [`DEFAULT_MATERIAL`] defined when an object uses it and the scene does
+    /// not define it: what the renderer is given.
+    pub fn with_defaults(mut self) -> SceneDesc {
+        if self.objects.iter().any(|o| o.material == DEFAULT_MATERIAL) {
+            self.materials
+                .entry(DEFAULT_MATERIAL.to_string())
+                .or_insert(MaterialDesc::Diffuse {
+                    reflectance: Reflectance::Flat(0.5),
+                });
+        }
+        self
     }
 }
 
@@ -402,5 +444,93 @@ mod tests {
         let n = t.matrix().transform_vector3(Vec3::Y);
         let h = std::f32::consts::FRAC_1_SQRT_2;
         assert!((n - Vec3::new(h, 0.0, h)).length() < 1e-5, "{n}");
+    }
+
+    /// docs/scene.md, read at compile time so the examples cannot drift: every ```ron block
+    /// parses, passes the load-time checks and renders (8×4 N = 3 env, 1 spp) with objects in
+    /// view (mask coverage > 0), its meshes and named samples supplied here.
+    #[test]
+    fn every_example_of_docs_scene_md_renders() {
+        use crate::trace::nband_trace::NBandTrace;
+        use specgraph_core::{
+            ChannelLayout, EvalContext, Image, Inputs, Node, SampleSet, SpectralGrid, Value,
+        };
+        let doc = include_str!("../../../docs/scene.md");
+        let blocks: Vec<&str> = doc
+            .split("```ron\n")
+            .skip(1)
+            .filter_map(|b| b.split("```").next())
+            .collect();
+        assert!(blocks.len() >= 8, "{} examples", blocks.len());
+        let dir = tempfile::tempdir().unwrap();
+        let tetra = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
+        std::fs::write(dir.path().join("car.obj"), tetra).unwrap();
+        std::fs::write(
+            dir.path().join("car.ply"),
+            "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n\
+             property float z\nelement face 4\nproperty list uchar int vertex_indices\n\
+             end_header\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n",
+        )
+        .unwrap();
+        let names = ChannelLayout::Named(vec!["b0".into(), "b1".into(), "b2".into()]);
+        let env = Image::new(8, 4, names.clone(), vec![0.5; 8 * 4 * 3]);
+        let ctx = EvalContext::standalone(SpectralGrid::DEFAULT, dir.path());
+        for block in blocks {
+            let scene: SceneSource = match ron::from_str(block) {
+                Ok(s) => s,
+                Err(e) => panic!("{block}\n{e}"),
+            };
+            let samples: Vec<String> = block
+                .split("Sample(\"")
+                .skip(1)
+                .filter_map(|s| s.split('"').next().map(str::to_string))
+                .collect();
+            let node = NBandTrace {
+                width: 16,
+                height: 12,
+                spp: 1,
+                max_depth: 2,
+                scene,
+                ..Default::default()
+            };
+            if let Err(e) = node.check() {
+                panic!("{block}\n{e}");
+            }
+            let mut inputs = Inputs::new().with("env", Value::Image(env.clone()));
+            if !samples.is_empty() {
+                let data = vec![0.4; samples.len() * 3];
+                let set = SampleSet::new(names.clone(), samples, data);
+                inputs = inputs.with("materials", Value::Samples(set));
+            }
+            let mut out = match node.evaluate(&ctx, &inputs) {
+                Ok(o) => o,
+                Err(e) => panic!("{block}\n{e}"),
+            };
+            let Some(Value::Image(mask)) = out.take("mask") else {
+                panic!("no mask")
+            };
+            assert!(
+                mask.data.iter().any(|&m| m > 0.0),
+                "nothing in view:\n{block}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_scene_with_only_objects_gets_the_default_camera_and_material() {
+        let s: SceneSource = ron::from_str("(objects: [(shape: Plane(size: 2))])").unwrap();
+        let SceneSource::Inline(d) = s else { panic!() };
+        assert_eq!(d.camera, CameraDesc::default());
+        d.check().unwrap();
+        let d = d.with_defaults();
+        assert_eq!(
+            d.materials[DEFAULT_MATERIAL],
+            MaterialDesc::Diffuse {
+                reflectance: Reflectance::Flat(0.5)
+            }
+        );
+        // Errors name the scene field, not a Rust type.
+        let e = ron::from_str::<SceneSource>("(camera: (fov: 3))").unwrap_err();
+        assert!(e.to_string().contains("`camera`"), "{e}");
     }
 }

@@ -15,6 +15,7 @@ use super::mesh::{MeshError, TriangleMesh, MAX_TRIANGLES};
 /// An object's geometry, as written in a scene: a mesh file or a generated shape.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[serde(rename = "shape")]
 pub enum Shape {
     /// A Wavefront OBJ file (relative to the graph, or to the scene file that names it).
     Obj { path: String },

@@ -1,0 +1,98 @@
+//! `specgraph view` frame time (issue 11, "must show"): a 1920×1080 × 6-band relightable EXR
+//! served by the real `specgraph view` binary, opened in Debian's headless Chromium (software
+//! WebGL, SwiftShader, on this machine: no GPU), and the time from a CCT-slider change to the
+//! pixels read back (`gl.readPixels` of one pixel waits for the frame), median of 30 changes —
+//! printed beside the CPU relight kernel (`encode_u8` of the same image and illuminant, the
+//! work `specgraph relight` does per PNG) measured in the same run.
+//!
+//! Needs /usr/bin/chromium + /usr/bin/chromedriver (`.ci/setup-viewer.sh`) and the `specgraph`
+//! binary built (`cargo build --release -p specgraph-cli`); says so and skips otherwise.
+
+#[path = "../../tests/webdriver.rs"]
+mod webdriver;
+
+use std::io::{BufRead, BufReader};
+use std::path::Path;
+use std::process::{Command, Stdio};
+
+use specgraph_nodes::display::deferred::{encode_u8, DisplayEncoding};
+use specgraph_nodes::display::relight::{relight_image, RelightOptions};
+
+use crate::relight::band_render;
+
+pub fn run() {
+    let exe = std::env::current_exe()
+        .ok()
+        .and_then(|e| e.parent().map(|p| p.join("specgraph")));
+    let Some(exe) = exe.filter(|e| e.exists()) else {
+        println!("view: SKIPPED — build the viewer first: cargo build --release -p specgraph-cli");
+        return;
+    };
+    if !Path::new("/usr/bin/chromedriver").exists() || !Path::new("/usr/bin/chromium").exists() {
+        println!("view: SKIPPED — needs Debian's chromium and chromium-driver (bash .ci/setup-viewer.sh)");
+        return;
+    }
+    let (w, h) = (1920usize, 1080usize);
+    let dir = tempfile::tempdir().expect("temp dir");
+    let render = band_render(w, h, false);
+    let file = dir.path().join("render.exr");
+    specgraph_nodes::io::exr::write(
+        &file,
+        &render,
+        specgraph_nodes::io::exr::ExrCompression::Zip,
+    )
+    .expect("EXR written");
+
+    // CPU: the relight kernel on the same image, daylight:3000 (the slider's first stop).
+    let (deferred, _) = relight_image(
+        &render,
+        &RelightOptions {
+            illuminant: "daylight:3000".into(),
+            ..Default::default()
+        },
+        Path::new("."),
+    )
+    .expect("Step B composes");
+    let enc = DisplayEncoding::of(&deferred)
+        .expect("attr parses")
+        .expect("deferred display");
+    let cpu = crate::timing::median_ms(9, || encode_u8(&deferred, &enc).expect("kernel runs"));
+
+    let mut viewer = Command::new(&exe)
+        .args(["view", "--no-open"])
+        .arg(&file)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .expect("specgraph view runs");
+    let mut line = String::new();
+    let mut out = BufReader::new(viewer.stdout.take().expect("piped"));
+    out.read_line(&mut line).expect("the URL line");
+    let url = line
+        .split_whitespace()
+        .find(|w| w.starts_with("http://"))
+        .expect("a URL")
+        .to_string();
+    let profile = tempfile::tempdir().expect("temp dir");
+    let times = {
+        let mut d = webdriver::Driver::start(profile.path());
+        d.goto(&url);
+        d.js("window.specgraph.bench(5); return 0"); // warm-up (shader compile, uploads)
+        d.js("return window.specgraph.bench(30)")
+    };
+    let _ = viewer.kill();
+    let _ = viewer.wait();
+    let mut t: Vec<f64> = times
+        .as_array()
+        .map(|a| a.iter().filter_map(|v| v.as_f64()).collect())
+        .unwrap_or_default();
+    t.sort_by(|a, b| a.total_cmp(b));
+    let med = t.get(t.len() / 2).copied().unwrap_or(f64::NAN);
+    println!(
+        "view frame time {w}x{h}, N = 6, slider change -> pixels, headless Chromium (SwiftShader, \
+         software WebGL2): median {med:.1} ms over {} changes (goal on a GPU: 16.7 ms); CPU relight \
+         kernel for the same image: {cpu:.1} ms; ratio browser/CPU {:.2}",
+        t.len(),
+        med / cpu
+    );
+}

@@ -1,0 +1,139 @@
+//! The one way specgraph writes a file: [`write_atomic`] (and [`write_atomic_with`] for writers
+//! that stream). Every output a node writes, the CLI's own files (`--stats-json`, contact
+//! sheets) and every disk-cache entry go through here, so the three promises hold everywhere:
+//!
+//! 1. **Whole or nothing.** The bytes go to a temporary file in the destination's own folder
+//!    (same file system, so the rename is atomic), which is renamed over the destination. A
+//!    failed or interrupted run never leaves a half-written file; a reader sees the old file or
+//!    the new one.
+//! 2. **Durable.** The temporary file is fsynced before the rename and the folder after it, as
+//!    SQLite and git do: without the first, a power loss after the rename can leave an empty
+//!    "written" file (the rename reached the disk before the data); without the second, the
+//!    rename itself may be lost. [`set_durable`] turns both off, for the benchmark that measures
+//!    their cost.
+//! 3. **The user's mode.** The file gets `0o666` minus the process umask, as `cp`, `touch` and
+//!    every image tool give a new file — not the temporary file's private `0o600`, which made
+//!    a PNG written to a web folder or a shared drive unreadable to everyone else.
+
+use std::io::Write;
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+static DURABLE: AtomicBool = AtomicBool::new(true);
+
+/// Whether writes fsync the file and its folder (default `true`). Only the cache benchmark
+/// turns this off, to print the cost of durability beside the figure with it.
+pub fn set_durable(on: bool) {
+    DURABLE.store(on, Ordering::Relaxed);
+}
+
+/// See [`set_durable`].
+pub fn durable() -> bool {
+    DURABLE.load(Ordering::Relaxed)
+}
+
+/// Write `bytes` to `path` atomically and durably, creating its folder if needed.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    write_atomic_with(path, |w| w.write_all(bytes))
+}
+
+/// Like [`write_atomic`], with the content produced by `fill` into a buffered writer (the disk
+/// cache streams an entry's parts instead of concatenating them first).
+pub fn write_atomic_with(
+    path: &Path,
+    fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> std::io::Result<()> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    std::fs::create_dir_all(dir)?;
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(".specgraph-").suffix(".tmp");
+    // Created with 0o666 the kernel applies the umask, exactly as for a plain `File::create`;
+    // reading the umask instead would need `umask(2)`, which sets it process-wide (a race).
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    let mut tmp = builder.tempfile_in(dir)?;
+    {
+        let mut w = std::io::BufWriter::new(tmp.as_file_mut());
+        fill(&mut w)?;
+        w.flush()?;
+    }
+    let durable = durable();
+    if durable {
+        tmp.as_file().sync_all()?;
+    }
+    tmp.persist(path).map_err(|e| e.error)?;
+    if durable {
+        sync_dir(dir)?;
+    }
+    Ok(())
+}
+
+/// fsync a folder, so a rename into it survives a power loss (POSIX: the entry lives in the
+/// folder). Windows cannot open a folder as a file and its renames are metadata-journaled.
+fn sync_dir(dir: &Path) -> std::io::Result<()> {
+    #[cfg(unix)]
+    {
+        std::fs::File::open(dir)?.sync_all()
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = dir;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn replaces_the_destination_whole_and_leaves_no_temporary_file() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("sub/out.txt");
+        write_atomic(&p, b"first").unwrap();
+        write_atomic(&p, b"second, longer").unwrap();
+        assert_eq!(std::fs::read(&p).unwrap(), b"second, longer");
+        let names: Vec<_> = std::fs::read_dir(p.parent().unwrap())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, vec![std::ffi::OsString::from("out.txt")]);
+    }
+
+    #[test]
+    fn a_failing_writer_leaves_the_old_file() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("out.txt");
+        write_atomic(&p, b"old").unwrap();
+        let e = write_atomic_with(&p, |w| {
+            w.write_all(b"half")?;
+            Err(std::io::Error::other("disk full"))
+        })
+        .unwrap_err();
+        assert_eq!(e.to_string(), "disk full");
+        assert_eq!(std::fs::read(&p).unwrap(), b"old");
+        assert_eq!(std::fs::read_dir(d.path()).unwrap().count(), 1);
+    }
+
+    /// The mode is what a plain `File::create` gets under the same umask (the kernel's own
+    /// answer, an independent expectation), not the temporary file's 0o600.
+    #[cfg(unix)]
+    #[test]
+    fn the_file_gets_the_mode_the_umask_gives_a_new_file() {
+        use std::os::unix::fs::PermissionsExt;
+        let d = tempfile::tempdir().unwrap();
+        let reference = d.path().join("plain");
+        std::fs::File::create(&reference).unwrap();
+        let want = std::fs::metadata(&reference).unwrap().permissions().mode() & 0o777;
+        let p = d.path().join("atomic");
+        write_atomic(&p, b"x").unwrap();
+        let got = std::fs::metadata(&p).unwrap().permissions().mode() & 0o777;
+        assert_eq!(got, want, "{got:o} vs {want:o}");
+    }
+}

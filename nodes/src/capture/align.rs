@@ -1,0 +1,260 @@
+//! Aligning handheld brackets and finding ghosts, for `hdr_merge`.
+//!
+//! Alignment is Ward's median threshold bitmaps (Ward 2003, "Fast, Robust Image Registration for
+//! Compositing High Dynamic Range Photographs from Hand-Held Exposures"), as OpenCV's `AlignMTB`
+//! does it: each exposure's grey image is thresholded at its own median, which is (nearly)
+//! invariant to the exposure time and the camera's response, so two exposures of one scene give
+//! the same bitmap up to the shift between them. Pixels within `exclude` codes of the median are
+//! left out (noise flips them). On an image pyramid of `max_bits` levels (2×2 box averages, the
+//! coarsest at least 8 px on its short side), the shift is doubled going down a level and refined
+//! by the best of the 9 neighbouring offsets, the cost being the fraction of differing bits among
+//! those in both exclusion masks: shifts up to ±(2^max_bits − 1) pixels. The reference is the middle exposure (as OpenCV's pivot). Translation only, to a whole
+//! pixel: the codes are moved, never resampled, so an aligned frame's codes are its own.
+//!
+//! Pixels shifted in from outside a frame get code 0, whose merge weight is 0: the merge there
+//! uses the exposures that saw the pixel. A tripod series measures zero shift and is unchanged.
+
+use specgraph_core::{Exposure, ExposureStack};
+
+/// Grey value of pixel `p` (ITU-R BT.601 luma on 8-bit codes, as OpenCV's `cvtColor` to grey).
+fn grey_of(e: &Exposure) -> Vec<u8> {
+    let ch = e.channels;
+    let shift = if e.bit_depth == 8 { 0 } else { 8 };
+    (0..e.width * e.height)
+        .map(|p| {
+            let c = |k: usize| u32::from(e.data[p * ch + k] >> shift);
+            if ch == 1 {
+                c(0) as u8
+            } else {
+                // OpenCV's fixed-point weights (R 4899, G 9617, B 1868; sum 2^14).
+                ((c(0) * 4899 + c(1) * 9617 + c(2) * 1868 + (1 << 13)) >> 14) as u8
+            }
+        })
+        .collect()
+}
+
+/// One pyramid level of a grey image.
+struct Level {
+    w: usize,
+    h: usize,
+    px: Vec<u8>,
+}
+
+fn downsample(l: &Level) -> Level {
+    let (w, h) = (l.w / 2, l.h / 2);
+    let mut px = vec![0u8; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            let s = |dx: usize, dy: usize| u32::from(l.px[(2 * y + dy) * l.w + 2 * x + dx]);
+            px[y * w + x] = ((s(0, 0) + s(1, 0) + s(0, 1) + s(1, 1) + 2) / 4) as u8;
+        }
+    }
+    Level { w, h, px }
+}
+
+/// The threshold bitmap (above the median) and the exclusion mask (farther than `exclude`).
+fn bitmaps(l: &Level, exclude: u8) -> (Vec<bool>, Vec<bool>) {
+    let mut hist = [0usize; 256];
+    for &v in &l.px {
+        hist[usize::from(v)] += 1;
+    }
+    let half = l.px.len() / 2;
+    let (mut acc, mut median) = (0, 0u8);
+    for (v, n) in hist.iter().enumerate() {
+        acc += n;
+        if acc > half {
+            median = v as u8;
+            break;
+        }
+    }
+    let tb = l.px.iter().map(|&v| v > median).collect();
+    let eb = l.px.iter().map(|&v| v.abs_diff(median) > exclude).collect();
+    (tb, eb)
+}
+
+/// The fraction of differing, non-excluded bits between the reference bitmaps and the moving
+/// one shifted by (dx, dy) (moving pixel (x − dx, y − dy) lands on (x, y)) over the pixels
+/// compared; outside the frame is not compared, and no overlap at all is the worst cost. (A raw
+/// count, as OpenCV's, rewards shifting the images apart at the small pyramid levels of small
+/// images: no overlap, no differing bits.)
+fn cost(
+    w: usize,
+    h: usize,
+    (tb0, eb0): (&[bool], &[bool]),
+    (tb1, eb1): (&[bool], &[bool]),
+    (dx, dy): (i64, i64),
+) -> f64 {
+    let (mut diff, mut compared) = (0usize, 0usize);
+    for y in 0..h as i64 {
+        let sy = y - dy;
+        if sy < 0 || sy >= h as i64 {
+            continue;
+        }
+        for x in 0..w as i64 {
+            let sx = x - dx;
+            if sx < 0 || sx >= w as i64 {
+                continue;
+            }
+            let (p, q) = ((y * w as i64 + x) as usize, (sy * w as i64 + sx) as usize);
+            let both = eb0[p] && eb1[q];
+            compared += usize::from(both);
+            diff += usize::from(both && tb0[p] != tb1[q]);
+        }
+    }
+    if compared == 0 {
+        f64::INFINITY
+    } else {
+        diff as f64 / compared as f64
+    }
+}
+
+fn pyramid(grey: Vec<u8>, w: usize, h: usize, levels: usize) -> Vec<Level> {
+    let mut pyr = vec![Level { w, h, px: grey }];
+    while pyr.len() < levels {
+        // The coarsest level keeps at least 8 px on its short side (16 before halving), so
+        // its bitmaps still hold structure; a 1350×900 photograph keeps all 6 of OpenCV's.
+        let last = &pyr[pyr.len() - 1];
+        if last.w < 16 || last.h < 16 {
+            break;
+        }
+        let next = downsample(last);
+        pyr.push(next);
+    }
+    pyr
+}
+
+/// The whole-pixel shift that maps `moving` onto `reference` (Ward 2003, module doc).
+fn mtb_shift(reference: &[Level], moving: &[Level], exclude: u8) -> (i64, i64) {
+    let mut shift = (0i64, 0i64);
+    for lv in (0..reference.len().min(moving.len())).rev() {
+        let (a, b) = (&reference[lv], &moving[lv]);
+        let (tb0, eb0) = bitmaps(a, exclude);
+        let (tb1, eb1) = bitmaps(b, exclude);
+        let base = (shift.0 * 2, shift.1 * 2);
+        let mut best = (f64::INFINITY, base);
+        // Candidates in a fixed order, first minimum kept: deterministic.
+        for dy in -1..=1 {
+            for dx in -1..=1 {
+                let s = (base.0 + dx, base.1 + dy);
+                let c = cost(a.w, a.h, (&tb0, &eb0), (&tb1, &eb1), s);
+                if c < best.0 {
+                    best = (c, s);
+                }
+            }
+        }
+        shift = best.1;
+    }
+    shift
+}
+
+/// `e` moved by (dx, dy): pixel (x − dx, y − dy) lands on (x, y); pixels from outside are 0.
+pub fn shift_exposure(e: &Exposure, (dx, dy): (i64, i64)) -> Exposure {
+    if (dx, dy) == (0, 0) {
+        return e.clone();
+    }
+    let (w, h, ch) = (e.width as i64, e.height as i64, e.channels);
+    let mut data = vec![0u16; e.data.len()];
+    for y in 0..h {
+        let sy = y - dy;
+        if sy < 0 || sy >= h {
+            continue;
+        }
+        let x0 = dx.max(0);
+        let x1 = (w + dx).min(w);
+        if x0 >= x1 {
+            continue;
+        }
+        let dst = ((y * w + x0) as usize) * ch;
+        let src = ((sy * w + x0 - dx) as usize) * ch;
+        let n = (x1 - x0) as usize * ch;
+        data[dst..dst + n].copy_from_slice(&e.data[src..src + n]);
+    }
+    Exposure { data, ..e.clone() }
+}
+
+/// Measure every exposure's shift against the middle one (module doc); `shifts[j]` moves
+/// exposure j onto the reference. `max_bits` levels, `exclude` codes around the median.
+pub fn mtb_shifts(stack: &ExposureStack, max_bits: u32, exclude: u8) -> Vec<(i64, i64)> {
+    use rayon::prelude::*;
+    let pivot = stack.exposures.len() / 2;
+    let levels = max_bits.max(1) as usize;
+    let pyr = |e: &Exposure| pyramid(grey_of(e), e.width, e.height, levels);
+    let reference = pyr(&stack.exposures[pivot]);
+    stack
+        .exposures
+        .par_iter()
+        .enumerate()
+        .map(|(j, e)| {
+            if j == pivot {
+                (0, 0)
+            } else {
+                mtb_shift(&reference, &pyr(e), exclude)
+            }
+        })
+        .collect()
+}
+
+/// The stack with every exposure moved by its shift.
+pub fn apply_shifts(stack: &ExposureStack, shifts: &[(i64, i64)]) -> ExposureStack {
+    ExposureStack {
+        exposures: stack
+            .exposures
+            .iter()
+            .zip(shifts)
+            .map(|(e, &s)| shift_exposure(e, s))
+            .collect(),
+        camera: stack.camera.clone(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A textured 8-bit RGB exposure: smooth gradients plus blocks, so the MTB has edges.
+    fn scene(w: usize, h: usize, gain: f64) -> Exposure {
+        let mut data = Vec::with_capacity(w * h * 3);
+        for y in 0..h {
+            for x in 0..w {
+                let block = ((x / 9 + y / 7) % 3) as f64 * 0.25;
+                let wave = 0.5 + 0.4 * ((x as f64 * 0.11).sin() * (y as f64 * 0.07).cos());
+                for c in 0..3 {
+                    let v = (block + wave) * (0.8 + 0.1 * c as f64) * gain;
+                    data.push((255.0 * v.min(1.0).powf(1.0 / 2.2)).round() as u16);
+                }
+            }
+        }
+        Exposure {
+            path: "s.png".into(),
+            time: gain,
+            width: w,
+            height: h,
+            channels: 3,
+            bit_depth: 8,
+            data,
+        }
+    }
+
+    #[test]
+    fn known_shifts_are_measured_exactly_and_undo_the_move() {
+        // Frames moved by known offsets (ground truth by construction) must measure the
+        // opposite offset, whatever their exposure. 320×240 keeps 5 pyramid levels (±31 px).
+        let moves = [(7, -3), (-20, 20), (0, 0), (13, 5), (20, -20)];
+        let base: Vec<Exposure> = (0..5)
+            .map(|j| scene(320, 240, 0.3 + 0.2 * j as f64))
+            .collect();
+        let stack = ExposureStack {
+            exposures: base
+                .iter()
+                .zip(moves)
+                .map(|(e, m)| shift_exposure(e, m))
+                .collect(),
+            camera: "c".into(),
+        };
+        // The reference is the middle exposure (index 2, not moved).
+        let shifts = mtb_shifts(&stack, 6, 4);
+        for (j, (s, m)) in shifts.iter().zip(moves).enumerate() {
+            assert_eq!(*s, (-m.0, -m.1), "exposure {j}");
+        }
+    }
+}

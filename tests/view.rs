@@ -1,0 +1,360 @@
+//! `specgraph view` (issue 11): the page relights a rendered N-band EXR in a real browser
+//! (Debian's headless Chromium through chromedriver) and its canvas equals `specgraph relight`
+//! within ±1 code for D65, A, F11 and daylight:3000 chosen through the UI, served and as a
+//! self-contained --html file; the probe's XYZ equals the graph's own `to_xyz` output; bad input
+//! is refused before anything is served; the server answers only its own routes and stops on
+//! SIGINT.
+//!
+//! The browser part needs /usr/bin/chromium and /usr/bin/chromedriver (`.ci/setup-viewer.sh`
+//! installs them). Without them it skips LOUDLY on a developer machine and fails with CI=true.
+//! WebDriver is spoken directly (W3C JSON over HTTP/1.1 on loopback, a few commands): see
+//! `tests/webdriver.rs` (shared with the benchmark's `view` section).
+
+mod common;
+mod webdriver;
+
+use std::io::{BufRead, BufReader, Read};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+
+use common::{bin, specgraph};
+use webdriver::{http, Driver};
+
+/// Step A at toy size writing the relightable EXR (affine W_v, so the constant column is
+/// exercised), and the graph's own Step B under A written as an XYZ EXR (the probe's reference)
+/// plus a plain camera-RGB EXR (no relighting metadata).
+const GRAPH: &str = r#"(
+    grid: (start: 380, end: 780, step: 5),
+    nodes: [
+        (id: "capture", type: "synthetic_capture",
+         params: (width: 64, height: 32, folder: "", spectral_truth: false)),
+        (id: "camera", type: "sensitivity", params: (camera: "builtin:nikon_d5100")),
+        (id: "daylight", type: "illuminant", params: (spec: "D65")),
+        (id: "training", type: "spectra", params: (source: "builtin:ces99")),
+        (id: "wiener", type: "wiener_matrix",
+         inputs: {"sensitivity": "camera", "illuminant": "daylight", "training": "training"}),
+        (id: "estimate", type: "wiener_estimate",
+         inputs: {"image": "capture.camera_rgb", "matrix": "wiener"}),
+        (id: "virtual", type: "sensitivity", params: (camera: "gaussian:6:420-680:60")),
+        (id: "virtual_wiener", type: "wiener_matrix", params: (prior: Training(centred: true)),
+         inputs: {"sensitivity": "virtual", "training": "training"}),
+        (id: "env", type: "band_project", inputs: {"image": "estimate", "sensitivity": "virtual"}),
+        (id: "paint_spectra", type: "spectra", params: (source: "builtin:colorchecker", select: ["red"])),
+        (id: "paint_bands", type: "band_project",
+         inputs: {"image": "paint_spectra", "sensitivity": "virtual"}),
+        (id: "trace", type: "nband_trace",
+         params: (width: 96, height: 64, spp: 4, scene: "scene.ron"),
+         inputs: {"env": "env", "materials": "paint_bands"}),
+        (id: "relightable", type: "write_image", params: (path: "out/render.exr"),
+         inputs: {"image": "trace.image", "reconstruction": "virtual_wiener"}),
+        (id: "plain", type: "write_image", params: (path: "out/plain.exr"),
+         inputs: {"image": "capture.camera_rgb"}),
+        (id: "illuminant", type: "illuminant", params: (spec: "A")),
+        (id: "reconstruct", type: "wiener_estimate",
+         inputs: {"image": "trace.image", "matrix": "virtual_wiener"}),
+        (id: "radiance", type: "illuminant_multiply",
+         inputs: {"image": "reconstruct", "illuminant": "illuminant"}),
+        (id: "xyz", type: "to_xyz", inputs: {"spectra": "radiance", "illuminant": "illuminant"}),
+        (id: "xyz_out", type: "write_image", params: (path: "out/xyz_A.exr"),
+         inputs: {"image": "xyz"}),
+    ],
+)"#;
+
+fn project() -> tempfile::TempDir {
+    let d = tempfile::tempdir().expect("temp dir");
+    std::fs::write(d.path().join("paper.ron"), GRAPH).unwrap();
+    std::fs::write(
+        d.path().join("scene.ron"),
+        include_str!("relight_scene.ron"),
+    )
+    .unwrap();
+    specgraph(d.path(), &["run", "paper.ron", "--no-cache"]).ok();
+    d
+}
+
+/// `specgraph view ARGS` in the background; returns the child and the URL it printed.
+fn start_viewer(dir: &Path, args: &[&str]) -> (Child, String) {
+    let mut child = Command::new(bin())
+        .current_dir(dir)
+        .arg("view")
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("specgraph runs");
+    let mut line = String::new();
+    let stdout = child.stdout.take().expect("piped");
+    let mut reader = BufReader::new(stdout);
+    reader.read_line(&mut line).expect("a line");
+    // Keep draining stdout so the child never blocks on a full pipe.
+    std::thread::spawn(move || {
+        let mut rest = String::new();
+        let _ = reader.read_to_string(&mut rest);
+    });
+    let url = line
+        .split_whitespace()
+        .find(|w| w.starts_with("http://"))
+        .unwrap_or_else(|| panic!("no URL in `{line}`"))
+        .to_string();
+    (child, url)
+}
+
+/// The browser is there, or the test must skip loudly (never under CI=true).
+fn browser_available() -> bool {
+    let ok = Path::new("/usr/bin/chromium").exists() && Path::new("/usr/bin/chromedriver").exists();
+    if !ok {
+        assert!(
+            std::env::var("CI").as_deref() != Ok("true"),
+            "CI=true but /usr/bin/chromium or /usr/bin/chromedriver is missing: .ci/setup-viewer.sh installs them"
+        );
+        eprintln!(
+            "\n!!!!!!!!!! SKIPPED: the browser test of `specgraph view` needs Debian's chromium and \
+             chromium-driver (run `bash .ci/setup-viewer.sh` or `apt-get install chromium chromium-driver`) !!!!!!!!!!\n"
+        );
+    }
+    ok
+}
+
+/// `specgraph relight FILE --illuminant SPEC` as RGB8 codes.
+fn relight_codes(dir: &Path, spec: &str) -> (u32, u32, Vec<u8>) {
+    let out = format!("relit_{}.png", spec.replace(':', "_"));
+    specgraph(
+        dir,
+        &[
+            "relight",
+            "out/render.exr",
+            "--illuminant",
+            spec,
+            "-o",
+            &out,
+        ],
+    )
+    .ok();
+    let img = image::open(dir.join(&out)).unwrap().into_rgb8();
+    (img.width(), img.height(), img.into_raw())
+}
+
+/// Select `spec` through the UI: its option in the illuminant list, or for daylight:T the
+/// "daylight" entry and the CCT slider moved with the keyboard (Home = 2500 K, → = +100 K).
+fn select(d: &mut Driver, spec: &str) {
+    match spec.split_once(':') {
+        Some((kind, t)) => {
+            let t: u32 = t.parse().unwrap();
+            d.click(&format!(
+                "//select[@id='illuminant']/option[@value='{kind}']"
+            ));
+            let steps = "\u{E011}".to_string() + &"\u{E014}".repeat(((t - 2500) / 100) as usize);
+            d.keys("//input[@id='cct']", &steps);
+        }
+        None => d.click(&format!(
+            "//select[@id='illuminant']/option[text()='{spec}']"
+        )),
+    }
+    let st = d.js("return window.specgraph.state()");
+    assert_eq!(st["illuminant"], spec, "the UI selected {st}");
+}
+
+/// Every canvas pixel within ±1 code of relight's PNG; returns (exact share, worst).
+fn compare(d: &mut Driver, dir: &Path, spec: &str) -> (f64, i32) {
+    let (w, h, want) = relight_codes(dir, spec);
+    let (cw, ch, got) = d.canvas();
+    assert_eq!((cw, ch), (w as usize, h as usize), "{spec}: canvas size");
+    assert_eq!(got.len(), want.len());
+    let mut worst = 0;
+    let mut exact = 0;
+    for (a, b) in got.iter().zip(&want) {
+        let e = (*a as i32 - *b as i32).abs();
+        worst = worst.max(e);
+        exact += usize::from(e == 0);
+    }
+    assert!(
+        worst <= 1,
+        "{spec}: a canvas code is {worst} away from `specgraph relight`"
+    );
+    // Not a blank canvas matching a blank PNG: the picture has colour.
+    let distinct: std::collections::BTreeSet<&[u8]> = want.chunks(3).collect();
+    assert!(distinct.len() > 20, "{spec}: {} colours", distinct.len());
+    (exact as f64 / got.len() as f64, worst)
+}
+
+fn shots() -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("view-screenshots");
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn the_page_relights_like_specgraph_relight_served_and_self_contained() {
+    if !browser_available() {
+        return;
+    }
+    let p = project();
+    let dir = p.path();
+    let (mut viewer, url) = start_viewer(dir, &["out/render.exr", "--no-open"]);
+    assert!(url.starts_with("http://127.0.0.1:"), "{url}");
+    let profile = tempfile::tempdir().unwrap();
+    let mut d = Driver::start(profile.path());
+    d.goto(&url);
+
+    // Opening state: D65, sRGB, exposure 0, 1:1, fully visible in 1400 × 1000.
+    let st = d.js("return window.specgraph.state()");
+    assert_eq!(
+        (
+            st["illuminant"].as_str(),
+            st["profile"].as_str(),
+            st["exposure"].as_f64()
+        ),
+        (Some("D65"), Some("srgb"), Some(0.0)),
+        "{st}"
+    );
+    let r = d.js("const r = document.getElementById('view').getBoundingClientRect(); \
+                  return [r.left, r.top, r.right, r.bottom, r.width, r.height, innerWidth, innerHeight]");
+    let r: Vec<f64> = r
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert_eq!((r[4], r[5]), (96.0, 64.0), "one image pixel per CSS pixel");
+    assert!(
+        r[0] >= 0.0 && r[1] >= 0.0 && r[2] <= r[6] && r[3] <= r[7],
+        "{r:?}"
+    );
+    assert_eq!((r[6], r[7]), (1400.0, 1000.0));
+    let (share, _) = compare(&mut d, dir, "D65");
+    println!("served D65: {:.1} % of codes exact", share * 100.0);
+    d.screenshot(&shots().join("view_D65.png"));
+
+    for spec in ["A", "F11", "daylight:3000", "D65"] {
+        select(&mut d, spec);
+        let (share, worst) = compare(&mut d, dir, spec);
+        println!("served {spec}: {:.1} % exact, worst {worst}", share * 100.0);
+        d.screenshot(&shots().join(format!("view_{}.png", spec.replace(':', "_"))));
+    }
+
+    // The probe under A vs the graph's own to_xyz under A (out/xyz_A.exr).
+    select(&mut d, "A");
+    let xyz = specgraph_nodes::io::exr::read(&dir.join("out/xyz_A.exr")).unwrap();
+    let xyz = xyz.materialize();
+    for (x, y) in [(48usize, 32usize), (10, 50), (80, 5)] {
+        let pr = d.js(&format!("return window.specgraph.probe({x}, {y})"));
+        for c in 0..3 {
+            let got = pr["xyz"][c].as_f64().unwrap();
+            let want = f64::from(xyz.data[(y * 96 + x) * 3 + c]);
+            assert!(
+                (got - want).abs() <= 1e-3 * want.abs().max(1e-3),
+                "probe ({x}, {y}) XYZ[{c}] = {got}, to_xyz gave {want}"
+            );
+        }
+    }
+    d.click("//canvas[@id='view']");
+    let text = d.js("return document.getElementById('probe').textContent");
+    assert!(text.as_str().unwrap().contains("XYZ"), "{text}");
+
+    // The served surface: only its own routes; nothing from the disk.
+    let host = url.trim_start_matches("http://").trim_end_matches('/');
+    for bad in [
+        "/../../etc/passwd",
+        "/out/render.exr",
+        "/paper.ron",
+        "/src/main.ts",
+    ] {
+        assert_eq!(http(host, "GET", bad, None).0, 404, "{bad}");
+    }
+    assert_eq!(http(host, "POST", "/", None).0, 405);
+    let (s, bands) = http(host, "GET", "/api/bands", None);
+    assert_eq!((s, bands.len()), (200, 96 * 64 * 6 * 4));
+    // Save-PNG's route is relight itself: the same bytes as the command.
+    let (s, png) = http(
+        host,
+        "GET",
+        "/api/png?illuminant=F11&display=srgb&exposure=0",
+        None,
+    );
+    assert_eq!(s, 200);
+    relight_codes(dir, "F11");
+    assert_eq!(png, std::fs::read(dir.join("relit_F11.png")).unwrap());
+    let (s, plan) = http(host, "GET", "/api/plan?illuminant=blackbody%3A3210", None);
+    assert_eq!(s, 200, "{}", String::from_utf8_lossy(&plan));
+
+    // Frame time (also printed by `cargo run --release -p specgraph-bench -- view`).
+    let t = d.js("return window.specgraph.bench(20)");
+    println!("frame times (ms, 96×64×6): {t}");
+
+    // SIGINT stops the server cleanly.
+    Command::new("kill")
+        .args(["-INT", &viewer.id().to_string()])
+        .status()
+        .unwrap();
+    let status = viewer.wait().unwrap();
+    assert!(status.success(), "the viewer exits 0 on Ctrl-C: {status:?}");
+
+    // The self-contained page, opened from disk (bands as halves: ±1 code still).
+    specgraph(dir, &["view", "out/render.exr", "--html", "page.html"]).ok();
+    let page = std::fs::read_to_string(dir.join("page.html")).unwrap();
+    assert!(
+        !page.contains("src=\"/") && !page.contains("src=\"http"),
+        "no external loads"
+    );
+    d.goto(&format!("file://{}", dir.join("page.html").display()));
+    for spec in ["D65", "A", "F11", "daylight:3000"] {
+        if spec != "D65" {
+            select(&mut d, spec);
+        }
+        let (share, worst) = compare(&mut d, dir, spec);
+        println!("--html {spec}: {:.1} % exact, worst {worst}", share * 100.0);
+    }
+    d.screenshot(&shots().join("view_html_daylight_3000.png"));
+    println!("screenshots in {}", shots().display());
+}
+
+#[test]
+fn bad_input_is_refused_before_anything_is_served() {
+    let p = project();
+    let dir = p.path();
+    let exr = std::fs::read(dir.join("out/render.exr")).unwrap();
+    std::fs::write(dir.join("truncated.exr"), &exr[..exr.len() / 2]).unwrap();
+    // Bands without the reconstruction matrix, and an image over the limit (4097 wide).
+    let good = specgraph_nodes::io::exr::read(&dir.join("out/render.exr")).unwrap();
+    let mut bare = good.clone();
+    bare.attrs.clear();
+    specgraph_nodes::io::exr::write(
+        &dir.join("bare.exr"),
+        &bare,
+        specgraph_nodes::io::exr::ExrCompression::Zip,
+    )
+    .unwrap();
+    let mut wide = specgraph_core::Image::new(4097, 1, good.layout.clone(), vec![0.1; 4097 * 6]);
+    wide.attrs = good.attrs.clone();
+    specgraph_nodes::io::exr::write(
+        &dir.join("wide.exr"),
+        &wide,
+        specgraph_nodes::io::exr::ExrCompression::Zip,
+    )
+    .unwrap();
+    let busy = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = busy.local_addr().unwrap().port().to_string();
+    for (args, says) in [
+        (vec!["truncated.exr"], "truncated.exr"),
+        (vec!["out/plain.exr"], "no specgraph relighting metadata"),
+        (vec!["bare.exr"], "reconstruction"),
+        (vec!["wide.exr"], "larger than the viewer takes"),
+        (vec!["missing.exr"], "missing.exr"),
+        (vec!["out/render.exr", "--port", &port], "in use"),
+        (vec!["out/render.exr", "--html", "page.txt"], ".html"),
+    ] {
+        let mut a = vec!["view"];
+        a.extend(&args);
+        a.push("--no-open");
+        let r = specgraph(dir, &a);
+        assert_eq!(r.code, 2, "{args:?}: {}", r.stderr);
+        assert!(r.stderr.contains(says), "{args:?}: {}", r.stderr);
+        assert!(
+            !r.stdout.contains("serving"),
+            "{args:?} served: {}",
+            r.stdout
+        );
+    }
+    assert!(!dir.join("page.txt").exists());
+    drop(busy);
+}
