@@ -159,7 +159,8 @@ fn validate_reports_missing_files_at_the_param_that_names_them() {
     assert_eq!(r.code, 2, "{}", r.stderr);
     // Column of `"csv:paint.csv"` on line 3, and of `"shots/*.jpg"` on line 4 (1-based).
     let c3 = graph.lines().nth(2).unwrap().find("\"csv:").unwrap() + 1;
-    let c4 = graph.lines().nth(3).unwrap().find("\"shots").unwrap() + 1;
+    // (`"shots` first appears as the node id: the pattern is the one after `[`.)
+    let c4 = graph.lines().nth(3).unwrap().find("[\"shots").unwrap() + 2;
     assert!(
         r.stderr.contains(&format!(
             "g.ron:3:{c3}: error[missing-file]: node `paint`: cannot read"

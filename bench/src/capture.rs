@@ -363,7 +363,12 @@ fn real_loo(folder: &std::path::Path) -> Result<RealLoo, String> {
     // The whole series aligned by MTB, then each held-out exposure scored
     // against the default merge of the others (already aligned: `align: None`), as the OpenCV
     // side aligns once with AlignMTB.
-    let shifts = mtb_shifts(&stack, max_bits, exclude);
+    // Frames MTB cannot measure (too dark or bright: `align::alignable`) stay in place, as
+    // `hdr_merge` keeps them.
+    let shifts: Vec<(i64, i64)> = mtb_shifts(&stack, max_bits, exclude)
+        .into_iter()
+        .map(|s| s.unwrap_or((0, 0)))
+        .collect();
     let aligned = apply_shifts(&stack, &shifts);
     let (w, h) = (stack.exposures[0].width, stack.exposures[0].height);
     let mut ours = Vec::new();
@@ -405,10 +410,19 @@ fn real_loo(folder: &std::path::Path) -> Result<RealLoo, String> {
         *e = shift_exposure(e, move_of(j));
     }
     let back = mtb_shifts(&moved, max_bits, exclude);
-    let exact = back.iter().zip(&residual).enumerate().all(|(j, (s, r))| {
-        let m = move_of(j);
-        *s == (r.0 - m.0, r.1 - m.1)
-    });
+    // Over the frames MTB measures (both times: the move does not change that).
+    let exact = back
+        .iter()
+        .zip(&residual)
+        .enumerate()
+        .all(|(j, (s, r))| match (s, r) {
+            (Some(s), Some(r)) => {
+                let m = move_of(j);
+                *s == (r.0 - m.0, r.1 - m.1)
+            }
+            (None, None) => true,
+            _ => false,
+        });
 
     if std::env::var_os("SPECGRAPH_LOO_NO_OPENCV").is_some() {
         let name = |k: usize| stack.exposures[k].path.display().to_string();

@@ -122,9 +122,11 @@ mod tests {
         let text = "(nodes: [\n  (id: \"n\", type: \"foo\"),\n])\n";
         let at = text.find("\"foo\"").unwrap();
         let r = render_load_error(&error(text, at..at + 5, 2, 19));
+        // The carets start under the opening quote: column 19 of the source line, which is
+        // printed after the same five-character gutter (" 2 | ") as the caret line ("   | ").
         assert_eq!(
             r,
-            "g.ron:2:19: error[unknown-type]: node `n`: unknown node type `foo`\n   |\n 2 |   (id: \"n\", type: \"foo\"),\n   |                  ^^^^^\n   = help: did you mean `bar`?\ng.ron: 1 problem(s); nothing was run\n"
+            "g.ron:2:19: error[unknown-type]: node `n`: unknown node type `foo`\n   |\n 2 |   (id: \"n\", type: \"foo\"),\n   |                   ^^^^^\n   = help: did you mean `bar`?\ng.ron: 1 problem(s); nothing was run\n"
         );
         assert_eq!(r.matches("unknown node type").count(), 1, "{r}");
     }

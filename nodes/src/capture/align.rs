@@ -172,24 +172,46 @@ pub fn shift_exposure(e: &Exposure, (dx, dy): (i64, i64)) -> Exposure {
     Exposure { data, ..e.clone() }
 }
 
+/// Least share of a frame's pixels that must lie clearly on each side of its median (farther
+/// than `exclude` codes) for its bitmap to carry a shift. A nearly black exposure has its
+/// median at code 0 or 1 and nothing clearly below it: its bitmap is the few bright pixels
+/// alone, and whatever shift lines those up with the reference's (they are not the reference's
+/// bright pixels, which are saturated in it) wins. Such a frame measured (−12, −9) and
+/// (−25, −25) on an unmoved tripod bracket. 5 % is far below what a usable frame has (the
+/// exclusion band around the median takes a few %, each side holds tens of %).
+const MIN_SIDE_SHARE: f64 = 0.05;
+
+/// Whether `l`'s threshold bitmap has structure on both sides of its median ([`MIN_SIDE_SHARE`]).
+fn alignable(l: &Level, exclude: u8) -> bool {
+    let (tb, eb) = bitmaps(l, exclude);
+    let above = tb.iter().zip(&eb).filter(|&(&t, &e)| t && e).count();
+    let below = tb.iter().zip(&eb).filter(|&(&t, &e)| !t && e).count();
+    let min = MIN_SIDE_SHARE * l.px.len() as f64;
+    above as f64 >= min && below as f64 >= min
+}
+
 /// Measure every exposure's shift against the middle one (module doc); `shifts[j]` moves
-/// exposure j onto the reference. `max_bits` levels, `exclude` codes around the median.
-pub fn mtb_shifts(stack: &ExposureStack, max_bits: u32, exclude: u8) -> Vec<(i64, i64)> {
+/// exposure j onto the reference, `None` where frame j (or the reference) is too dark or too
+/// bright to measure ([`alignable`]): the caller keeps it in place and says so. `max_bits`
+/// levels, `exclude` codes around the median.
+pub fn mtb_shifts(stack: &ExposureStack, max_bits: u32, exclude: u8) -> Vec<Option<(i64, i64)>> {
     use rayon::prelude::*;
     let pivot = stack.exposures.len() / 2;
     let levels = max_bits.max(1) as usize;
     let pyr = |e: &Exposure| pyramid(grey_of(e), e.width, e.height, levels);
     let reference = pyr(&stack.exposures[pivot]);
+    let reference_ok = alignable(&reference[0], exclude);
     stack
         .exposures
         .par_iter()
         .enumerate()
         .map(|(j, e)| {
             if j == pivot {
-                (0, 0)
-            } else {
-                mtb_shift(&reference, &pyr(e), exclude)
+                return Some((0, 0));
             }
+            let moving = pyr(e);
+            (reference_ok && alignable(&moving[0], exclude))
+                .then(|| mtb_shift(&reference, &moving, exclude))
         })
         .collect()
 }
@@ -254,7 +276,29 @@ mod tests {
         // The reference is the middle exposure (index 2, not moved).
         let shifts = mtb_shifts(&stack, 6, 4);
         for (j, (s, m)) in shifts.iter().zip(moves).enumerate() {
-            assert_eq!(*s, (-m.0, -m.1), "exposure {j}");
+            assert_eq!(*s, Some((-m.0, -m.1)), "exposure {j}");
         }
+    }
+
+    #[test]
+    fn a_nearly_black_frame_is_left_in_place_not_given_a_spurious_shift() {
+        // The shortest exposure of a bracket: code 0 but for a few bright specks (1 pixel in 37,
+        // under the 5 % floor), on a tripod. Its bitmap is the specks alone and MTB would pick
+        // whatever shift lines them up with the reference's structure; it must measure nothing.
+        let mut dark = scene(320, 240, 0.7);
+        for (p, px) in dark.data.chunks_exact_mut(3).enumerate() {
+            let keep = p % 37 == 0;
+            for v in px {
+                *v = if keep { 200 } else { 0 };
+            }
+        }
+        let stack = ExposureStack {
+            exposures: vec![dark, scene(320, 240, 0.5), scene(320, 240, 0.7)],
+            camera: "c".into(),
+        };
+        assert_eq!(
+            mtb_shifts(&stack, 6, 4),
+            vec![None, Some((0, 0)), Some((0, 0))]
+        );
     }
 }

@@ -6,7 +6,7 @@
 //! | `white` | `None` | exposure normalisation: `None` keeps the response's relative units; `Patch(x: .., y: .., width: .., height: .., reflectance: ..)` scales the whole image (one factor, all channels, so the camera's white balance is kept) so that the mean of the brightest channel over that pixel rectangle (row 0 at the top) equals `reflectance` — photograph a white or grey card of known reflectance; then a perfect white reflector reads 1 in the brightest channel, as `wiener_matrix` expects; `Scale(k)`: one given factor; `Auto(percentile: 99.0, reflectance: 0.9)`: the factor that puts that percentile of the pixels' brightest channel at `reflectance` (no card: the scene's brightest 1 % taken as lit white). The run report notes the factor used and the saturated and black pixel counts |
 //! | `response` | `Recover(lambda: 50.0, samples: 300)` | how code values map to exposure: `Recover(lambda, samples)` solves for the response (D&M §2.1); `Csv("path")` reads one (`code,R,G,B` of relative exposure, as `hdr_merge.response` and `synthetic_capture` write it); `Gamma(2.2)`: exposure = (Z/Zmax)^γ; `Linear` |
 //! | `weights` | `Snr` | the merge's weight per code: `Snr`, w(z) = hat(z) / g′(z)² (below), or `Hat`, D&M's hat alone |
-//! | `align` | `None` | `Mtb(max_bits: 6, exclude: 4)` for handheld brackets: Ward's median threshold bitmaps as OpenCV's AlignMTB (`align.rs`), whole-pixel shifts up to ±63 px onto the middle exposure, noted in the run report per exposure and kept in the image's `alignment_shifts` attribute; `None` (the default until MTB handles nearly black exposures: a tripod bracket's shortest one can measure a spurious shift) uses the frames as they are |
+//! | `align` | `Mtb(max_bits: 6, exclude: 4)` | Ward's median threshold bitmaps as OpenCV's AlignMTB (`align.rs`), whole-pixel shifts up to ±63 px onto the middle exposure, noted in the run report per exposure and kept in the image's `alignment_shifts` attribute; a frame too dark or too bright to measure (under 5 % of its pixels clearly on either side of its median) is kept in place with a warning; a tripod series measures zero shift. `None` uses the frames as they are |
 //! | `ghosts` | `Off` | `Suppress(tolerance: 0.1)`: per pixel, an exposure whose ln radiance differs from the reference exposure's by more than `tolerance` (+ two codes of noise) is left out (moving people, leaves); the count of such pixels is noted |
 //! | `refine` | `None` | `Robertson(iterations: .., pixels: ..)`: after `Recover`'s solve, alternate merging a grid of `pixels` pixels and re-estimating g per code (8-bit stacks) |
 //! | `monotone` | `false` | force the recovered curve non-decreasing (pool adjacent violators) |
@@ -230,17 +230,23 @@ pub enum Refine {
 
 /// Alignment of handheld brackets before the merge (`align.rs`).
 ///
-/// Off by default for now (issue 14 asks for on): on the shipped synthetic tripod bracket the
-/// shortest exposure, nearly all black, measures a spurious (−12, −9), so plain MTB is not yet
-/// safe to apply unasked.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+/// On by default (OpenCV's AlignMTB settings), as in the HDR merges of photo tools: a tripod
+/// series measures zero shift and is unchanged. Frames too dark or too bright to measure (the
+/// nearly black shortest exposure of a bracket, whose plain MTB shift is spurious) are kept in
+/// place, with a warning.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Align {
     /// The exposures are used as they are (a tripod, or aligned elsewhere).
-    #[default]
     None,
     /// Ward's median threshold bitmaps, as OpenCV's AlignMTB: `max_bits` pyramid levels (shifts
     /// up to ±(2^max_bits − 1) px), pixels within `exclude` codes of the median left out.
     Mtb { max_bits: u32, exclude: u8 },
+}
+
+impl Default for Align {
+    fn default() -> Self {
+        Align::OPENCV_DEFAULTS
+    }
 }
 
 impl Align {
@@ -772,6 +778,9 @@ pub struct MergeReport {
     pub stats: MergeStats,
     /// The shift (dx, dy) that moved each exposure (in stack order) onto the reference.
     pub shifts: Vec<(i64, i64)>,
+    /// Exposures alignment left in place: too dark or too bright for their median threshold
+    /// bitmaps to carry a shift (`align.rs`, `alignable`).
+    pub unaligned: Vec<usize>,
     /// The `white` factor applied.
     pub scale: f64,
 }
@@ -786,7 +795,8 @@ impl HdrMerge {
         base: &std::path::Path,
     ) -> Result<(Image, Table, MergeReport), NodeError> {
         self.check().map_err(NodeError::invalid)?;
-        let (aligned, shifts);
+        let (aligned, shifts, mut unaligned);
+        unaligned = Vec::new();
         let stack = match self.align {
             Align::None => {
                 shifts = vec![(0, 0); stack.exposures.len()];
@@ -796,7 +806,11 @@ impl HdrMerge {
                 if stack.exposures.is_empty() {
                     return Err(NodeError::invalid("the exposure stack is empty"));
                 }
-                shifts = super::align::mtb_shifts(stack, max_bits, exclude);
+                let measured = super::align::mtb_shifts(stack, max_bits, exclude);
+                unaligned = (0..measured.len())
+                    .filter(|&j| measured[j].is_none())
+                    .collect();
+                shifts = measured.into_iter().map(|s| s.unwrap_or((0, 0))).collect();
                 aligned = super::align::apply_shifts(stack, &shifts);
                 &aligned
             }
@@ -831,6 +845,7 @@ impl HdrMerge {
             MergeReport {
                 stats,
                 shifts,
+                unaligned,
                 scale,
             },
         ))
@@ -956,7 +971,7 @@ fn merge_aligned(
 
 impl Node for HdrMerge {
     const TYPE: &'static str = "hdr_merge";
-    const VERSION: u32 = 4;
+    const VERSION: u32 = 5;
     const DOC: &'static str = DOC;
 
     fn inputs() -> Vec<PortSpec> {
@@ -1040,6 +1055,19 @@ impl Node for HdrMerge {
                     .collect::<Vec<_>>()
                     .join(", ")
             ));
+            if !report.unaligned.is_empty() {
+                ctx.warn(format!(
+                    "align: {} kept in place: too dark or too bright to align (fewer than 5 % \
+                     of the pixels clearly on each side of the median); a tripod frame is \
+                     unaffected, a handheld one may ghost",
+                    report
+                        .unaligned
+                        .iter()
+                        .map(|&j| name(j))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ));
+            }
         }
         if let Ghosts::Suppress { .. } = self.ghosts {
             ctx.note(format!(
