@@ -443,7 +443,15 @@ pub fn to_ron<T: Serialize>(v: &T) -> String {
 pub fn params_from_ron<T: DeserializeOwned>(text: &str) -> Result<T, ParamError> {
     ron::Options::default().from_str::<T>(text).map_err(|e| {
         let (message, mut help) = describe_ron_error(&e.code);
-        if help.is_none() && matches!(e.code, ron::Error::ExpectedIdentifier) {
+        // What ron says when a field name is expected and a value comes: "Expected
+        // identifier" for a string, "invalid std identifier `1`" for a number.
+        let positional = matches!(
+            e.code,
+            ron::Error::ExpectedIdentifier
+                | ron::Error::SuggestRawIdentifier(_)
+                | ron::Error::InvalidIdentifier(_)
+        );
+        if help.is_none() && positional {
             help = expected_form::<T>(text, e.position.line, e.position.col);
         }
         ParamError {
@@ -489,16 +497,18 @@ fn expected_form<T: DeserializeOwned>(text: &str, line: usize, col: usize) -> Op
             .char_indices()
             .nth(col.saturating_sub(1))
             .map_or(text.len() - line_start, |(i, _)| i);
-    // The error must sit just inside `Name(`.
-    let before = text[..at].trim_end();
-    let open = before.len().checked_sub(1)?;
-    if !before.ends_with('(') {
+    // The error must sit just inside `Name(`, on or just after the first token there (ron
+    // reports some errors after the token it read).
+    let open = text[..at].rfind('(')?;
+    if text[open + 1..at].contains([',', ':', '(', ')']) {
         return None;
     }
-    let name_start = before[..open]
+    let before = &text[..=open];
+    let name_end = before[..open].trim_end().len();
+    let name_start = before[..name_end]
         .rfind(|c: char| !(c.is_alphanumeric() || c == '_'))
         .map_or(0, |i| i + 1);
-    let name = &before[name_start..open];
+    let name = &before[name_start..name_end];
     if name.is_empty() || !name.starts_with(|c: char| c.is_ascii_uppercase()) {
         return None;
     }

@@ -123,8 +123,10 @@ fn pyramid(grey: Vec<u8>, w: usize, h: usize, levels: usize) -> Vec<Level> {
     pyr
 }
 
-/// The whole-pixel shift that maps `moving` onto `reference` (Ward 2003, module doc).
-fn mtb_shift(reference: &[Level], moving: &[Level], exclude: u8) -> (i64, i64) {
+/// The whole-pixel shift that maps `moving` onto `reference` (Ward 2003, module doc), with its
+/// cost and the zero shift's at the finest level.
+fn mtb_shift(reference: &[Level], moving: &[Level], exclude: u8) -> ((i64, i64), f64, f64) {
+    let (mut final_cost, mut zero_cost) = (f64::INFINITY, f64::INFINITY);
     let mut shift = (0i64, 0i64);
     for lv in (0..reference.len().min(moving.len())).rev() {
         let (a, b) = (&reference[lv], &moving[lv]);
@@ -143,8 +145,12 @@ fn mtb_shift(reference: &[Level], moving: &[Level], exclude: u8) -> (i64, i64) {
             }
         }
         shift = best.1;
+        final_cost = best.0;
+        if lv == 0 {
+            zero_cost = cost(a.w, a.h, (&tb0, &eb0), (&tb1, &eb1), (0, 0));
+        }
     }
-    shift
+    (shift, final_cost, zero_cost)
 }
 
 /// `e` moved by (dx, dy): pixel (x − dx, y − dy) lands on (x, y); pixels from outside are 0.
@@ -181,6 +187,13 @@ pub fn shift_exposure(e: &Exposure, (dx, dy): (i64, i64)) -> Exposure {
 /// exclusion band around the median takes a few %, each side holds tens of %).
 const MIN_SIDE_SHARE: f64 = 0.05;
 
+/// Most a measured shift's cost may be, as a fraction of the zero shift's, for the shift to be
+/// trusted. A real move makes the unshifted bitmaps disagree far more than the aligned ones
+/// (the synthetic bracket moved by up to 20 px: 0.000–0.026 aligned, 0.11–0.42 unshifted); a
+/// frame whose bitmap is mostly noise matches about as badly at any shift, and is better left
+/// where it is.
+const MAX_COST_RATIO: f64 = 0.5;
+
 /// Whether `l`'s threshold bitmap has structure on both sides of its median ([`MIN_SIDE_SHARE`]).
 fn alignable(l: &Level, exclude: u8) -> bool {
     let (tb, eb) = bitmaps(l, exclude);
@@ -191,9 +204,11 @@ fn alignable(l: &Level, exclude: u8) -> bool {
 }
 
 /// Measure every exposure's shift against the middle one (module doc); `shifts[j]` moves
-/// exposure j onto the reference, `None` where frame j (or the reference) is too dark or too
-/// bright to measure ([`alignable`]): the caller keeps it in place and says so. `max_bits`
-/// levels, `exclude` codes around the median.
+/// exposure j onto the reference. `None` where no shift can be trusted: frame j (or the
+/// reference) is too dark or too bright ([`alignable`]), or its best shift is not clearly better
+/// than none ([`MAX_COST_RATIO`]); the caller keeps such a frame in place and says so. A search
+/// that ends worse than the zero shift gives the zero shift. `max_bits` levels, `exclude` codes
+/// around the median.
 pub fn mtb_shifts(stack: &ExposureStack, max_bits: u32, exclude: u8) -> Vec<Option<(i64, i64)>> {
     use rayon::prelude::*;
     let pivot = stack.exposures.len() / 2;
@@ -210,8 +225,18 @@ pub fn mtb_shifts(stack: &ExposureStack, max_bits: u32, exclude: u8) -> Vec<Opti
                 return Some((0, 0));
             }
             let moving = pyr(e);
-            (reference_ok && alignable(&moving[0], exclude))
-                .then(|| mtb_shift(&reference, &moving, exclude))
+            if !(reference_ok && alignable(&moving[0], exclude)) {
+                return None;
+            }
+            let (shift, cost, zero_cost) = mtb_shift(&reference, &moving, exclude);
+            if zero_cost <= cost {
+                // Coarse to fine can go astray on a frame whose small levels hold little: the
+                // dark frame of the synthetic tripod bracket ended at (−25, −25), cost 0.16,
+                // where the unshifted frame costs 0.0001. Never return worse than no shift.
+                Some((0, 0))
+            } else {
+                (cost <= MAX_COST_RATIO * zero_cost).then_some(shift)
+            }
         })
         .collect()
 }

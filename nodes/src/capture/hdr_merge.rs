@@ -6,7 +6,7 @@
 //! | `white` | `None` | exposure normalisation: `None` keeps the response's relative units; `Patch(x: .., y: .., width: .., height: .., reflectance: ..)` scales the whole image (one factor, all channels, so the camera's white balance is kept) so that the mean of the brightest channel over that pixel rectangle (row 0 at the top) equals `reflectance` — photograph a white or grey card of known reflectance; then a perfect white reflector reads 1 in the brightest channel, as `wiener_matrix` expects; `Scale(k)`: one given factor; `Auto(percentile: 99.0, reflectance: 0.9)`: the factor that puts that percentile of the pixels' brightest channel at `reflectance` (no card: the scene's brightest 1 % taken as lit white). The run report notes the factor used and the saturated and black pixel counts |
 //! | `response` | `Recover(lambda: 50.0, samples: 300)` | how code values map to exposure: `Recover(lambda, samples)` solves for the response (D&M §2.1); `Csv("path")` reads one (`code,R,G,B` of relative exposure, as `hdr_merge.response` and `synthetic_capture` write it); `Gamma(2.2)`: exposure = (Z/Zmax)^γ; `Linear` |
 //! | `weights` | `Snr` | the merge's weight per code: `Snr`, w(z) = hat(z) / g′(z)² (below), or `Hat`, D&M's hat alone |
-//! | `align` | `Mtb(max_bits: 6, exclude: 4)` | Ward's median threshold bitmaps as OpenCV's AlignMTB (`align.rs`), whole-pixel shifts up to ±63 px onto the middle exposure, noted in the run report per exposure and kept in the image's `alignment_shifts` attribute; a frame too dark or too bright to measure (under 5 % of its pixels clearly on either side of its median) is kept in place with a warning; a tripod series measures zero shift. `None` uses the frames as they are |
+//! | `align` | `Mtb(max_bits: 6, exclude: 4)` | Ward's median threshold bitmaps as OpenCV's AlignMTB (`align.rs`), whole-pixel shifts up to ±63 px onto the middle exposure, noted in the run report per exposure and kept in the image's `alignment_shifts` attribute; a frame no shift can be trusted for (too dark or too bright: under 5 % of its pixels clearly on either side of its median; or a best shift not clearly better than none) is kept in place with a warning; a tripod series measures zero shift. `None` uses the frames as they are |
 //! | `ghosts` | `Off` | `Suppress(tolerance: 0.1)`: per pixel, an exposure whose ln radiance differs from the reference exposure's by more than `tolerance` (+ two codes of noise) is left out (moving people, leaves); the count of such pixels is noted |
 //! | `refine` | `None` | `Robertson(iterations: .., pixels: ..)`: after `Recover`'s solve, alternate merging a grid of `pixels` pixels and re-estimating g per code (8-bit stacks) |
 //! | `monotone` | `false` | force the recovered curve non-decreasing (pool adjacent violators) |
@@ -231,7 +231,7 @@ pub enum Refine {
 /// Alignment of handheld brackets before the merge (`align.rs`).
 ///
 /// On by default (OpenCV's AlignMTB settings), as in the HDR merges of photo tools: a tripod
-/// series measures zero shift and is unchanged. Frames too dark or too bright to measure (the
+/// series measures zero shift and is unchanged. Frames no shift can be trusted for (the
 /// nearly black shortest exposure of a bracket, whose plain MTB shift is spurious) are kept in
 /// place, with a warning.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -778,8 +778,9 @@ pub struct MergeReport {
     pub stats: MergeStats,
     /// The shift (dx, dy) that moved each exposure (in stack order) onto the reference.
     pub shifts: Vec<(i64, i64)>,
-    /// Exposures alignment left in place: too dark or too bright for their median threshold
-    /// bitmaps to carry a shift (`align.rs`, `alignable`).
+    /// Exposures alignment left in place: no shift could be trusted (too dark or too bright
+    /// for their median threshold bitmaps to carry one, or none clearly better than no shift;
+    /// `align.rs`).
     pub unaligned: Vec<usize>,
     /// The `white` factor applied.
     pub scale: f64,
@@ -1367,6 +1368,8 @@ mod tests {
         let ctx = EvalContext::standalone(SpectralGrid::DEFAULT, std::path::Path::new("."));
         let node = HdrMerge {
             response: Response::Linear,
+            // (A 2×1 frame has nothing to align; this test is about the clip counts.)
+            align: Align::None,
             ..Default::default()
         };
         node.evaluate(
