@@ -29,6 +29,13 @@ Matching specgraph's conventions (trace/standard.rs, trace/integrator.rs):
   1.5, `nonlinear = false`) for the glossy paint of the speed test; Mitsuba's plastic diffuse term
   is normalised differently from specgraph's coat, which changes the image, not the cost.
 
+Convergence (time to equal relMSE, issue 10): with `"convergence"` in the config, each listed
+resolution is rendered with a `specfilm` whose channels are the config's Gaussian bands (centre,
+FWHM in nm: the same virtual camera as specgraph's 6 bands), once at `ref_spp` with `ldsampler`
+(Mitsuba's own reference) and at each test spp with each sampler (`independent`, `ldsampler`,
+`multijitter`); the JIT compile is excluded by timing a second render. The caller computes the
+relMSE of each image against Mitsuba's reference.
+
 Relighting (cost per illuminant): Mitsuba re-renders the scene once per illuminant. Its
 `envmap` only reads RGB, so an illuminant is applied as the RGB of E(λ) relative to D65 scaling
 the environment's texels (updated through `mi.traverse`, so the LLVM kernel is not recompiled).
@@ -135,7 +142,8 @@ def main():
     def save(img, name):
         a = np.array(img, dtype=np.float32)
         a.tofile(os.path.join(out_dir, name + ".f32"))
-        mi.Bitmap(a).write(os.path.join(out_dir, name + ".exr"))
+        if a.shape[-1] in (1, 3, 4):
+            mi.Bitmap(a).write(os.path.join(out_dir, name + ".exr"))
         return a
 
     cpu = {}
@@ -154,6 +162,53 @@ def main():
               "int_ior": cfg["ior"], "nonlinear": False,
               "diffuse_reflectance": {"type": "rgb", "value": paint}}
     grey = {"type": "diffuse", "reflectance": {"type": "rgb", "value": [cfg["albedo"]] * 3}}
+
+    conv = cfg.get("convergence")
+    if conv:
+        mi.set_variant(conv.get("variant", "llvm_ad_spectral"))
+        lams = np.arange(360.0, 831.0, 5.0)
+
+        def band(c, fwhm):
+            s_ = fwhm / 2.3548200450309493
+            v = np.exp(-0.5 * ((lams - c) / s_) ** 2)
+            v /= v.sum() * 5.0  # unit area: a flat unit spectrum reads 1 in every band
+            return {"type": "spectrum",
+                    "value": [(float(a), float(b)) for a, b in zip(lams, v)]}
+
+        films = {}
+        out = []
+        for (cw, ch) in conv["resolutions"]:
+            film = {"type": "specfilm", "width": cw, "height": ch, "component_format": "float32",
+                    "rfilter": {"type": "box"}}
+            for i, (c, fwhm) in enumerate(conv["bands"]):
+                film[f"band{i:02d}"] = band(c, fwhm)
+            films[(cw, ch)] = film
+
+            def load(sampler, spp_):
+                d = scene_dict(cfg["env_rgb"], glossy, spp_)
+                d["sensor"]["film"] = film
+                d["sensor"]["sampler"] = {"type": sampler, "sample_count": spp_}
+                return mi.load_dict(d)
+
+            entry = {"width": cw, "height": ch, "runs": []}
+            sc = load("ldsampler", conv["ref_spp"])
+            ref, secs = timed_render(sc, 1000, conv["ref_spp"])
+            save(ref, f"conv_{cw}x{ch}_ref")
+            entry["reference"] = os.path.join(out_dir, f"conv_{cw}x{ch}_ref.f32")
+            entry["reference_s"] = secs
+            entry["channels"] = int(np.array(ref).shape[-1])
+            for sampler in conv["samplers"]:
+                for spp_ in conv["spp"]:
+                    sc = load(sampler, spp_)
+                    timed_render(sc, 1, spp_)  # JIT compile excluded
+                    img, secs = timed_render(sc, 2, spp_)
+                    name = f"conv_{cw}x{ch}_{sampler}_{spp_}"
+                    save(img, name)
+                    entry["runs"].append({"sampler": sampler, "spp": spp_, "render_s": secs,
+                                          "cpu_s": cpu["last"],
+                                          "image": os.path.join(out_dir, name + ".f32")})
+            out.append(entry)
+        result["convergence"] = out
 
     for variant in cfg["variants"]:
         try:

@@ -3,7 +3,7 @@
 //! a ratio is the figure that means something).
 //!
 //! Sections: `engine`, `colour`, `capture` (rewrites docs/capture_tables.md), `trace`
-//! (= `trace-peer` + `trace-scaling`; the peer needs python3 and installs Mitsuba 3 into
+//! (= `trace-peer` + `trace-adaptive` + `trace-scaling`; the peer needs python3 and installs Mitsuba 3 into
 //! bench/.venv), `relight`, `plugin`; default: all of these. `evaluate` regenerates the colour
 //! evaluation and its docs, `evaluate --check` compares a fresh run with the docs; it is not
 //! part of `all` because it rewrites files.
@@ -41,6 +41,10 @@ fn main() {
         trace::run_peer();
         ran = true;
     }
+    if want("trace") || want("trace-adaptive") {
+        trace::run_adaptive();
+        ran = true;
+    }
     if want("trace") || want("trace-scaling") {
         trace::run_scaling();
         ran = true;
@@ -65,7 +69,7 @@ fn main() {
     if !ran {
         eprintln!(
             "unknown section(s) {args:?}; sections: engine, colour, capture, trace \
-             (= trace-peer + trace-scaling), relight, plugin, all; evaluate [--check]"
+             (= trace-peer + trace-adaptive + trace-scaling), relight, plugin, all; evaluate [--check]"
         );
         std::process::exit(2);
     }

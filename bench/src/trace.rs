@@ -28,8 +28,8 @@ use specgraph_nodes::estimation::wiener_estimate::WienerEstimate;
 use specgraph_nodes::estimation::wiener_matrix::WienerMatrixNode;
 use specgraph_nodes::spectral::illuminant::Illuminant as IlluminantNode;
 use specgraph_nodes::spectral::spectra::Spectra;
-use specgraph_nodes::trace::accel::BvhLayout;
-use specgraph_nodes::trace::integrator::{render, RenderSettings, Rendered, Strategy};
+use specgraph_nodes::trace::accel::{BvhLayout, NodeKernel};
+use specgraph_nodes::trace::integrator::{render, RenderSettings, Rendered};
 use specgraph_nodes::trace::prepare::prepare;
 use specgraph_nodes::trace::scene::{MaterialDesc, Reflectance, SceneDesc};
 use specgraph_nodes::trace::shapes::Shape;
@@ -106,16 +106,24 @@ fn timed_render(
     spp: u32,
     seed: u64,
 ) -> (Rendered, f64, f64) {
-    let scene = prepare(desc, Path::new("."), env, paint, W, H, BvhLayout::Cwbvh)
+    timed_render_with(
+        desc,
+        env,
+        paint,
+        RenderSettings::uniform(W, H, spp, DEPTH, seed),
+    )
+}
+
+/// [`timed_render`] with any settings.
+fn timed_render_with(
+    desc: &SceneDesc,
+    env: &Image,
+    paint: Option<&SampleSet>,
+    settings: RenderSettings,
+) -> (Rendered, f64, f64) {
+    let (w, h) = (settings.width, settings.height);
+    let scene = prepare(desc, Path::new("."), env, paint, w, h, BvhLayout::Cwbvh)
         .unwrap_or_else(|e| panic!("prepare: {e}"));
-    let settings = RenderSettings {
-        width: W,
-        height: H,
-        spp,
-        max_depth: DEPTH,
-        seed,
-        strategy: Strategy::Mis,
-    };
     let (t, c) = (Instant::now(), process_cpu_seconds());
     let r = render(&scene, settings, &|| false).unwrap_or_else(|| panic!("render cancelled"));
     let wall = t.elapsed().as_secs_f64();
@@ -393,6 +401,11 @@ pub fn run_peer() {
         "relight_variants": ["llvm_ad_spectral"],
         "illuminant_rgb": ill_rgb,
         "out_dir": dir,
+        "convergence": {
+            "resolutions": CONV_RES, "ref_spp": CONV_REF_SPP, "spp": CONV_SPP,
+            "samplers": ["independent", "ldsampler", "multijitter"],
+            "bands": CONV_BANDS,
+        },
     });
     let config_path = dir.join("mitsuba_config.json");
     if let Err(e) = std::fs::write(&config_path, config.to_string()) {
@@ -494,6 +507,9 @@ pub fn run_peer() {
                     Err(e) => println!("agreement: {e}"),
                 }
             }
+            if let Some(c) = p.json.get("convergence") {
+                print_convergence(c, &desc, &env6, &paint6);
+            }
             if let (Some(total), Some(n)) = (
                 p.num("llvm_ad_spectral", "relight_total_s"),
                 p.num("llvm_ad_spectral", "relight_count"),
@@ -512,9 +528,288 @@ pub fn run_peer() {
     }
 }
 
+/// The convergence comparison: resolutions, Mitsuba's reference spp (`ldsampler`), test spp.
+const CONV_RES: [[u32; 2]; 2] = [[256, 192], [512, 512]];
+const CONV_REF_SPP: u32 = 512;
+const CONV_SPP: [u32; 2] = [16, 64];
+/// Our renders for the time-vs-relMSE curve.
+const CONV_LADDER: [u32; 6] = [4, 8, 16, 32, 64, 128];
+/// Mitsuba's `specfilm` channels: (centre, FWHM) nm of the bench's virtual camera
+/// `gaussian:6:420-680:60`, each normalised to unit area.
+const CONV_BANDS: [[f64; 2]; 6] = [
+    [420.0, 60.0],
+    [472.0, 60.0],
+    [524.0, 60.0],
+    [576.0, 60.0],
+    [628.0, 60.0],
+    [680.0, 60.0],
+];
+/// relMSE's ε (Rousselle et al. 2011): keeps near-black reference pixels from dominating.
+const REL_MSE_EPS: f64 = 1e-2;
+
+/// Mean over the selected pixels and every channel of (x − r)² / (r² + ε).
+fn rel_mse(x: &[f32], r: &[f32], channels: usize, keep: impl Fn(usize) -> bool) -> f64 {
+    let (mut s, mut n) = (0.0f64, 0usize);
+    for (p, (a, b)) in x
+        .chunks_exact(channels)
+        .zip(r.chunks_exact(channels))
+        .enumerate()
+    {
+        if !keep(p) {
+            continue;
+        }
+        for (&a, &b) in a.iter().zip(b) {
+            let (a, b) = (a as f64, b as f64);
+            s += (a - b) * (a - b) / (b * b + REL_MSE_EPS);
+            n += 1;
+        }
+    }
+    s / n.max(1) as f64
+}
+
+/// The time at which a curve of (seconds, relMSE) points (increasing time) reaches `target`,
+/// interpolated linearly in log–log (relMSE ∝ t^−k between neighbours); beyond the ends, the
+/// nearest segment is extended (flagged `true`).
+fn time_to_reach(curve: &[(f64, f64)], target: f64) -> (f64, bool) {
+    let ln = |v: f64| v.max(1e-300).ln();
+    let seg = |i: usize| {
+        let ((t0, e0), (t1, e1)) = (curve[i], curve[i + 1]);
+        let f = (ln(target) - ln(e0)) / (ln(e1) - ln(e0));
+        (ln(t0) + f * (ln(t1) - ln(t0))).exp()
+    };
+    for i in 0..curve.len() - 1 {
+        let (hi, lo) = (curve[i].1, curve[i + 1].1);
+        if target <= hi && target >= lo {
+            return (seg(i), false);
+        }
+    }
+    if target > curve[0].1 {
+        (seg(0), true)
+    } else {
+        (seg(curve.len() - 2), true)
+    }
+}
+
+/// Time to equal relMSE, each renderer against its own high-spp reference.
+fn print_convergence(c: &serde_json::Value, desc: &SceneDesc, env: &Image, paint: &SampleSet) {
+    let Some(entries) = c.as_array() else {
+        println!("convergence: no figures");
+        return;
+    };
+    println!(
+        "time to equal relMSE (ε = {REL_MSE_EPS}; each renderer against its own {CONV_REF_SPP}-spp reference: \
+         ours uniform Sobol at another seed, Mitsuba llvm_ad_spectral `ldsampler`; Mitsuba's specfilm = 6 unit-area \
+         Gaussians 420–680 nm, FWHM 60, over its RGB-upsampled spectra, 4 λ/path; ours 6 bands/path). \
+         ratio = our time / Mitsuba's time to the same relMSE (goal ≤ 0.5):"
+    );
+    println!(
+        "| size | spp | Mitsuba sampler | Mitsuba samples/s | ours samples/s | ratio | Mitsuba relMSE object / image | our time ÷ Mitsuba's, object | whole image |\n|---|---|---|---|---|---|---|---|---|"
+    );
+    for e in entries {
+        let (Some(w), Some(h), Some(refp), Some(runs)) = (
+            e.get("width").and_then(|v| v.as_u64()),
+            e.get("height").and_then(|v| v.as_u64()),
+            e.get("reference").and_then(|v| v.as_str()),
+            e.get("runs").and_then(|v| v.as_array()),
+        ) else {
+            continue;
+        };
+        let (w, h) = (w as u32, h as u32);
+        let Ok(mref) = read_f32(Path::new(refp)) else {
+            println!("convergence {w}×{h}: cannot read {refp}");
+            continue;
+        };
+        // Ours: reference and the ladder, same scene and bands.
+        let (oref, _, _) = timed_render_with(
+            desc,
+            env,
+            Some(paint),
+            RenderSettings::uniform(w, h, CONV_REF_SPP, DEPTH, 1000),
+        );
+        let object = |p: usize| oref.mask[p] == 1.0;
+        let mut ours: Vec<(u32, f64, f64, f64)> = Vec::new();
+        for spp in CONV_LADDER {
+            let (r, secs, _) = timed_render_with(
+                desc,
+                env,
+                Some(paint),
+                RenderSettings::uniform(w, h, spp, DEPTH, 2),
+            );
+            let eo = rel_mse(&r.image, &oref.image, 6, object);
+            let ei = rel_mse(&r.image, &oref.image, 6, |_| true);
+            ours.push((spp, secs, eo, ei));
+        }
+        let curve_o: Vec<(f64, f64)> = ours.iter().map(|r| (r.1, r.2)).collect();
+        let curve_i: Vec<(f64, f64)> = ours.iter().map(|r| (r.1, r.3)).collect();
+        println!(
+            "| {w}×{h} | ours | Sobol (ladder) | | {} | | {} | | |",
+            ours.iter()
+                .map(|r| format!("{}: {:.2e}", r.0, (w * h * r.0) as f64 / r.1))
+                .collect::<Vec<_>>()
+                .join(", "),
+            ours.iter()
+                .map(|r| format!("{}: {:.2e}/{:.2e}", r.0, r.2, r.3))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        for run in runs {
+            let (Some(sampler), Some(spp), Some(secs), Some(img)) = (
+                run.get("sampler").and_then(|v| v.as_str()),
+                run.get("spp").and_then(|v| v.as_u64()),
+                run.get("render_s").and_then(|v| v.as_f64()),
+                run.get("image").and_then(|v| v.as_str()),
+            ) else {
+                continue;
+            };
+            let Ok(m) = read_f32(Path::new(img)) else {
+                continue;
+            };
+            if m.len() != mref.len() || m.len() != (w * h * 6) as usize {
+                println!(
+                    "| {w}×{h} | {spp} | {sampler} | image has {} values |",
+                    m.len()
+                );
+                continue;
+            }
+            let eo = rel_mse(&m, &mref, 6, object);
+            let ei = rel_mse(&m, &mref, 6, |_| true);
+            let (to, xo) = time_to_reach(&curve_o, eo);
+            let (ti, xi) = time_to_reach(&curve_i, ei);
+            let msps = (w as u64 * h as u64 * spp) as f64 / secs;
+            let osps = ours
+                .iter()
+                .find(|r| r.0 as u64 == spp)
+                .map(|r| (w * h * r.0) as f64 / r.1)
+                .unwrap_or(f64::NAN);
+            let flag = |x: bool| if x { " (extrapolated)" } else { "" };
+            println!(
+                "| {w}×{h} | {spp} | {sampler} | {msps:.3e} | {osps:.3e} | {:.2} | {eo:.3e} / {ei:.3e} | {:.2}{} | {:.2}{} |",
+                osps / msps,
+                to / secs,
+                flag(xo),
+                ti / secs,
+                flag(xi)
+            );
+        }
+    }
+}
+
+/// Adaptive sampling against uniform spp at equal wall time (issue 10): the uniform render's
+/// time is the adaptive render's `time_budget_s`; relMSE against a high-spp reference, object
+/// pixels and whole image; a heat map of spp per pixel to docs/.
+pub fn run_adaptive() {
+    println!("== trace: adaptive sampling vs uniform spp at equal wall time (standard scene) ==");
+    let env = synthetic_environment(6, 512, 256);
+    let paint = synthetic_paint(6);
+    let desc = standard_scene_with(100_000, Reflectance::Sample("paint".into()));
+    let (w, h) = (W, H);
+    let (reference, ref_s, _) = timed_render_with(
+        &desc,
+        &env,
+        Some(&paint),
+        RenderSettings::uniform(w, h, 1024, DEPTH, 1000),
+    );
+    let object = |p: usize| reference.mask[p] == 1.0;
+    println!("reference: {w}×{h}, 1024 spp uniform, seed 1000 ({ref_s:.1} s)");
+    println!("| run | spp (mean / max) | wall s | relMSE object | relMSE image | object ÷ uniform | image ÷ uniform |\n|---|---|---|---|---|---|---|");
+    let mut lines = Vec::new();
+    for uniform_spp in [16u32, 64] {
+        let (u, us, _) = timed_render_with(
+            &desc,
+            &env,
+            Some(&paint),
+            RenderSettings::uniform(w, h, uniform_spp, DEPTH, 2),
+        );
+        let (uo, ui) = (
+            rel_mse(&u.image, &reference.image, 6, object),
+            rel_mse(&u.image, &reference.image, 6, |_| true),
+        );
+        let line = format!(
+            "| uniform {uniform_spp} spp | {uniform_spp} / {uniform_spp} | {us:.2} | {uo:.3e} | {ui:.3e} | 1 | 1 |"
+        );
+        println!("{line}");
+        lines.push(line);
+        for threshold in [0.1f32, 0.05, 0.02] {
+            let settings = RenderSettings {
+                noise_threshold: threshold,
+                time_budget_s: us as f32,
+                ..RenderSettings::uniform(w, h, 16 * uniform_spp, DEPTH, 2)
+            };
+            let (a, secs, _) = timed_render_with(&desc, &env, Some(&paint), settings);
+            let (ao, ai) = (
+                rel_mse(&a.image, &reference.image, 6, object),
+                rel_mse(&a.image, &reference.image, 6, |_| true),
+            );
+            let mean = a.spp.iter().map(|&s| s as f64).sum::<f64>() / a.spp.len() as f64;
+            let max = a.spp.iter().copied().max().unwrap_or(0);
+            let line = format!(
+                "| adaptive, threshold {threshold}, budget {us:.2} s ({} passes) | {mean:.1} / {max} | {secs:.2} | {ao:.3e} | {ai:.3e} | {:.2} | {:.2} |",
+                a.passes,
+                ao / uo,
+                ai / ui
+            );
+            println!("{line}");
+            lines.push(line);
+            if uniform_spp == 64 && threshold == 0.05 {
+                let png = repo().join("docs/trace_adaptive_spp.png");
+                match write_heat_map(&png, &a.spp, w, h) {
+                    Ok(()) => println!("written: {}", png.display()),
+                    Err(e) => println!("cannot write {}: {e}", png.display()),
+                }
+            }
+        }
+    }
+    let md = format!(
+        "# Adaptive sampling at equal wall time\n\n\
+         Written by `cargo run --release -p specgraph-bench -- trace-adaptive` (do not edit by hand).\n\n\
+         The standard scene (100k-triangle knot, glossy paint, synthetic sky, 6 bands) at {w}×{h}, \
+         max_depth {DEPTH}, on this machine's rayon pool ({} threads, shared with other work). Each \
+         adaptive render gets the uniform render's wall time as its `time_budget_s`, at most 16× its \
+         spp per pixel, `min_spp` 16; relMSE (ε = {REL_MSE_EPS}) against a 1024-spp uniform \
+         reference at another seed. Ratios below 1 mean adaptive sampling wins.\n\n\
+         | run | spp (mean / max) | wall s | relMSE object | relMSE image | object ÷ uniform | image ÷ uniform |\n|---|---|---|---|---|---|---|\n{}\n\n\
+         ![spp per pixel, threshold 0.05 at the 64-spp budget](trace_adaptive_spp.png)\n\n\
+         The heat map: samples per pixel of the threshold-0.05 render at the 64-spp uniform render's \
+         time, log2 scale, dark = `min_spp` (16), bright = the most any pixel took.\n",
+        rayon::current_num_threads(),
+        lines.join("\n")
+    );
+    let path = repo().join("docs/trace_adaptive.md");
+    match std::fs::write(&path, md) {
+        Ok(()) => println!("written: {}", path.display()),
+        Err(e) => println!("cannot write {}: {e}", path.display()),
+    }
+}
+
+/// A PNG heat map of samples per pixel: log2 scale from the smallest to the largest count,
+/// through a blue → yellow ramp (perceptually ordered enough to read).
+fn write_heat_map(path: &Path, spp: &[u32], w: u32, h: u32) -> Result<(), String> {
+    let lo = spp.iter().copied().min().unwrap_or(1).max(1) as f64;
+    let hi = spp.iter().copied().max().unwrap_or(1).max(1) as f64;
+    let span = (hi.log2() - lo.log2()).max(1e-9);
+    let mut rgb = Vec::with_capacity(spp.len() * 3);
+    for &s in spp {
+        let t = ((s.max(1) as f64).log2() - lo.log2()) / span;
+        // Dark blue (20, 30, 90) → teal → yellow (250, 230, 40).
+        let (r, g, b) = if t < 0.5 {
+            let u = t * 2.0;
+            (20.0 + u * 10.0, 30.0 + u * 130.0, 90.0 + u * 40.0)
+        } else {
+            let u = (t - 0.5) * 2.0;
+            (30.0 + u * 220.0, 160.0 + u * 70.0, 130.0 - u * 90.0)
+        };
+        rgb.extend([r as u8, g as u8, b as u8]);
+    }
+    image::RgbImage::from_raw(w, h, rgb)
+        .ok_or_else(|| "heat map size mismatch".to_string())?
+        .save(path)
+        .map_err(|e| e.to_string())
+}
+
 /// One scaling row: the standard scene with ≈ `tris` triangles in `n` bands at w×h.
 struct ScalingRow {
     n: usize,
+    kernel: NodeKernel,
     triangles: usize,
     wall_sps: f64,
     cpu_sps: f64,
@@ -522,12 +817,12 @@ struct ScalingRow {
     build_s: f64,
 }
 
-fn scaling_render(n: usize, tris: u64, w: u32, h: u32, spp: u32) -> ScalingRow {
+fn scaling_render(n: usize, tris: u64, w: u32, h: u32, spp: u32, kernel: NodeKernel) -> ScalingRow {
     let env = synthetic_environment(n, 512, 256);
     let paint = synthetic_paint(n);
     let desc = standard_scene_with(tris, Reflectance::Sample("paint".into()));
     let t0 = Instant::now();
-    let scene = prepare(
+    let mut scene = prepare(
         &desc,
         Path::new("."),
         &env,
@@ -538,14 +833,8 @@ fn scaling_render(n: usize, tris: u64, w: u32, h: u32, spp: u32) -> ScalingRow {
     )
     .unwrap_or_else(|e| panic!("N = {n}, {tris} triangles: {e}"));
     let build_s = t0.elapsed().as_secs_f64();
-    let settings = RenderSettings {
-        width: w,
-        height: h,
-        spp,
-        max_depth: DEPTH,
-        seed: 0,
-        strategy: Strategy::Mis,
-    };
+    scene.geometry.set_kernel(kernel);
+    let settings = RenderSettings::uniform(w, h, spp, DEPTH, 0);
     let (t, c) = (Instant::now(), process_cpu_seconds());
     render(&scene, settings, &|| false).unwrap_or_else(|| panic!("render cancelled"));
     let render_s = t.elapsed().as_secs_f64();
@@ -556,6 +845,7 @@ fn scaling_render(n: usize, tris: u64, w: u32, h: u32, spp: u32) -> ScalingRow {
     let samples = (w * h * spp) as f64;
     ScalingRow {
         n,
+        kernel: scene.geometry.kernel(),
         triangles: scene.geometry.triangle_count(),
         wall_sps: samples / render_s,
         cpu_sps: samples / cpu,
@@ -566,9 +856,10 @@ fn scaling_render(n: usize, tris: u64, w: u32, h: u32, spp: u32) -> ScalingRow {
 
 fn table_row(r: &ScalingRow, base: &ScalingRow) -> String {
     format!(
-        "| {} | {} | {:.3e} | {:.3e} | {:.2} | {:.2} | {:.2} |",
+        "| {} | {} | {:?} | {:.3e} | {:.3e} | {:.2} | {:.2} | {:.2} |",
         r.n,
         r.triangles,
+        r.kernel,
         r.wall_sps,
         r.cpu_sps,
         r.cpu_sps / base.cpu_sps,
@@ -579,16 +870,30 @@ fn table_row(r: &ScalingRow, base: &ScalingRow) -> String {
 
 pub fn run_scaling() {
     println!("== trace: scaling (standard scene, glossy paint) ==");
-    let (w, h, spp, depth) = (160u32, 120u32, 8u32, DEPTH);
-    let base = scaling_render(6, 100_000, w, h, spp);
+    let (w, h, spp, depth) = (320u32, 240u32, 8u32, DEPTH);
+    let best = NodeKernel::detect();
+    let base = scaling_render(6, 100_000, w, h, spp, best);
     let mut rows = Vec::new();
     for n in [3, 6, 12, 81] {
-        rows.push(scaling_render(n, 100_000, w, h, spp));
+        rows.push(scaling_render(n, 100_000, w, h, spp, best));
     }
     for tris in [10_000, 1_000_000] {
-        rows.push(scaling_render(6, tris, w, h, spp));
+        rows.push(scaling_render(6, tris, w, h, spp, best));
     }
-    let header = "| N bands | triangles | samples/s (wall) | samples per CPU s | ÷ (N = 6, 100k), per CPU s | render s | BVH build s |\n|---|---|---|---|---|---|---|";
+    // The node-test kernels side by side (the image is the same bits either way).
+    rows.push(scaling_render(6, 100_000, w, h, spp, NodeKernel::Sse));
+    let per_cpu = |n: usize| {
+        rows.iter()
+            .find(|r| r.n == n && r.kernel == best && r.triangles > 50_000 && r.triangles < 500_000)
+            .map(|r| r.cpu_sps)
+            .unwrap_or(f64::NAN)
+    };
+    println!(
+        "N = 12 per sample (CPU s) ÷ N = 6: {:.2} (goal ≤ 1.20 slower, i.e. ratio of rates ≥ 0.83: {:.2})",
+        per_cpu(6) / per_cpu(12),
+        per_cpu(12) / per_cpu(6)
+    );
+    let header = "| N bands | triangles | node test | samples/s (wall) | samples per CPU s | ÷ (N = 6, 100k), per CPU s | render s | BVH build s |\n|---|---|---|---|---|---|---|---|";
     let body: Vec<String> = rows.iter().map(|r| table_row(r, &base)).collect();
     println!("{header}");
     for l in &body {
@@ -602,7 +907,7 @@ pub fn run_scaling() {
          machine's rayon pool ({} threads, shared with other work: compare ratios, not absolutes). \
          Samples/s = camera paths per second of the render alone (wall clock, and per CPU second of \
          the process, which the load of other work disturbs less); the BVH build is listed apart. \
-         The N = 6, 100k row is rendered twice (first as the ratio's base) to show the noise.\n\n\
+         The N = 6, 100k row is rendered twice (first as the ratio's base) to show the noise; the last row is the same render with obvhs's SSE node test instead of the AVX2 one (same image bits).\n\n\
          {header}\n{}\n",
         rayon::current_num_threads(),
         body.join("\n")

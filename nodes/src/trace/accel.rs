@@ -4,6 +4,14 @@
 //! Two layouts are available: obvhs's compressed wide BVH (CWBVH, 8-wide, Ylitie et al. 2017)
 //! and its binary BVH2. Measured on the standard scene (see `standard.rs`), CWBVH is the default.
 //! Triangles are stored in BVH leaf order so traversal reads them without an indirection.
+//!
+//! CWBVH traversal is obvhs's own `traverse!` loop with one of two node tests, picked once at
+//! run time ([`NodeKernel`]): obvhs's SSE test (two 4-wide halves, each child plane converted
+//! from its quantised byte one lane at a time) or ours in AVX2, which widens all eight children's
+//! bytes with one `vpmovzxbd` per plane and tests them in one 8-wide pass. Both compute the same
+//! IEEE operations in the same order (q·(e/d) + (p − o)/d, max/min with the same operand order,
+//! no FMA), so they return the same child mask bit for bit, and the image does not depend on the
+//! CPU (tested below against obvhs's test and brute force).
 
 use std::time::Duration;
 
@@ -11,6 +19,7 @@ use glam::{Vec3, Vec3A};
 use obvhs::bvh2::builder::build_bvh2_from_tris;
 use obvhs::bvh2::Bvh2;
 use obvhs::cwbvh::builder::build_cwbvh_from_tris;
+use obvhs::cwbvh::node::CwBvhNode;
 use obvhs::cwbvh::CwBvh;
 use obvhs::ray::{Ray, RayHit};
 use obvhs::rt_triangle::RtTriangle;
@@ -33,6 +42,184 @@ enum Bvh {
     Binary(Bvh2),
 }
 
+/// The CWBVH node test used by traversal: the same child masks either way (see the module doc).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NodeKernel {
+    /// obvhs's `CwBvhNode::intersect_ray` (SSE2, any x86-64).
+    Sse,
+    /// Eight children at once in AVX2 (x86-64 CPUs that have it).
+    Avx2,
+}
+
+impl NodeKernel {
+    /// The fastest kernel this CPU runs.
+    pub fn detect() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            return NodeKernel::Avx2;
+        }
+        NodeKernel::Sse
+    }
+
+    /// Every kernel this CPU runs (for the tests that compare them).
+    pub fn available() -> Vec<Self> {
+        let mut v = vec![NodeKernel::Sse];
+        if Self::detect() == NodeKernel::Avx2 {
+            v.push(NodeKernel::Avx2);
+        }
+        v
+    }
+}
+
+/// obvhs's node-test lower bound on t (its `cwbvh::node::EPSILON`, crate-private there): the same
+/// constant keeps the AVX2 mask identical to obvhs's.
+const NODE_T_MIN: f32 = 0.0001;
+
+/// Which children of `node` the ray's [tmin, tmax] slab interval overlaps, as obvhs's
+/// `intersect_ray_simd` encodes it (child bits shifted to their traversal-order slots), computed
+/// for all 8 children in one AVX2 pass.
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn node_hits_avx2(node: &CwBvhNode, ray: &Ray, oct_inv4: u32) -> u32 {
+    use std::arch::x86_64::*;
+    // The ray in the node's quantised frame: plane t = q·(extent/d) + (p − o)/d, exactly as
+    // obvhs computes it (the same Vec3A products).
+    let dir_inv = node.compute_extent() * ray.inv_direction;
+    let orig = (Vec3A::from(node.p) - ray.origin) * ray.inv_direction;
+    // SAFETY (all intrinsics below): AVX2 is enabled for this function; each load reads
+    // exactly the 8 bytes of one `[u8; 8]` plane array.
+    let planes = |b: &[u8; 8]| unsafe {
+        _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(_mm_loadl_epi64(
+            b.as_ptr() as *const __m128i
+        )))
+    };
+    let slab = |lo: &[u8; 8], hi: &[u8; 8], neg: bool, s: f32, o: f32| unsafe {
+        let (near, far) = if neg { (hi, lo) } else { (lo, hi) };
+        let (s, o) = (_mm256_set1_ps(s), _mm256_set1_ps(o));
+        (
+            _mm256_add_ps(_mm256_mul_ps(planes(near), s), o),
+            _mm256_add_ps(_mm256_mul_ps(planes(far), s), o),
+        )
+    };
+    let (tmin_x, tmax_x) = slab(
+        &node.child_min_x,
+        &node.child_max_x,
+        ray.direction.x < 0.0,
+        dir_inv.x,
+        orig.x,
+    );
+    let (tmin_y, tmax_y) = slab(
+        &node.child_min_y,
+        &node.child_max_y,
+        ray.direction.y < 0.0,
+        dir_inv.y,
+        orig.y,
+    );
+    let (tmin_z, tmax_z) = slab(
+        &node.child_min_z,
+        &node.child_max_z,
+        ray.direction.z < 0.0,
+        dir_inv.z,
+        orig.z,
+    );
+    // Operand order as obvhs's: max(x, max(y, z)), then max(·, ε); min likewise, then tmax.
+    let tmin = _mm256_max_ps(tmin_x, _mm256_max_ps(tmin_y, tmin_z));
+    let tmax = _mm256_min_ps(tmax_x, _mm256_min_ps(tmax_y, tmax_z));
+    let tmin = _mm256_max_ps(tmin, _mm256_set1_ps(NODE_T_MIN));
+    let tmax = _mm256_min_ps(tmax, _mm256_set1_ps(ray.tmax));
+    // `_mm_cmple_ps` is the ordered, signalling ≤: predicate LE_OS.
+    let mut mask = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OS>(tmin, tmax)) as u32;
+    let (child_bits8, bit_index8) = node.get_child_and_index_bits(oct_inv4);
+    let mut hits = 0u32;
+    while mask != 0 {
+        let j = mask.trailing_zeros() * 8;
+        let child_bits = ((child_bits8 >> j) as u32) & 0xff;
+        let bit_index = ((bit_index8 >> j) as u32) & 0xff;
+        hits |= child_bits << bit_index;
+        mask &= mask - 1;
+    }
+    hits
+}
+
+/// Closest hit of `ray` in a CWBVH whose leaves index `tris` directly: (primitive, t), or
+/// (u32::MAX, tmax) when nothing is hit. `$node_test` is a function (node, ray, oct_inv4) → mask.
+macro_rules! cwbvh_closest {
+    ($bvh:expr, $tris:expr, $ray:expr, $node_test:expr) => {{
+        use glam::UVec2;
+        let bvh: &CwBvh = $bvh;
+        let tris: &[RtTriangle] = $tris;
+        let mut ray: Ray = $ray;
+        let mut best = u32::MAX;
+        let mut state = bvh.new_traversal(ray.direction);
+        let mut node;
+        obvhs::traverse!(bvh, node, state, $node_test(node, &ray, state.oct_inv4), {
+            let t = tris[state.primitive_id as usize].intersect(&ray);
+            if t < ray.tmax {
+                best = state.primitive_id;
+                ray.tmax = t;
+            }
+        });
+        (best, ray.tmax)
+    }};
+}
+
+/// True when nothing in the CWBVH intersects `ray` within [tmin, tmax] (any-hit, first hit ends).
+macro_rules! cwbvh_unoccluded {
+    ($bvh:expr, $tris:expr, $ray:expr, $node_test:expr) => {{
+        use glam::UVec2;
+        let bvh: &CwBvh = $bvh;
+        let tris: &[RtTriangle] = $tris;
+        let ray: Ray = $ray;
+        let mut state = bvh.new_traversal(ray.direction);
+        let mut node;
+        let mut miss = true;
+        'outer: {
+            obvhs::traverse!(bvh, node, state, $node_test(node, &ray, state.oct_inv4), {
+                if tris[state.primitive_id as usize].intersect(&ray) < ray.tmax {
+                    miss = false;
+                    break 'outer;
+                }
+            });
+        }
+        miss
+    }};
+}
+
+#[inline]
+fn node_hits_sse(node: &CwBvhNode, ray: &Ray, oct_inv4: u32) -> u32 {
+    node.intersect_ray(ray, oct_inv4)
+}
+
+#[inline]
+fn closest_sse(bvh: &CwBvh, tris: &[RtTriangle], ray: Ray) -> (u32, f32) {
+    cwbvh_closest!(bvh, tris, ray, node_hits_sse)
+}
+
+#[inline]
+fn unoccluded_sse(bvh: &CwBvh, tris: &[RtTriangle], ray: Ray) -> bool {
+    cwbvh_unoccluded!(bvh, tris, ray, node_hits_sse)
+}
+
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn closest_avx2(bvh: &CwBvh, tris: &[RtTriangle], ray: Ray) -> (u32, f32) {
+    cwbvh_closest!(bvh, tris, ray, node_hits_avx2)
+}
+
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn unoccluded_avx2(bvh: &CwBvh, tris: &[RtTriangle], ray: Ray) -> bool {
+    cwbvh_unoccluded!(bvh, tris, ray, node_hits_avx2)
+}
+
 /// Per triangle, in BVH order: its vertex indices (for shading normals) and material.
 #[derive(Clone, Copy)]
 struct TriangleShading {
@@ -43,6 +230,7 @@ struct TriangleShading {
 
 pub struct SceneGeometry {
     bvh: Option<Bvh>,
+    kernel: NodeKernel,
     triangles: Vec<RtTriangle>,
     shading: Vec<TriangleShading>,
     positions: Vec<Vec3>,
@@ -97,6 +285,7 @@ impl SceneGeometry {
         if tris.is_empty() {
             return SceneGeometry {
                 bvh: None,
+                kernel: NodeKernel::detect(),
                 triangles: Vec::new(),
                 shading,
                 positions,
@@ -120,6 +309,7 @@ impl SceneGeometry {
         };
         SceneGeometry {
             bvh: Some(bvh),
+            kernel: NodeKernel::detect(),
             triangles: order
                 .iter()
                 .map(|&i| RtTriangle::from(&tris[i as usize]))
@@ -129,6 +319,46 @@ impl SceneGeometry {
             normals,
             extent,
         }
+    }
+
+    /// The same geometry traversed with `kernel` (which must be in [`NodeKernel::available`]; an
+    /// unavailable one falls back to SSE).
+    pub fn with_kernel(mut self, kernel: NodeKernel) -> Self {
+        self.set_kernel(kernel);
+        self
+    }
+
+    /// In place: [`SceneGeometry::with_kernel`].
+    pub fn set_kernel(&mut self, kernel: NodeKernel) {
+        self.kernel = if NodeKernel::available().contains(&kernel) {
+            kernel
+        } else {
+            NodeKernel::Sse
+        };
+    }
+
+    pub fn kernel(&self) -> NodeKernel {
+        self.kernel
+    }
+
+    #[inline]
+    fn cwbvh_closest(&self, b: &CwBvh, ray: Ray) -> (u32, f32) {
+        #[cfg(target_arch = "x86_64")]
+        if self.kernel == NodeKernel::Avx2 {
+            // SAFETY: `kernel` is Avx2 only when the CPU has AVX2 (detect / with_kernel).
+            return unsafe { closest_avx2(b, &self.triangles, ray) };
+        }
+        closest_sse(b, &self.triangles, ray)
+    }
+
+    #[inline]
+    fn cwbvh_unoccluded(&self, b: &CwBvh, ray: Ray) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if self.kernel == NodeKernel::Avx2 {
+            // SAFETY: as in `cwbvh_closest`.
+            return unsafe { unoccluded_avx2(b, &self.triangles, ray) };
+        }
+        unoccluded_sse(b, &self.triangles, ray)
     }
 
     pub fn triangle_count(&self) -> usize {
@@ -142,7 +372,10 @@ impl SceneGeometry {
         let ray = Ray::new_inf(o.into(), d.into());
         let mut hit = RayHit::none();
         let found = match bvh {
-            Bvh::Wide(b) => b.ray_traverse(ray, &mut hit, |r, id| self.triangles[id].intersect(r)),
+            Bvh::Wide(b) => {
+                (hit.primitive_id, hit.t) = self.cwbvh_closest(b, ray);
+                hit.primitive_id != u32::MAX
+            }
             Bvh::Binary(b) => {
                 b.ray_traverse(ray, &mut hit, |r, id| self.triangles[id].intersect(r))
             }
@@ -187,7 +420,7 @@ impl SceneGeometry {
         };
         let ray = Ray::new(o.into(), d.into(), 0.0, t_max);
         match bvh {
-            Bvh::Wide(b) => b.ray_traverse_miss(ray, |r, id| self.triangles[id].intersect(r)),
+            Bvh::Wide(b) => self.cwbvh_unoccluded(b, ray),
             Bvh::Binary(b) => b.ray_traverse_miss(ray, |r, id| self.triangles[id].intersect(r)),
         }
     }
@@ -262,6 +495,77 @@ mod tests {
                     "ray {i}: {t} vs {brute}"
                 );
             }
+        }
+    }
+
+    #[test]
+    fn avx2_node_test_returns_obvhs_masks_bit_for_bit() {
+        // The reference is obvhs's own SSE node test, on every node of a real CWBVH, for rays
+        // in every octant (including axis-parallel ones, whose 1/d is huge) and short tmax.
+        let m = Shape::Torus {
+            major_radius: 1.0,
+            minor_radius: 0.3,
+            major_segments: 48,
+            minor_segments: 24,
+        }
+        .build()
+        .unwrap();
+        let g = SceneGeometry::build(&[(m, 0)], BvhLayout::Cwbvh);
+        let Some(Bvh::Wide(b)) = &g.bvh else {
+            panic!("a CWBVH")
+        };
+        if !NodeKernel::available().contains(&NodeKernel::Avx2) {
+            eprintln!("SKIPPED: this CPU has no AVX2; only the SSE kernel can run here");
+            return;
+        }
+        let mut checked = 0;
+        for i in 0..300 {
+            let a = i as f32 * 0.917;
+            let o = Vec3::new(2.5 * a.cos(), 1.5 * (a * 0.7).sin(), 2.5 * (a * 1.1).sin());
+            let mut d = (Vec3::new((a * 3.1).sin(), (a * 1.7).cos(), (a * 2.3).sin()) - o * 0.3)
+                .normalize();
+            if i % 10 == 0 {
+                d = [Vec3::X, Vec3::NEG_Y, Vec3::Z][i / 10 % 3];
+            }
+            let tmax = if i % 3 == 0 { 1.5 } else { f32::INFINITY };
+            let ray = Ray::new(o.into(), d.into(), 0.0, tmax);
+            let oct = (if d.x < 0.0 { 0 } else { 0x0404_0404 })
+                | (if d.y < 0.0 { 0 } else { 0x0202_0202 })
+                | (if d.z < 0.0 { 0 } else { 0x0101_0101 });
+            for node in &b.nodes {
+                let want = node.intersect_ray(&ray, oct);
+                // SAFETY: AVX2 is available (checked above).
+                let got = unsafe { node_hits_avx2(node, &ray, oct) };
+                assert_eq!(got, want, "ray {i}");
+                checked += (want != 0) as usize;
+            }
+        }
+        assert!(
+            checked > 1000,
+            "too few non-empty masks to mean anything: {checked}"
+        );
+        // And whole traversals: the same hit, bit for bit, with either kernel.
+        let m = Shape::Torus {
+            major_radius: 1.0,
+            minor_radius: 0.3,
+            major_segments: 48,
+            minor_segments: 24,
+        }
+        .build()
+        .unwrap();
+        let sse = SceneGeometry::build(&[(m, 0)], BvhLayout::Cwbvh).with_kernel(NodeKernel::Sse);
+        for i in 0..500 {
+            let a = i as f32 * 0.37;
+            let o = Vec3::new(3.0 * a.cos(), 0.9 * (a * 1.9).sin(), 3.0 * a.sin());
+            let d = (Vec3::new(0.5 * (a * 2.1).sin(), 0.2 * a.cos(), 0.1) - o).normalize();
+            let x = g.intersect(o, d).map(|h| (h.t.to_bits(), h.p.to_array()));
+            let y = sse.intersect(o, d).map(|h| (h.t.to_bits(), h.p.to_array()));
+            assert_eq!(x, y, "ray {i}");
+            assert_eq!(
+                g.unoccluded(o, d, 2.0),
+                sse.unoccluded(o, d, 2.0),
+                "ray {i}"
+            );
         }
     }
 }

@@ -84,16 +84,94 @@ pub struct PreparedScene {
 pub struct RenderSettings {
     pub width: u32,
     pub height: u32,
+    /// Samples per pixel; with adaptive sampling, the most any pixel takes.
     pub spp: u32,
     pub max_depth: u32,
     pub seed: u64,
     pub strategy: Strategy,
+    /// Adaptive sampling: stop a pixel once the relative error of its mean at 95 % confidence
+    /// is below this (0 = off, every pixel takes `spp`). See [`Convergence`].
+    pub noise_threshold: f32,
+    /// Adaptive sampling: samples every pixel takes before its error is first tested (tests run at
+    /// multiples of [`PASS_SPP`]).
+    pub min_spp: u32,
+    /// Stop after the last whole pass that fits in this many seconds (0 = no budget). See
+    /// [`render`] for what stays deterministic.
+    pub time_budget_s: f32,
 }
 
-/// The rendered N-band image (`height × width × n`) and its object coverage mask.
+impl RenderSettings {
+    /// Uniform sampling at `spp`, no adaptivity, no time budget.
+    pub fn uniform(width: u32, height: u32, spp: u32, max_depth: u32, seed: u64) -> Self {
+        RenderSettings {
+            width,
+            height,
+            spp,
+            max_depth,
+            seed,
+            strategy: Strategy::Mis,
+            noise_threshold: 0.0,
+            min_spp: DEFAULT_MIN_SPP,
+            time_budget_s: 0.0,
+        }
+    }
+}
+
+/// The adaptive sampler's default warm-up: enough samples for a usable variance estimate
+/// (Cycles' `adaptive_min_samples` default is of this order).
+pub const DEFAULT_MIN_SPP: u32 = 16;
+
+/// Adaptive sampling tests a pixel's error every this many samples (after `min_spp`), and a
+/// time-budgeted render adds this many samples per pixel per pass: a fixed schedule, so which
+/// samples a pixel takes never depends on the thread count or on when a pass ends.
+pub const PASS_SPP: u32 = 8;
+
+/// The rendered N-band image (`height × width × n`), its object coverage mask and the samples
+/// each pixel took.
 pub struct Rendered {
     pub image: Vec<f32>,
     pub mask: Vec<f32>,
+    /// Samples per pixel (`height × width`): `spp` everywhere unless adaptive or budgeted.
+    pub spp: Vec<u32>,
+    /// Whole passes rendered (1 without a time budget).
+    pub passes: u32,
+}
+
+/// The running error estimate of one pixel (Welford 1962 on the band mean of each sample).
+///
+/// The pixel's estimate is the mean of n samples Y_i; its standard error is s/√n with s² the
+/// unbiased sample variance, and the half-width of the 95 % normal confidence interval relative
+/// to the mean, 1.96·s/(√n·|Ȳ|), is what Arnold's and Cycles' adaptive samplers threshold. The
+/// sample variance ignores the stratification of the Sobol points, so for smooth pixels it
+/// overestimates the error: a conservative stop. A floor on |Ȳ| keeps black pixels from
+/// sampling forever.
+#[derive(Clone, Copy, Default)]
+pub struct Convergence {
+    n: u32,
+    mean: f64,
+    m2: f64,
+}
+
+/// |Ȳ| floor of the relative error: far below any lit pixel of a reflectance image.
+const MEAN_FLOOR: f64 = 1e-3;
+
+impl Convergence {
+    #[inline]
+    pub fn add(&mut self, y: f64) {
+        self.n += 1;
+        let d = y - self.mean;
+        self.mean += d / self.n as f64;
+        self.m2 += d * (y - self.mean);
+    }
+
+    /// 1.96·s/(√n·max(|Ȳ|, floor)); infinite below two samples.
+    pub fn relative_error(&self) -> f64 {
+        if self.n < 2 {
+            return f64::INFINITY;
+        }
+        let var = self.m2 / (self.n - 1) as f64;
+        1.96 * (var / self.n as f64).sqrt() / self.mean.abs().max(MEAN_FLOOR)
+    }
 }
 
 const TILE: u32 = 16;
@@ -248,36 +326,148 @@ impl<const C: usize> Tracer<'_, C> {
         (l, hit_object)
     }
 
-    fn render_tile(&self, x0: u32, y0: u32, out: &mut [f32], mask: &mut [f32]) {
+    /// Samples `[from, to)` of every still-active pixel of one tile, accumulating into `tile`.
+    /// A pixel's sums are added in sample order whatever the pass split, so a render cut into
+    /// passes has the bits of the same render in one pass.
+    fn render_tile(&self, tile: &mut TileState, from: u32, to: u32) -> (u64, u64) {
         let n = self.scene.n;
         let s = self.settings;
-        let x1 = (x0 + TILE).min(s.width);
-        let y1 = (y0 + TILE).min(s.height);
-        let tw = (x1 - x0) as usize;
-        let inv = 1.0 / s.spp as f32;
-        for y in y0..y1 {
-            for x in x0..x1 {
-                let pixel = y as u64 * s.width as u64 + x as u64;
-                let mut acc = Bands::<C>::ZERO;
-                let mut hits = 0u32;
-                for i in 0..s.spp {
-                    let mut sampler = PixelSampler::new(s.seed, pixel, i);
-                    let j = sampler.get2d();
-                    let (o, d) = self.scene.camera.ray(x as f32 + j[0], y as f32 + j[1]);
-                    let (l, hit) = self.li(o, d, &mut sampler);
-                    if l.is_finite() {
-                        acc += l;
-                    }
-                    hits += hit as u32;
-                }
-                let k = (y - y0) as usize * tw + (x - x0) as usize;
-                for (c, v) in out[k * n..(k + 1) * n].iter_mut().enumerate() {
-                    *v = acc.0[c] * inv;
-                }
-                mask[k] = hits as f32 * inv;
+        let (x0, y0, tw) = (tile.x0, tile.y0, tile.w);
+        let adaptive = s.noise_threshold > 0.0;
+        let (mut taken, mut skipped) = (0u64, 0u64);
+        for k in 0..tile.taken.len() {
+            if tile.taken[k] >= to || tile.done(k) {
+                continue;
             }
+            let (x, y) = (x0 + (k as u32 % tw), y0 + (k as u32 / tw));
+            let pixel = y as u64 * s.width as u64 + x as u64;
+            let mut acc = Bands::<C>::from_slice(&tile.sum[k * n..(k + 1) * n]);
+            let mut hits = tile.hits[k];
+            let mut i = tile.taken[k].max(from);
+            while i < to {
+                let mut sampler = PixelSampler::new(s.seed, pixel, i);
+                let j = sampler.get2d();
+                let (o, d) = self.scene.camera.ray(x as f32 + j[0], y as f32 + j[1]);
+                let (l, hit) = self.li(o, d, &mut sampler);
+                let finite = l.is_finite();
+                if finite {
+                    acc += l;
+                }
+                hits += hit as u32;
+                i += 1;
+                if adaptive {
+                    let c = &mut tile.convergence[k];
+                    // A dropped (non-finite) sample counts as 0, as it does in the sum.
+                    c.add(if finite {
+                        l.sum() as f64 / n as f64
+                    } else {
+                        0.0
+                    });
+                    if i >= s.min_spp
+                        && i % PASS_SPP == 0
+                        && c.relative_error() < s.noise_threshold as f64
+                    {
+                        tile.converged[k] = true;
+                        skipped += (s.spp - i) as u64;
+                        break;
+                    }
+                }
+            }
+            taken += (i - tile.taken[k].max(from)) as u64;
+            tile.taken[k] = i;
+            tile.hits[k] = hits;
+            tile.sum[k * n..(k + 1) * n].copy_from_slice(&acc.0[..n]);
+        }
+        (taken, skipped)
+    }
+}
+
+/// One tile's running sums between passes.
+struct TileState {
+    x0: u32,
+    y0: u32,
+    w: u32,
+    /// Per pixel: Σ L (n bands), camera-ray hits, samples taken.
+    sum: Vec<f32>,
+    hits: Vec<u32>,
+    taken: Vec<u32>,
+    /// Adaptive sampling only (empty otherwise).
+    convergence: Vec<Convergence>,
+    converged: Vec<bool>,
+}
+
+impl TileState {
+    #[inline]
+    fn done(&self, k: usize) -> bool {
+        self.converged.get(k).copied().unwrap_or(false)
+    }
+}
+
+/// The image's tiles, row-major (TILE × TILE, clipped at the right and bottom edges).
+fn tiles(width: u32, height: u32) -> Vec<(u32, u32)> {
+    (0..height)
+        .step_by(TILE as usize)
+        .flat_map(|y| (0..width).step_by(TILE as usize).map(move |x| (x, y)))
+        .collect()
+}
+
+/// The progress bar: samples done of the most the render can take, with a remaining-time
+/// estimate from the rate so far (capped by the time budget). Drawn on an interactive terminal
+/// only; it never affects the pixels.
+struct Progress {
+    bar: indicatif::ProgressBar,
+    start: std::time::Instant,
+    budget_s: f32,
+}
+
+impl Progress {
+    fn new(total: u64, budget_s: f32) -> Self {
+        let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+            let bar = indicatif::ProgressBar::new(total);
+            if let Ok(style) = indicatif::ProgressStyle::with_template(
+                "nband_trace {wide_bar} {percent:>3}% {msg}",
+            ) {
+                bar.set_style(style);
+            }
+            bar
+        } else {
+            indicatif::ProgressBar::hidden()
+        };
+        Progress {
+            bar,
+            start: std::time::Instant::now(),
+            budget_s,
         }
     }
+
+    fn inc(&self, samples: u64) {
+        if self.bar.is_hidden() {
+            return;
+        }
+        self.bar.inc(samples);
+        let (done, total) = (self.bar.position(), self.bar.length().unwrap_or(0));
+        let elapsed = self.start.elapsed().as_secs_f64();
+        let mut left = remaining_seconds(elapsed, done, total);
+        if self.budget_s > 0.0 {
+            left = left.min((self.budget_s as f64 - elapsed).max(0.0));
+        }
+        self.bar.set_message(format!("~{left:.0} s left"));
+    }
+
+    /// Samples a converged pixel will not take: the total shrinks, so the estimate does too.
+    fn skip(&self, samples: u64) {
+        if let Some(t) = self.bar.length() {
+            self.bar.set_length(t.saturating_sub(samples));
+        }
+    }
+}
+
+/// Time left at a constant rate: elapsed · (total − done) / done (∞ before any work is done).
+pub fn remaining_seconds(elapsed_s: f64, done: u64, total: u64) -> f64 {
+    if done == 0 {
+        return f64::INFINITY;
+    }
+    elapsed_s * total.saturating_sub(done) as f64 / done as f64
 }
 
 /// Render at band capacity C (`n ≤ C`). Deterministic for any rayon pool: every pixel's value
@@ -294,53 +484,110 @@ fn render_with<const C: usize>(
         eps: RAY_OFFSET,
     };
     let (w, h, n) = (settings.width as usize, settings.height as usize, scene.n);
-    let tiles: Vec<(u32, u32)> = (0..settings.height)
-        .step_by(TILE as usize)
-        .flat_map(|y| {
-            (0..settings.width)
-                .step_by(TILE as usize)
-                .map(move |x| (x, y))
-        })
-        .collect();
-    // A progress bar over tiles on an interactive terminal only; it never affects the pixels.
-    let progress = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
-        indicatif::ProgressBar::new(tiles.len() as u64)
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
-    let results: Vec<Option<(Vec<f32>, Vec<f32>)>> = tiles
-        .par_iter()
-        .map(|&(x0, y0)| {
-            if cancelled() {
-                return None;
-            }
-            progress.inc(1);
+    let adaptive = settings.noise_threshold > 0.0;
+    let mut states: Vec<TileState> = tiles(settings.width, settings.height)
+        .into_iter()
+        .map(|(x0, y0)| {
             let tw = (x0 + TILE).min(settings.width) - x0;
             let th = (y0 + TILE).min(settings.height) - y0;
-            let mut out = vec![0.0f32; (tw * th) as usize * n];
-            let mut mask = vec![0.0f32; (tw * th) as usize];
-            tracer.render_tile(x0, y0, &mut out, &mut mask);
-            Some((out, mask))
+            let px = (tw * th) as usize;
+            TileState {
+                x0,
+                y0,
+                w: tw,
+                sum: vec![0.0; px * n],
+                hits: vec![0; px],
+                taken: vec![0; px],
+                convergence: if adaptive {
+                    vec![Convergence::default(); px]
+                } else {
+                    Vec::new()
+                },
+                converged: if adaptive {
+                    vec![false; px]
+                } else {
+                    Vec::new()
+                },
+            }
         })
         .collect();
-    progress.finish_and_clear();
-    let mut image = vec![0.0f32; w * h * n];
-    let mut mask = vec![0.0f32; w * h];
-    for (&(x0, y0), r) in tiles.iter().zip(results) {
-        let (tile, tmask) = r?;
-        let tw = ((x0 + TILE).min(settings.width) - x0) as usize;
-        for (row, (src, msrc)) in tile
-            .chunks_exact(tw * n)
-            .zip(tmask.chunks_exact(tw))
-            .enumerate()
-        {
-            let y = y0 as usize + row;
-            let start = y * w + x0 as usize;
-            image[start * n..(start + tw) * n].copy_from_slice(src);
-            mask[start..start + tw].copy_from_slice(msrc);
+    let progress = Progress::new(
+        w as u64 * h as u64 * settings.spp as u64,
+        settings.time_budget_s,
+    );
+    // Passes: one of all `spp` samples, or with a time budget PASS_SPP samples per pixel at a
+    // time, stopping before the pass that would overrun the budget (its time estimated by the
+    // last pass's). Each pass is a barrier, so a pixel's sample set is always a whole prefix.
+    let step = if settings.time_budget_s > 0.0 {
+        PASS_SPP
+    } else {
+        settings.spp
+    };
+    let start = std::time::Instant::now();
+    let mut passes = 0u32;
+    let mut from = 0u32;
+    while from < settings.spp {
+        let to = from.saturating_add(step).min(settings.spp);
+        let pass_start = std::time::Instant::now();
+        let ok = states
+            .par_iter_mut()
+            .map(|tile| {
+                if cancelled() {
+                    return false;
+                }
+                let (taken, skipped) = tracer.render_tile(tile, from, to);
+                // Converged pixels will not take the rest of their samples.
+                progress.skip(skipped);
+                progress.inc(taken);
+                true
+            })
+            .collect::<Vec<bool>>();
+        if ok.iter().any(|&o| !o) {
+            return None;
+        }
+        passes += 1;
+        from = to;
+        let all_done = adaptive && states.iter().all(|t| t.converged.iter().all(|&c| c));
+        if all_done {
+            break;
+        }
+        if settings.time_budget_s > 0.0 {
+            let elapsed = start.elapsed().as_secs_f64();
+            let last = pass_start.elapsed().as_secs_f64();
+            if elapsed + last > settings.time_budget_s as f64 {
+                break;
+            }
         }
     }
-    Some(Rendered { image, mask })
+    progress.bar.finish_and_clear();
+    let mut image = vec![0.0f32; w * h * n];
+    let mut mask = vec![0.0f32; w * h];
+    let mut spp = vec![0u32; w * h];
+    for tile in &states {
+        for k in 0..tile.taken.len() {
+            let (x, y) = (
+                (tile.x0 + k as u32 % tile.w) as usize,
+                (tile.y0 + k as u32 / tile.w) as usize,
+            );
+            let p = y * w + x;
+            let taken = tile.taken[k].max(1);
+            let inv = 1.0 / taken as f32;
+            for (d, &v) in image[p * n..(p + 1) * n]
+                .iter_mut()
+                .zip(&tile.sum[k * n..(k + 1) * n])
+            {
+                *d = v * inv;
+            }
+            mask[p] = tile.hits[k] as f32 * inv;
+            spp[p] = tile.taken[k];
+        }
+    }
+    Some(Rendered {
+        image,
+        mask,
+        spp,
+        passes,
+    })
 }
 
 /// Render `scene` (N = `scene.n` bands, 1..=128). Returns `None` if `cancelled` fired.
@@ -356,5 +603,40 @@ pub fn render(
         17..=32 => render_with::<32>(scene, settings, cancelled),
         33..=64 => render_with::<64>(scene, settings, cancelled),
         _ => render_with::<128>(scene, settings, cancelled),
+    }
+}
+
+#[cfg(test)]
+mod adaptive_tests {
+    use super::*;
+
+    #[test]
+    fn convergence_matches_the_two_pass_formula() {
+        // Reference: mean and unbiased variance computed directly (two passes, f64), then
+        // 1.96·s/(√n·|mean|).
+        let ys = [0.31, 0.27, 0.45, 0.12, 0.38, 0.29, 0.33, 0.41, 0.05, 0.36];
+        let mut c = Convergence::default();
+        assert!(c.relative_error().is_infinite());
+        for y in ys {
+            c.add(y);
+        }
+        let n = ys.len() as f64;
+        let mean = ys.iter().sum::<f64>() / n;
+        let var = ys.iter().map(|y| (y - mean).powi(2)).sum::<f64>() / (n - 1.0);
+        let want = 1.96 * (var / n).sqrt() / mean;
+        assert!((c.relative_error() - want).abs() < 1e-12 * want, "{}", c.relative_error());
+        // Constant samples: no error at all.
+        let mut z = Convergence::default();
+        for _ in 0..4 {
+            z.add(0.5);
+        }
+        assert_eq!(z.relative_error(), 0.0);
+    }
+
+    #[test]
+    fn remaining_time_is_proportional_to_the_work_left() {
+        assert_eq!(remaining_seconds(10.0, 25, 100), 30.0);
+        assert_eq!(remaining_seconds(10.0, 100, 100), 0.0);
+        assert!(remaining_seconds(1.0, 0, 100).is_infinite());
     }
 }

@@ -20,11 +20,20 @@
 //! | `scene`     | the standard scene | `"file.ron"` (relative to the graph) or an inline `(camera: …, materials: {…}, objects: […], …)`; see `trace/scene.rs` |
 //! | `strategy`  | `Mis`            | debug: `Mis`, `BsdfOnly` or `LightOnly` |
 //! | `bvh`       | `Cwbvh`          | `Cwbvh` or `Bvh2` (obvhs layouts) |
+//! | `noise_threshold` | 0 (off)    | adaptive sampling: stop a pixel when the relative error of its mean at 95 % confidence is below this (e.g. 0.02); `spp` is then the most a pixel takes |
+//! | `min_spp`   | 16               | adaptive sampling: samples before a pixel's error is first tested (≥ 2) |
+//! | `time_budget_s` | 0 (none)     | stop after the last whole 8-spp pass that fits in this many seconds |
+//!
+//! Adaptive sampling is deterministic: a pixel's stop depends only on its own samples, tested at
+//! fixed sample counts (every multiple of 8 from `min_spp` on). A time budget is not: how many passes fit
+//! depends on the machine and its load. What it guarantees: the image is exactly the image of a
+//! budget-free render with `spp` = the passes completed × 8 (capped by `spp`), bit for bit, for
+//! any thread count; the `nband_trace.passes` attribute says which.
 //!
 //! Inputs: `env` (Image, N-band equirectangular, Mitsuba's `envmap` mapping, row 0 = +Y),
 //! `materials` (Samples with N channels; optional if no material names a sample).
-//! Outputs: `image` (N-band Image with `env`'s channel layout and attributes) and `mask`
-//! (coverage of objects per pixel, 0..1).
+//! Outputs: `image` (N-band Image with `env`'s channel layout and attributes), `mask`
+//! (coverage of objects per pixel, 0..1) and `spp` (samples each pixel took).
 
 use std::path::PathBuf;
 
@@ -34,7 +43,7 @@ use specgraph_core::{
 };
 
 use super::accel::BvhLayout;
-use super::integrator::{render, RenderSettings, Strategy};
+use super::integrator::{render, RenderSettings, Strategy, DEFAULT_MIN_SPP};
 use super::prepare::{load_scene, prepare};
 use super::scene::SceneSource;
 use super::standard::standard_scene;
@@ -56,6 +65,9 @@ pub struct NBandTrace {
     pub scene: SceneSource,
     pub strategy: Strategy,
     pub bvh: BvhLayout,
+    pub noise_threshold: f32,
+    pub min_spp: u32,
+    pub time_budget_s: f32,
 }
 
 impl Default for NBandTrace {
@@ -69,6 +81,9 @@ impl Default for NBandTrace {
             scene: SceneSource::Inline(Box::new(standard_scene())),
             strategy: Strategy::Mis,
             bvh: BvhLayout::Cwbvh,
+            noise_threshold: 0.0,
+            min_spp: DEFAULT_MIN_SPP,
+            time_budget_s: 0.0,
         }
     }
 }
@@ -93,6 +108,24 @@ impl NBandTrace {
         if self.spp == 0 || self.spp > MAX_SPP {
             return Err(format!("spp must be in 1..={MAX_SPP}, got {}", self.spp));
         }
+        if !(self.noise_threshold.is_finite() && self.noise_threshold >= 0.0) {
+            return Err(format!(
+                "noise_threshold must be a finite number ≥ 0 (0 = off), got {}",
+                self.noise_threshold
+            ));
+        }
+        if self.min_spp < 2 {
+            return Err(format!(
+                "min_spp must be ≥ 2 (a variance needs two samples), got {}",
+                self.min_spp
+            ));
+        }
+        if !(self.time_budget_s.is_finite() && self.time_budget_s >= 0.0) {
+            return Err(format!(
+                "time_budget_s must be a finite number of seconds ≥ 0 (0 = none), got {}",
+                self.time_budget_s
+            ));
+        }
         if self.max_depth == 0 || self.max_depth > MAX_DEPTH {
             return Err(format!(
                 "max_depth must be in 1..={MAX_DEPTH}, got {}",
@@ -105,7 +138,7 @@ impl NBandTrace {
 
 impl Node for NBandTrace {
     const TYPE: &'static str = "nband_trace";
-    const VERSION: u32 = 1;
+    const VERSION: u32 = 2;
     const DOC: &'static str = "N-band path tracer (Step A): renders the illuminant-independent \
 reflectance image F = f·(k + f_back) of a scene lit by an N-band environment reflectance image.
 
@@ -119,9 +152,12 @@ reflectance image F = f·(k + f_back) of a scene lit by an N-band environment re
 | scene | standard scene | \"file.ron\" (relative to the graph) or inline (camera: …, materials: {…}, objects: […], environment: (…), illumination: …) |
 | strategy | Mis | debug: Mis, BsdfOnly, LightOnly |
 | bvh | Cwbvh | Cwbvh or Bvh2 |
+| noise_threshold | 0 (off) | adaptive: stop a pixel at this relative error (95 % confidence); spp = the most |
+| min_spp | 16 | adaptive: samples before the first error test |
+| time_budget_s | 0 (none) | stop after the last whole 8-spp pass that fits (not deterministic: the image is that of spp = passes × 8) |
 
 inputs: env (N-band equirectangular Image, Mitsuba envmap mapping), materials (N-band Samples, optional)
-outputs: image (N-band, env's layout), mask (object coverage)";
+outputs: image (N-band, env's layout), mask (object coverage), spp (samples per pixel)";
 
     fn inputs() -> Vec<PortSpec> {
         vec![
@@ -142,6 +178,7 @@ outputs: image (N-band, env's layout), mask (object coverage)";
         vec![
             PortSpec::output("image", PortType::Image, "N-band reflectance image F"),
             PortSpec::output("mask", PortType::Image, "object coverage per pixel"),
+            PortSpec::output("spp", PortType::Image, "samples each pixel took"),
         ]
     }
 
@@ -198,6 +235,9 @@ outputs: image (N-band, env's layout), mask (object coverage)";
             max_depth: self.max_depth,
             seed: self.seed,
             strategy: self.strategy,
+            noise_threshold: self.noise_threshold,
+            min_spp: self.min_spp,
+            time_budget_s: self.time_budget_s,
         };
         let rendered = render(&scene, settings, &|| ctx.cancelled()).ok_or(NodeError::Cancelled)?;
         let (w, h) = (self.width as usize, self.height as usize);
@@ -209,8 +249,24 @@ outputs: image (N-band, env's layout), mask (object coverage)";
         image
             .attrs
             .insert("nband_trace.max_depth".into(), self.max_depth.to_string());
+        let total: u64 = rendered.spp.iter().map(|&s| s as u64).sum();
+        image.attrs.insert(
+            "nband_trace.mean_spp".into(),
+            format!("{:.3}", total as f64 / (w * h) as f64),
+        );
+        image
+            .attrs
+            .insert("nband_trace.passes".into(), rendered.passes.to_string());
         let mask = Image::new(w, h, ChannelLayout::Mask, rendered.mask);
-        Ok(Outputs::one("image", Value::Image(image)).with("mask", Value::Image(mask)))
+        let spp = Image::new(
+            w,
+            h,
+            ChannelLayout::Named(vec!["spp".into()]),
+            rendered.spp.iter().map(|&s| s as f32).collect(),
+        );
+        Ok(Outputs::one("image", Value::Image(image))
+            .with("mask", Value::Image(mask))
+            .with("spp", Value::Image(spp)))
     }
 }
 
@@ -641,6 +697,140 @@ mod tests {
         assert_eq!(bits(&am), bits(&bm));
         assert!(am.data.iter().any(|&m| m > 0.0), "the knot must be in view");
         assert_eq!(a.layout, env.layout);
+    }
+
+    /// The three outputs, with `threads` rayon threads.
+    fn run_all(
+        t: &NBandTrace,
+        env: &Image,
+        mats: Option<&SampleSet>,
+        threads: usize,
+    ) -> (Image, Image, Image) {
+        let ctx = EvalContext::standalone(SpectralGrid::DEFAULT, Path::new("."));
+        let mut inputs = Inputs::new().with("env", Value::Image(env.clone()));
+        if let Some(m) = mats {
+            inputs = inputs.with("materials", Value::Samples(m.clone()));
+        }
+        let mut out = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| t.evaluate(&ctx, &inputs).unwrap());
+        let mut take = |port: &str| match out.take(port) {
+            Some(Value::Image(i)) => i,
+            _ => panic!("no {port} output"),
+        };
+        (take("image"), take("mask"), take("spp"))
+    }
+
+    fn bits(i: &Image) -> Vec<u32> {
+        i.data.iter().map(|v| v.to_bits()).collect()
+    }
+
+    fn small_standard(spp: u32, extra: impl FnOnce(&mut NBandTrace)) -> NBandTrace {
+        let mut t = NBandTrace {
+            width: 40,
+            height: 30,
+            spp,
+            scene: SceneSource::Inline(Box::new(crate::trace::standard::standard_scene_with(
+                20_000,
+                crate::trace::scene::Reflectance::Sample("paint".into()),
+            ))),
+            ..Default::default()
+        };
+        extra(&mut t);
+        t
+    }
+
+    #[test]
+    fn adaptive_image_is_bit_identical_for_one_and_two_threads() {
+        // design.md §3.2 with adaptive sampling on: each pixel's stop depends only on its own
+        // samples, so the image and the spp map repeat bit for bit on any pool.
+        let env = crate::trace::standard::synthetic_environment(6, 64, 32);
+        let mats = crate::trace::standard::synthetic_paint(6);
+        let t = small_standard(64, |t| t.noise_threshold = 0.05);
+        let (a, am, asp) = run_all(&t, &env, Some(&mats), 1);
+        let (b, bm, bsp) = run_all(&t, &env, Some(&mats), 2);
+        assert_eq!(bits(&a), bits(&b));
+        assert_eq!(bits(&am), bits(&bm));
+        assert_eq!(bits(&asp), bits(&bsp));
+        // And it is adaptive: some pixels stopped early, some took every sample.
+        assert!(asp.data.iter().any(|&s| s < 64.0), "no pixel stopped early");
+        assert!(asp.data.iter().any(|&s| s == 64.0), "every pixel stopped early");
+        assert!(asp.data.iter().all(|&s| (16.0..=64.0).contains(&s)));
+    }
+
+    #[test]
+    fn a_zero_variance_pixel_stops_at_min_spp() {
+        // Analytic: in the white furnace, BSDF sampling of a Lambertian sphere returns exactly
+        // ρ on every path, and a miss sees exactly L = 1: every pixel's sample variance is 0,
+        // so every pixel stops at its first test, min_spp, with the exact value.
+        let env = env_image(6, 16, 8, |_, _, _| 1.0);
+        let mats = samples(6, &[("grey", RHO.to_vec())]);
+        let scene = sphere_scene("Diffuse(reflectance: Sample(\"grey\"))", "");
+        let t = node(&format!(
+            "(width: 16, height: 16, spp: 256, max_depth: 4, strategy: BsdfOnly, \
+             noise_threshold: 0.01, min_spp: 24, {scene})"
+        ));
+        let (img, mask, spp) = run_all(&t, &env, Some(&mats), 2);
+        assert!(spp.data.iter().all(|&s| s == 24.0), "{:?}", spp.data);
+        for (p, m) in mask.data.iter().enumerate() {
+            if *m == 1.0 {
+                for b in 0..6 {
+                    let v = img.data[p * 6 + b] as f64;
+                    assert!((v - RHO[b]).abs() < 2e-3, "pixel {p} band {b}: {v}");
+                }
+            }
+        }
+        assert_eq!(img.attrs.get("nband_trace.mean_spp").map(String::as_str), Some("24.000"));
+    }
+
+    #[test]
+    fn a_budgeted_image_is_the_budget_free_image_of_its_passes() {
+        // The time budget's guarantee: whatever the number of passes that fit, the image is
+        // bit for bit the budget-free render at spp = passes × 8 (cut at `spp`).
+        let env = crate::trace::standard::synthetic_environment(6, 64, 32);
+        let mats = crate::trace::standard::synthetic_paint(6);
+        // A budget no pass can exceed: all 3 passes of 24 spp.
+        let big = small_standard(24, |t| t.time_budget_s = 1e6);
+        let (a, am, asp) = run_all(&big, &env, Some(&mats), 2);
+        assert_eq!(a.attrs.get("nband_trace.passes").map(String::as_str), Some("3"));
+        let (u, um, _) = run_all(&small_standard(24, |_| ()), &env, Some(&mats), 1);
+        assert_eq!(bits(&a), bits(&u));
+        assert_eq!(bits(&am), bits(&um));
+        assert!(asp.data.iter().all(|&s| s == 24.0));
+        // A budget every pass exceeds: exactly one pass, the 8-spp image.
+        let tiny = small_standard(24, |t| t.time_budget_s = 1e-9);
+        let (b, _, bsp) = run_all(&tiny, &env, Some(&mats), 2);
+        assert_eq!(b.attrs.get("nband_trace.passes").map(String::as_str), Some("1"));
+        let (u8, _, _) = run_all(&small_standard(8, |_| ()), &env, Some(&mats), 1);
+        assert_eq!(bits(&b), bits(&u8));
+        assert!(bsp.data.iter().all(|&s| s == 8.0));
+        // Adaptive with a budget: still the same bits on one and two threads.
+        let both = small_standard(64, |t| {
+            t.noise_threshold = 0.05;
+            t.time_budget_s = 1e6;
+        });
+        let (c1, _, s1) = run_all(&both, &env, Some(&mats), 1);
+        let (c2, _, s2) = run_all(&both, &env, Some(&mats), 2);
+        assert_eq!(bits(&c1), bits(&c2));
+        assert_eq!(bits(&s1), bits(&s2));
+        // ... and equal to the same adaptive render without a budget (passes do not move stops).
+        let (c0, _, s0) = run_all(&small_standard(64, |t| t.noise_threshold = 0.05), &env, Some(&mats), 2);
+        assert_eq!(bits(&c1), bits(&c0));
+        assert_eq!(bits(&s1), bits(&s0));
+    }
+
+    #[test]
+    fn bad_adaptive_params_are_clear_errors() {
+        for (params, want) in [
+            ("(noise_threshold: -0.1)", "noise_threshold must be a finite number ≥ 0"),
+            ("(min_spp: 1)", "min_spp must be ≥ 2"),
+            ("(time_budget_s: -1)", "time_budget_s must be a finite number of seconds ≥ 0"),
+        ] {
+            let e = node(params).check().unwrap_err();
+            assert!(e.contains(want), "{params}: {e}");
+        }
     }
 
     #[test]

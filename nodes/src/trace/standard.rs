@@ -22,7 +22,7 @@ use std::time::Instant;
 use specgraph_core::{ChannelLayout, Image, NodeError, SampleSet};
 
 use super::accel::BvhLayout;
-use super::integrator::{render, RenderSettings, Strategy};
+use super::integrator::{render, RenderSettings};
 use super::prepare::prepare;
 use super::scene::{CameraDesc, MaterialDesc, ObjectDesc, Reflectance, SceneDesc, TransformDesc};
 use super::shapes::Shape;
@@ -211,14 +211,7 @@ pub fn benchmark_scene(
         layout,
     )?;
     let build_seconds = t0.elapsed().as_secs_f64();
-    let settings = RenderSettings {
-        width,
-        height,
-        spp,
-        max_depth,
-        seed: 0,
-        strategy: Strategy::Mis,
-    };
+    let settings = RenderSettings::uniform(width, height, spp, max_depth, 0);
     let t1 = Instant::now();
     render(&scene, settings, &|| false).ok_or(NodeError::Cancelled)?;
     let render_seconds = t1.elapsed().as_secs_f64();
