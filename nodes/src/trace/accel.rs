@@ -97,7 +97,7 @@ unsafe fn node_hits_avx2(node: &CwBvhNode, ray: &Ray, oct_inv4: u32) -> u32 {
             b.as_ptr() as *const __m128i
         )))
     };
-    let slab = |lo: &[u8; 8], hi: &[u8; 8], neg: bool, s: f32, o: f32| unsafe {
+    let slab = |lo: &[u8; 8], hi: &[u8; 8], neg: bool, s: f32, o: f32| {
         let (near, far) = if neg { (hi, lo) } else { (lo, hi) };
         let (s, o) = (_mm256_set1_ps(s), _mm256_set1_ps(o));
         (

@@ -624,7 +624,11 @@ mod adaptive_tests {
         let mean = ys.iter().sum::<f64>() / n;
         let var = ys.iter().map(|y| (y - mean).powi(2)).sum::<f64>() / (n - 1.0);
         let want = 1.96 * (var / n).sqrt() / mean;
-        assert!((c.relative_error() - want).abs() < 1e-12 * want, "{}", c.relative_error());
+        assert!(
+            (c.relative_error() - want).abs() < 1e-12 * want,
+            "{}",
+            c.relative_error()
+        );
         // Constant samples: no error at all.
         let mut z = Convergence::default();
         for _ in 0..4 {

@@ -756,7 +756,10 @@ mod tests {
         assert_eq!(bits(&asp), bits(&bsp));
         // And it is adaptive: some pixels stopped early, some took every sample.
         assert!(asp.data.iter().any(|&s| s < 64.0), "no pixel stopped early");
-        assert!(asp.data.iter().any(|&s| s == 64.0), "every pixel stopped early");
+        assert!(
+            asp.data.iter().any(|&s| s == 64.0),
+            "every pixel stopped early"
+        );
         assert!(asp.data.iter().all(|&s| (16.0..=64.0).contains(&s)));
     }
 
@@ -782,7 +785,10 @@ mod tests {
                 }
             }
         }
-        assert_eq!(img.attrs.get("nband_trace.mean_spp").map(String::as_str), Some("24.000"));
+        assert_eq!(
+            img.attrs.get("nband_trace.mean_spp").map(String::as_str),
+            Some("24.000")
+        );
     }
 
     #[test]
@@ -794,7 +800,10 @@ mod tests {
         // A budget no pass can exceed: all 3 passes of 24 spp.
         let big = small_standard(24, |t| t.time_budget_s = 1e6);
         let (a, am, asp) = run_all(&big, &env, Some(&mats), 2);
-        assert_eq!(a.attrs.get("nband_trace.passes").map(String::as_str), Some("3"));
+        assert_eq!(
+            a.attrs.get("nband_trace.passes").map(String::as_str),
+            Some("3")
+        );
         let (u, um, _) = run_all(&small_standard(24, |_| ()), &env, Some(&mats), 1);
         assert_eq!(bits(&a), bits(&u));
         assert_eq!(bits(&am), bits(&um));
@@ -802,7 +811,10 @@ mod tests {
         // A budget every pass exceeds: exactly one pass, the 8-spp image.
         let tiny = small_standard(24, |t| t.time_budget_s = 1e-9);
         let (b, _, bsp) = run_all(&tiny, &env, Some(&mats), 2);
-        assert_eq!(b.attrs.get("nband_trace.passes").map(String::as_str), Some("1"));
+        assert_eq!(
+            b.attrs.get("nband_trace.passes").map(String::as_str),
+            Some("1")
+        );
         let (u8, _, _) = run_all(&small_standard(8, |_| ()), &env, Some(&mats), 1);
         assert_eq!(bits(&b), bits(&u8));
         assert!(bsp.data.iter().all(|&s| s == 8.0));
@@ -816,7 +828,12 @@ mod tests {
         assert_eq!(bits(&c1), bits(&c2));
         assert_eq!(bits(&s1), bits(&s2));
         // ... and equal to the same adaptive render without a budget (passes do not move stops).
-        let (c0, _, s0) = run_all(&small_standard(64, |t| t.noise_threshold = 0.05), &env, Some(&mats), 2);
+        let (c0, _, s0) = run_all(
+            &small_standard(64, |t| t.noise_threshold = 0.05),
+            &env,
+            Some(&mats),
+            2,
+        );
         assert_eq!(bits(&c1), bits(&c0));
         assert_eq!(bits(&s1), bits(&s0));
     }
@@ -824,9 +841,15 @@ mod tests {
     #[test]
     fn bad_adaptive_params_are_clear_errors() {
         for (params, want) in [
-            ("(noise_threshold: -0.1)", "noise_threshold must be a finite number ≥ 0"),
+            (
+                "(noise_threshold: -0.1)",
+                "noise_threshold must be a finite number ≥ 0",
+            ),
             ("(min_spp: 1)", "min_spp must be ≥ 2"),
-            ("(time_budget_s: -1)", "time_budget_s must be a finite number of seconds ≥ 0"),
+            (
+                "(time_budget_s: -1)",
+                "time_budget_s must be a finite number of seconds ≥ 0",
+            ),
         ] {
             let e = node(params).check().unwrap_err();
             assert!(e.contains(want), "{params}: {e}");
