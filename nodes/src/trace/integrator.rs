@@ -364,7 +364,7 @@ impl<const C: usize> Tracer<'_, C> {
                         0.0
                     });
                     if i >= s.min_spp
-                        && i % PASS_SPP == 0
+                        && i.is_multiple_of(PASS_SPP)
                         && c.relative_error() < s.noise_threshold as f64
                     {
                         tile.converged[k] = true;

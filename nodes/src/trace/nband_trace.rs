@@ -756,10 +756,7 @@ mod tests {
         assert_eq!(bits(&asp), bits(&bsp));
         // And it is adaptive: some pixels stopped early, some took every sample.
         assert!(asp.data.iter().any(|&s| s < 64.0), "no pixel stopped early");
-        assert!(
-            asp.data.iter().any(|&s| s == 64.0),
-            "every pixel stopped early"
-        );
+        assert!(asp.data.contains(&64.0), "every pixel stopped early");
         assert!(asp.data.iter().all(|&s| (16.0..=64.0).contains(&s)));
     }
 
@@ -776,19 +773,28 @@ mod tests {
              noise_threshold: 0.01, min_spp: 24, {scene})"
         ));
         let (img, mask, spp) = run_all(&t, &env, Some(&mats), 2);
-        assert!(spp.data.iter().all(|&s| s == 24.0), "{:?}", spp.data);
+        // Pixels wholly on the sphere or wholly on the sky; an edge pixel mixes ρ and 1, has a
+        // real variance and keeps sampling.
+        let mut pure = 0;
         for (p, m) in mask.data.iter().enumerate() {
+            if *m == 1.0 || *m == 0.0 {
+                pure += 1;
+                assert_eq!(spp.data[p], 24.0, "pixel {p} (coverage {m})");
+            }
             if *m == 1.0 {
-                for b in 0..6 {
+                for (b, rho) in RHO.iter().enumerate() {
                     let v = img.data[p * 6 + b] as f64;
-                    assert!((v - RHO[b]).abs() < 2e-3, "pixel {p} band {b}: {v}");
+                    assert!((v - rho).abs() < 2e-3, "pixel {p} band {b}: {v}");
                 }
             }
         }
-        assert_eq!(
-            img.attrs.get("nband_trace.mean_spp").map(String::as_str),
-            Some("24.000")
+        assert!(pure > 200, "{pure} pure pixels");
+        assert!(
+            spp.data.iter().any(|&s| s > 24.0),
+            "edge pixels should sample on"
         );
+        let mean: f64 = img.attrs["nband_trace.mean_spp"].parse().unwrap();
+        assert!(mean > 24.0 && mean < 256.0, "{mean}");
     }
 
     #[test]
