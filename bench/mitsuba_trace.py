@@ -31,10 +31,12 @@ Matching specgraph's conventions (trace/standard.rs, trace/integrator.rs):
 
 Convergence (time to equal relMSE, issue 10): with `"convergence"` in the config, each listed
 resolution is rendered with a `specfilm` whose channels are the config's Gaussian bands (centre,
-FWHM in nm: the same virtual camera as specgraph's 6 bands), once at `ref_spp` with `ldsampler`
-(Mitsuba's own reference) and at each test spp with each sampler (`independent`, `ldsampler`,
-`multijitter`); the JIT compile is excluded by timing a second render. The caller computes the
-relMSE of each image against Mitsuba's reference.
+FWHM in nm: the same virtual camera as specgraph's 6 bands), twice at `ref_spp` with
+`ref_sampler` and the seeds `ref_seeds` (Mitsuba's own reference, as two independent halves;
+cached in out_dir under a hash of the mesh, the environment and the settings) and at each test
+spp with each sampler (`independent`, `ldsampler`, `multijitter`); the JIT compile is excluded
+by timing a second render. The caller computes the relMSE of each image against Mitsuba's
+reference.
 
 Relighting (cost per illuminant): Mitsuba re-renders the scene once per illuminant. Its
 `envmap` only reads RGB, so an illuminant is applied as the RGB of E(λ) relative to D65 scaling
@@ -175,6 +177,16 @@ def main():
             return {"type": "spectrum",
                     "value": [(float(a), float(b)) for a, b in zip(lams, v)]}
 
+        import hashlib
+
+        key_src = hashlib.sha256()
+        for f in (cfg["mesh"], cfg["env_rgb"]):
+            with open(f, "rb") as fh:
+                key_src.update(hashlib.sha256(fh.read()).digest())
+        key_src.update(json.dumps([mi.__version__, depth, cfg["rr_depth"], cam, cfg["paint_rgb"],
+                                   cfg["roughness"], cfg["ior"], conv["ref_spp"],
+                                   conv["ref_sampler"], conv["bands"]]).encode())
+        ref_key = key_src.hexdigest()[:16]
         films = {}
         out = []
         for (cw, ch) in conv["resolutions"]:
@@ -190,13 +202,19 @@ def main():
                 d["sensor"]["sampler"] = {"type": sampler, "sample_count": spp_}
                 return mi.load_dict(d)
 
-            entry = {"width": cw, "height": ch, "runs": []}
-            sc = load("ldsampler", conv["ref_spp"])
-            ref, secs = timed_render(sc, 1000, conv["ref_spp"])
-            save(ref, f"conv_{cw}x{ch}_ref")
-            entry["reference"] = os.path.join(out_dir, f"conv_{cw}x{ch}_ref.f32")
-            entry["reference_s"] = secs
-            entry["channels"] = int(np.array(ref).shape[-1])
+            entry = {"width": cw, "height": ch, "runs": [], "references": []}
+            # The reference: two independent halves (the caller subtracts their noise), each
+            # cached on disk under a key of everything that changes it (files by content).
+            for seed in conv["ref_seeds"]:
+                path = os.path.join(out_dir, f"conv_ref_{ref_key}_{cw}x{ch}_s{seed}.f32")
+                want = cw * ch * len(conv["bands"]) * 4
+                if not (os.path.exists(path) and os.path.getsize(path) == want):
+                    sc = load(conv["ref_sampler"], conv["ref_spp"])
+                    ref, _ = timed_render(sc, seed, conv["ref_spp"])
+                    tmp = path + ".tmp"
+                    np.array(ref, dtype=np.float32).tofile(tmp)
+                    os.replace(tmp, path)
+                entry["references"].append(path)
             for sampler in conv["samplers"]:
                 for spp_ in conv["spp"]:
                     sc = load(sampler, spp_)

@@ -402,8 +402,8 @@ pub fn run_peer() {
         "illuminant_rgb": ill_rgb,
         "out_dir": dir,
         "convergence": {
-            "resolutions": CONV_RES, "ref_spp": CONV_REF_SPP, "spp": CONV_SPP,
-            "samplers": ["independent", "ldsampler", "multijitter"],
+            "resolutions": CONV_RES, "ref_spp": CONV_REF_SPP, "ref_seeds": CONV_REF_SEEDS,
+            "ref_sampler": CONV_REF_SAMPLER, "spp": CONV_SPP, "samplers": CONV_SAMPLERS,
             "bands": CONV_BANDS,
         },
     });
@@ -528,10 +528,15 @@ pub fn run_peer() {
     }
 }
 
-/// The convergence comparison: resolutions, Mitsuba's reference spp (`ldsampler`), test spp.
+/// The convergence comparison: resolutions, spp of each half of a reference (each renderer's
+/// reference is the mean of two independent halves, seeds [`CONV_REF_SEEDS`]), test spp.
 const CONV_RES: [[u32; 2]; 2] = [[256, 192], [512, 512]];
-const CONV_REF_SPP: u32 = 512;
+const CONV_REF_SPP: u32 = 256;
+const CONV_REF_SEEDS: [u64; 2] = [1000, 1001];
 const CONV_SPP: [u32; 2] = [16, 64];
+/// Mitsuba's samplers compared (its reference uses the first low-discrepancy one).
+const CONV_SAMPLERS: [&str; 3] = ["independent", "ldsampler", "multijitter"];
+const CONV_REF_SAMPLER: &str = "ldsampler";
 /// Our renders for the time-vs-relMSE curve.
 const CONV_LADDER: [u32; 6] = [4, 8, 16, 32, 64, 128];
 /// Mitsuba's `specfilm` channels: (centre, FWHM) nm of the bench's virtual camera
@@ -547,24 +552,75 @@ const CONV_BANDS: [[f64; 2]; 6] = [
 /// relMSE's ε (Rousselle et al. 2011): keeps near-black reference pixels from dominating.
 const REL_MSE_EPS: f64 = 1e-2;
 
-/// Mean over the selected pixels and every channel of (x − r)² / (r² + ε).
-fn rel_mse(x: &[f32], r: &[f32], channels: usize, keep: impl Fn(usize) -> bool) -> f64 {
+/// Mean over the selected pixels and every channel of (x − r)² / (d² + ε): relMSE of x against
+/// r, weighted by the reference d (normally d = r).
+fn rel_mse_weighted(
+    x: &[f32],
+    r: &[f32],
+    d: &[f32],
+    channels: usize,
+    keep: &dyn Fn(usize) -> bool,
+) -> f64 {
     let (mut s, mut n) = (0.0f64, 0usize);
-    for (p, (a, b)) in x
+    for (p, ((a, b), c)) in x
         .chunks_exact(channels)
         .zip(r.chunks_exact(channels))
+        .zip(d.chunks_exact(channels))
         .enumerate()
     {
         if !keep(p) {
             continue;
         }
-        for (&a, &b) in a.iter().zip(b) {
-            let (a, b) = (a as f64, b as f64);
-            s += (a - b) * (a - b) / (b * b + REL_MSE_EPS);
+        for ((&a, &b), &c) in a.iter().zip(b).zip(c) {
+            let (a, b, c) = (a as f64, b as f64, c as f64);
+            s += (a - b) * (a - b) / (c * c + REL_MSE_EPS);
             n += 1;
         }
     }
     s / n.max(1) as f64
+}
+
+/// relMSE of x against r (ε = [`REL_MSE_EPS`]).
+fn rel_mse(x: &[f32], r: &[f32], channels: usize, keep: impl Fn(usize) -> bool) -> f64 {
+    rel_mse_weighted(x, r, r, channels, &keep)
+}
+
+/// A reference made of two independent half renders r₁, r₂: its mean r̄ and the means of the
+/// pixel sets' relMSE of r̄ itself. A render x independent of r̄ has
+/// E[(x − r̄)²] = E[(x − μ)²] + Var r̄ and Var r̄ = E[(r₁ − r₂)²] / 4, so subtracting the
+/// halves' term removes the reference's own noise from x's relMSE (what remains estimates
+/// x's error against the true image μ).
+struct SplitReference {
+    mean: Vec<f32>,
+    halves: [Vec<f32>; 2],
+    channels: usize,
+}
+
+impl SplitReference {
+    fn new(a: Vec<f32>, b: Vec<f32>, channels: usize) -> Self {
+        let mean = a.iter().zip(&b).map(|(x, y)| 0.5 * (x + y)).collect();
+        SplitReference {
+            mean,
+            halves: [a, b],
+            channels,
+        }
+    }
+
+    /// The reference's own noise in relMSE units over the selected pixels.
+    fn floor(&self, keep: &dyn Fn(usize) -> bool) -> f64 {
+        rel_mse_weighted(
+            &self.halves[0],
+            &self.halves[1],
+            &self.mean,
+            self.channels,
+            keep,
+        ) / 4.0
+    }
+
+    /// x's relMSE against the true image: against r̄, less the reference's own noise.
+    fn rel_mse(&self, x: &[f32], keep: &dyn Fn(usize) -> bool) -> f64 {
+        rel_mse_weighted(x, &self.mean, &self.mean, self.channels, keep) - self.floor(keep)
+    }
 }
 
 /// The time at which a curve of (seconds, relMSE) points (increasing time) reaches `target`,
@@ -590,108 +646,247 @@ fn time_to_reach(curve: &[(f64, f64)], target: f64) -> (f64, bool) {
     }
 }
 
-/// Time to equal relMSE, each renderer against its own high-spp reference.
+/// Our render at `settings`, read from `out/bench_trace/` when an earlier run stored the same
+/// settings (the key names every setting that changes the image, and the tracer's node
+/// version), else rendered and stored: (image, mask).
+fn cached_render(
+    desc: &SceneDesc,
+    env: &Image,
+    paint: &SampleSet,
+    settings: RenderSettings,
+) -> (Vec<f32>, Vec<f32>) {
+    use specgraph_core::Node as _;
+    let key = format!(
+        "ours_v{}_{}x{}_{}spp_d{}_seed{}_n{}",
+        specgraph_nodes::trace::NBandTrace::VERSION,
+        settings.width,
+        settings.height,
+        settings.spp,
+        settings.max_depth,
+        settings.seed,
+        env.channels()
+    );
+    let dir = repo().join("out/bench_trace");
+    let (img_path, mask_path) = (
+        dir.join(format!("{key}.f32")),
+        dir.join(format!("{key}_mask.f32")),
+    );
+    let px = (settings.width * settings.height) as usize;
+    if let (Ok(i), Ok(m)) = (read_f32(&img_path), read_f32(&mask_path)) {
+        if i.len() == px * env.channels() && m.len() == px {
+            return (i, m);
+        }
+    }
+    let (r, _, _) = timed_render_with(desc, env, Some(paint), settings);
+    let bytes = |v: &[f32]| v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();
+    for (p, v) in [(&img_path, &r.image), (&mask_path, &r.mask)] {
+        // Written whole then renamed, so an interrupted run leaves no truncated cache file.
+        let tmp = p.with_extension("tmp");
+        if std::fs::write(&tmp, bytes(v)).is_err() || std::fs::rename(&tmp, p).is_err() {
+            println!("(cannot cache {})", p.display());
+        }
+    }
+    (r.image, r.mask)
+}
+
+/// One row of the convergence table: a renderer at one spp.
+struct ConvRow {
+    who: String,
+    spp: u32,
+    wall_s: f64,
+    cpu_s: f64,
+    err_object: f64,
+    err_image: f64,
+}
+
+/// Time to equal relMSE, each renderer against its own reference, and samples/s with
+/// Mitsuba's 6-band `specfilm`; printed, and written into README.md (`trace-peer` markers).
 fn print_convergence(c: &serde_json::Value, desc: &SceneDesc, env: &Image, paint: &SampleSet) {
     let Some(entries) = c.as_array() else {
         println!("convergence: no figures");
         return;
     };
-    println!(
-        "time to equal relMSE (ε = {REL_MSE_EPS}; each renderer against its own {CONV_REF_SPP}-spp reference: \
-         ours uniform Sobol at another seed, Mitsuba llvm_ad_spectral `ldsampler`; Mitsuba's specfilm = 6 unit-area \
-         Gaussians 420–680 nm, FWHM 60, over its RGB-upsampled spectra, 4 λ/path; ours 6 bands/path). \
-         ratio = our time / Mitsuba's time to the same relMSE (goal ≤ 0.5):"
+    let intro = format!(
+        "Time to equal relMSE (ε = {REL_MSE_EPS}) and samples/s, the standard scene, max_depth {DEPTH}, \
+         2 threads each. Each renderer is measured against its own reference: the mean of two \
+         independent {CONV_REF_SPP}-spp halves (ours: uniform Sobol, seeds {:?}; Mitsuba: \
+         `llvm_ad_spectral` with `{CONV_REF_SAMPLER}`), with the reference's own noise \
+         (¼ relMSE between the halves) subtracted. Bands: ours carries the 6 band values of the \
+         band-projected scene on every path; Mitsuba's `specfilm` has 6 channels, unit-area \
+         Gaussians at 420, 472, …, 680 nm with FWHM 60 nm (the bench's virtual camera \
+         `gaussian:6:420-680:60`), integrated over its own spectra (the RGB sky and paint \
+         upsampled by Jakob–Hanika), with 4 wavelengths per path (hero wavelength sampling): \
+         the same number of bands, but Mitsuba's carry spectral-sampling noise and its spectra \
+         are smooth upsamplings where ours are the bands themselves. Times are CPU seconds of \
+         each process (this machine is shared; wall-clock samples/s beside them); a time ratio \
+         = our CPU time to reach the Mitsuba row's relMSE (log–log interpolation along our \
+         spp ladder {CONV_LADDER:?}) ÷ Mitsuba's CPU time.",
+        CONV_REF_SEEDS
     );
-    println!(
-        "| size | spp | Mitsuba sampler | Mitsuba samples/s | ours samples/s | ratio | Mitsuba relMSE object / image | our time ÷ Mitsuba's, object | whole image |\n|---|---|---|---|---|---|---|---|---|"
-    );
+    println!("{intro}");
+    let header = "| size | renderer, sampler | spp | samples/s (wall) | samples per CPU s | ours ÷ it, per CPU s | relMSE object | relMSE image | our time ÷ its, object | our time ÷ its, image |\n|---|---|---|---|---|---|---|---|---|---|";
+    let mut lines: Vec<String> = Vec::new();
+    let mut summary: Vec<String> = Vec::new();
     for e in entries {
-        let (Some(w), Some(h), Some(refp), Some(runs)) = (
+        let (Some(w), Some(h), Some(refs), Some(runs)) = (
             e.get("width").and_then(|v| v.as_u64()),
             e.get("height").and_then(|v| v.as_u64()),
-            e.get("reference").and_then(|v| v.as_str()),
+            e.get("references").and_then(|v| v.as_array()),
             e.get("runs").and_then(|v| v.as_array()),
         ) else {
             continue;
         };
         let (w, h) = (w as u32, h as u32);
-        let Ok(mref) = read_f32(Path::new(refp)) else {
-            println!("convergence {w}×{h}: cannot read {refp}");
+        let px = (w * h) as usize;
+        let halves: Vec<Vec<f32>> = refs
+            .iter()
+            .filter_map(|r| r.as_str())
+            .filter_map(|p| read_f32(Path::new(p)).ok())
+            .filter(|v| v.len() == px * 6)
+            .collect();
+        let Ok([m1, m2]) = <[Vec<f32>; 2]>::try_from(halves) else {
+            println!("convergence {w}×{h}: Mitsuba's two reference halves are missing or mis-sized");
             continue;
         };
-        // Ours: reference and the ladder, same scene and bands.
-        let (oref, _, _) = timed_render_with(
-            desc,
-            env,
-            Some(paint),
-            RenderSettings::uniform(w, h, CONV_REF_SPP, DEPTH, 1000),
-        );
-        let object = |p: usize| oref.mask[p] == 1.0;
-        let mut ours: Vec<(u32, f64, f64, f64)> = Vec::new();
+        let mref = SplitReference::new(m1, m2, 6);
+        // Ours: the two reference halves (cached on disk by settings) and the ladder.
+        let ours_half = |seed| {
+            cached_render(
+                desc,
+                env,
+                paint,
+                RenderSettings::uniform(w, h, CONV_REF_SPP, DEPTH, seed),
+            )
+        };
+        let ((o1, mask), (o2, _)) = (ours_half(CONV_REF_SEEDS[0]), ours_half(CONV_REF_SEEDS[1]));
+        let oref = SplitReference::new(o1, o2, 6);
+        let object = |p: usize| mask[p] == 1.0;
+        let all = |_: usize| true;
+        let mut ours: Vec<ConvRow> = Vec::new();
         for spp in CONV_LADDER {
-            let (r, secs, _) = timed_render_with(
+            let (r, wall_s, cpu_s) = timed_render_with(
                 desc,
                 env,
                 Some(paint),
                 RenderSettings::uniform(w, h, spp, DEPTH, 2),
             );
-            let eo = rel_mse(&r.image, &oref.image, 6, object);
-            let ei = rel_mse(&r.image, &oref.image, 6, |_| true);
-            ours.push((spp, secs, eo, ei));
+            ours.push(ConvRow {
+                who: "specgraph, Sobol (6 bands/path)".into(),
+                spp,
+                wall_s,
+                cpu_s,
+                err_object: oref.rel_mse(&r.image, &object),
+                err_image: oref.rel_mse(&r.image, &all),
+            });
         }
-        let curve_o: Vec<(f64, f64)> = ours.iter().map(|r| (r.1, r.2)).collect();
-        let curve_i: Vec<(f64, f64)> = ours.iter().map(|r| (r.1, r.3)).collect();
-        println!(
-            "| {w}×{h} | ours | Sobol (ladder) | | {} | | {} | | |",
-            ours.iter()
-                .map(|r| format!("{}: {:.2e}", r.0, (w * h * r.0) as f64 / r.1))
-                .collect::<Vec<_>>()
-                .join(", "),
-            ours.iter()
-                .map(|r| format!("{}: {:.2e}/{:.2e}", r.0, r.2, r.3))
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
+        let curve_o: Vec<(f64, f64)> = ours.iter().map(|r| (r.cpu_s, r.err_object)).collect();
+        let curve_i: Vec<(f64, f64)> = ours.iter().map(|r| (r.cpu_s, r.err_image)).collect();
+        let mut theirs: Vec<ConvRow> = Vec::new();
         for run in runs {
-            let (Some(sampler), Some(spp), Some(secs), Some(img)) = (
+            let (Some(sampler), Some(spp), Some(wall_s), Some(cpu_s), Some(img)) = (
                 run.get("sampler").and_then(|v| v.as_str()),
                 run.get("spp").and_then(|v| v.as_u64()),
                 run.get("render_s").and_then(|v| v.as_f64()),
+                run.get("cpu_s").and_then(|v| v.as_f64()),
                 run.get("image").and_then(|v| v.as_str()),
             ) else {
                 continue;
             };
-            let Ok(m) = read_f32(Path::new(img)) else {
-                continue;
-            };
-            if m.len() != mref.len() || m.len() != (w * h * 6) as usize {
-                println!(
-                    "| {w}×{h} | {spp} | {sampler} | image has {} values |",
-                    m.len()
-                );
-                continue;
+            match read_f32(Path::new(img)) {
+                Ok(m) if m.len() == px * 6 => theirs.push(ConvRow {
+                    who: format!("Mitsuba llvm_ad_spectral, `{sampler}`"),
+                    spp: spp as u32,
+                    wall_s,
+                    cpu_s,
+                    err_object: mref.rel_mse(&m, &object),
+                    err_image: mref.rel_mse(&m, &all),
+                }),
+                Ok(m) => println!("convergence {w}×{h}: {img} has {} values", m.len()),
+                Err(e) => println!("convergence {w}×{h}: {e}"),
             }
-            let eo = rel_mse(&m, &mref, 6, object);
-            let ei = rel_mse(&m, &mref, 6, |_| true);
-            let (to, xo) = time_to_reach(&curve_o, eo);
-            let (ti, xi) = time_to_reach(&curve_i, ei);
-            let msps = (w as u64 * h as u64 * spp) as f64 / secs;
-            let osps = ours
-                .iter()
-                .find(|r| r.0 as u64 == spp)
-                .map(|r| (w * h * r.0) as f64 / r.1)
-                .unwrap_or(f64::NAN);
-            let flag = |x: bool| if x { " (extrapolated)" } else { "" };
-            println!(
-                "| {w}×{h} | {spp} | {sampler} | {msps:.3e} | {osps:.3e} | {:.2} | {eo:.3e} / {ei:.3e} | {:.2}{} | {:.2}{} |",
-                osps / msps,
-                to / secs,
-                flag(xo),
-                ti / secs,
-                flag(xi)
-            );
+        }
+        let samples = |r: &ConvRow| px as f64 * r.spp as f64;
+        let ours_at = |spp: u32| ours.iter().find(|r| r.spp == spp);
+        lines.push(format!(
+            "| {w}×{h} | reference noise floor (relMSE object / image), ours | 2 × {CONV_REF_SPP} | | | | {:.2e} | {:.2e} | | |",
+            oref.floor(&object),
+            oref.floor(&all)
+        ));
+        lines.push(format!(
+            "| {w}×{h} | reference noise floor, Mitsuba | 2 × {CONV_REF_SPP} | | | | {:.2e} | {:.2e} | | |",
+            mref.floor(&object),
+            mref.floor(&all)
+        ));
+        for r in &ours {
+            lines.push(format!(
+                "| {w}×{h} | {} | {} | {:.3e} | {:.3e} | | {:.3e} | {:.3e} | | |",
+                r.who,
+                r.spp,
+                samples(r) / r.wall_s,
+                samples(r) / r.cpu_s,
+                r.err_object,
+                r.err_image
+            ));
+        }
+        // Per spp, the time ratios against each sampler, and which sampler converges best.
+        for spp in CONV_SPP {
+            let mut best: Option<(&ConvRow, f64)> = None;
+            for m in theirs.iter().filter(|m| m.spp == spp) {
+                let (to, xo) = time_to_reach(&curve_o, m.err_object);
+                let (ti, xi) = time_to_reach(&curve_i, m.err_image);
+                let flag = |x: bool| if x { " (extrapolated)" } else { "" };
+                let per_cpu = ours_at(spp)
+                    .map(|o| (samples(o) / o.cpu_s) / (samples(m) / m.cpu_s))
+                    .unwrap_or(f64::NAN);
+                lines.push(format!(
+                    "| {w}×{h} | {} | {spp} | {:.3e} | {:.3e} | {per_cpu:.2} | {:.3e} | {:.3e} | {:.2}{} | {:.2}{} |",
+                    m.who,
+                    samples(m) / m.wall_s,
+                    samples(m) / m.cpu_s,
+                    m.err_object,
+                    m.err_image,
+                    to / m.cpu_s,
+                    flag(xo),
+                    ti / m.cpu_s,
+                    flag(xi)
+                ));
+                if best.is_none_or(|(b, _)| m.err_object < b.err_object) {
+                    best = Some((m, per_cpu));
+                }
+            }
+            if let Some((b, per_cpu)) = best {
+                let (to, _) = time_to_reach(&curve_o, b.err_object);
+                let (ti, _) = time_to_reach(&curve_i, b.err_image);
+                summary.push(format!(
+                    "{w}×{h}, {spp} spp: Mitsuba's best-converging sampler is {} (lowest object relMSE at this spp); \
+                     ours ÷ it: samples per CPU s {per_cpu:.2} (goal ≥ 1.0), time to its object relMSE {:.2}, \
+                     whole image {:.2} (goal ≤ 0.5)",
+                    b.who.trim_start_matches("Mitsuba llvm_ad_spectral, "),
+                    to / b.cpu_s,
+                    ti / b.cpu_s
+                ));
+            }
         }
     }
+    println!("{header}");
+    for l in &lines {
+        println!("{l}");
+    }
+    for l in &summary {
+        println!("{l}");
+    }
+    super::timing::update_readme(
+        "trace-peer",
+        &format!(
+            "{intro}\n\n{header}\n{}\n\n{}\n",
+            lines.join("\n"),
+            summary
+                .iter()
+                .map(|l| format!("- {l}"))
+                .collect::<Vec<_>>()
+                .join("\n")
+        ),
+    );
 }
 
 /// Adaptive sampling against uniform spp at equal wall time (issue 10): the uniform render's

@@ -8,6 +8,11 @@ pub struct Distribution1D {
     cdf: Vec<f32>,
     /// ∫ func over [0, 1).
     pub integral: f64,
+    /// The guide table of the cutpoint method (Chen & Asau 1974; Devroye 1986 §III.2.4):
+    /// `guide[j]` = how many cdf entries are ≤ j/n (j = 0..=n), so the inversion of a u in
+    /// [j/n, (j+1)/n) searches only `cdf[guide[j]..guide[j+1]]`, about one entry on average,
+    /// instead of the whole row. It finds the same cell as a search of the whole cdf.
+    guide: Vec<u32>,
 }
 
 impl Distribution1D {
@@ -32,10 +37,14 @@ impl Distribution1D {
         if let Some(last) = cdf.last_mut() {
             *last = 1.0;
         }
+        let guide = (0..=n)
+            .map(|j| cdf.partition_point(|&c| c <= guide_point(j, n)) as u32)
+            .collect();
         Distribution1D {
             func,
             cdf,
             integral,
+            guide,
         }
     }
 
@@ -50,10 +59,23 @@ impl Distribution1D {
     /// Invert the CDF: returns (x ∈ [0, 1), pdf(x), cell index).
     pub fn sample(&self, u: f32) -> (f32, f32, usize) {
         let n = self.func.len();
-        // The last cell i with cdf[i] ≤ u.
-        let i = self
-            .cdf
-            .partition_point(|&c| c <= u)
+        // The last cell i with cdf[i] ≤ u: the count of cdf entries ≤ u, less one. The guide
+        // brackets that count between guide[j] (every entry ≤ j/n ≤ u) and guide[j + 1] (every
+        // later entry > (j+1)/n > u), with j found so that both comparisons hold in f32.
+        let mut j = ((u * n as f32) as usize).min(n - 1);
+        while j > 0 && guide_point(j, n) > u {
+            j -= 1;
+        }
+        while j + 1 < n && guide_point(j + 1, n) <= u {
+            j += 1;
+        }
+        let lo = self.guide[j] as usize;
+        let hi = if guide_point(j + 1, n) > u {
+            self.guide[j + 1] as usize
+        } else {
+            self.cdf.len()
+        };
+        let i = (lo + self.cdf[lo..hi].partition_point(|&c| c <= u))
             .saturating_sub(1)
             .min(n - 1);
         let (c0, c1) = (self.cdf[i], self.cdf[i + 1]);
@@ -71,6 +93,13 @@ impl Distribution1D {
             1.0
         }
     }
+}
+
+/// The guide table's j-th threshold, j/n in f32 (computed one way everywhere, so the
+/// bracketing comparisons in [`Distribution1D::sample`] are exact).
+#[inline]
+fn guide_point(j: usize, n: usize) -> f32 {
+    j as f32 / n as f32
 }
 
 /// p(u, v) = p(v) p(u | v) over [0, 1)², one conditional per row v.
@@ -150,5 +179,31 @@ mod tests {
         assert!((s - 1.0).abs() < 1e-5, "{s}");
         let (uv, p) = d.sample([0.3, 0.7]);
         assert!((p - d.pdf(uv)).abs() < 1e-5);
+    }
+
+    #[test]
+    fn guided_inversion_finds_the_cell_a_full_search_finds() {
+        // Brute-force reference: the last cell whose cdf entry is ≤ u, by a linear scan of the
+        // whole cdf. Rows with a sharp peak (a sun), long zero runs (flat cdf stretches many
+        // cells inside one guide bin) and a uniform row; u on a fine grid, at every cdf entry
+        // and just below each.
+        let mut peaked = vec![0.01f32; 300];
+        peaked[137] = 4000.0;
+        let mut gaps = vec![0.0f32; 97];
+        gaps[3] = 1.0;
+        gaps[90] = 2.0;
+        for func in [peaked, gaps, vec![1.0; 64], vec![0.0; 5], vec![2.0]] {
+            let d = Distribution1D::new(func);
+            let n = d.len();
+            let mut us: Vec<f32> = (0..10_000).map(|k| k as f32 / 10_000.0).collect();
+            for &c in &d.cdf {
+                us.push(c);
+                us.push(f32::from_bits(c.to_bits().saturating_sub(1)));
+            }
+            for u in us.into_iter().filter(|u| (0.0..1.0).contains(u)) {
+                let want = d.cdf.iter().filter(|&&c| c <= u).count().saturating_sub(1).min(n - 1);
+                assert_eq!(d.sample(u).2, want, "n = {n}, u = {u}");
+            }
+        }
     }
 }

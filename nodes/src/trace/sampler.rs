@@ -21,9 +21,10 @@ pub fn mix64(mut z: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// Sobol dimension 1 (the second): generator matrix built on the fly, v_{k+1} = v_k ⊕ (v_k >> 1).
-#[inline]
-fn sobol_dim1(mut i: u32) -> u32 {
+/// Sobol dimension 1 (the second), bit by bit: generator columns v_0 = 2³¹,
+/// v_{k+1} = v_k ⊕ (v_k >> 1); the point is the XOR of the columns of i's set bits. The
+/// reference for [`sobol_dim1`] (and what builds its table).
+const fn sobol_dim1_bitwise(mut i: u32) -> u32 {
     let mut v = 1u32 << 31;
     let mut r = 0u32;
     while i != 0 {
@@ -34,6 +35,33 @@ fn sobol_dim1(mut i: u32) -> u32 {
         v ^= v >> 1;
     }
     r
+}
+
+/// The point is linear in i over GF(2), so it is the XOR of the points of i's four bytes, each
+/// looked up in a 256-entry table (4 KiB, built at compile time): four loads instead of a
+/// 32-step loop (the shuffled sample indices use all 32 bits).
+const SOBOL_DIM1_BYTES: [[u32; 256]; 4] = {
+    let mut t = [[0u32; 256]; 4];
+    let mut k = 0;
+    while k < 4 {
+        let mut b = 0;
+        while b < 256 {
+            t[k][b] = sobol_dim1_bitwise((b as u32) << (8 * k));
+            b += 1;
+        }
+        k += 1;
+    }
+    t
+};
+
+/// Sobol dimension 1 of index i (the same bits as [`sobol_dim1_bitwise`]).
+#[inline]
+fn sobol_dim1(i: u32) -> u32 {
+    let [b0, b1, b2, b3] = i.to_le_bytes();
+    SOBOL_DIM1_BYTES[0][b0 as usize]
+        ^ SOBOL_DIM1_BYTES[1][b1 as usize]
+        ^ SOBOL_DIM1_BYTES[2][b2 as usize]
+        ^ SOBOL_DIM1_BYTES[3][b3 as usize]
 }
 
 /// Laine–Karras style hash-based Owen scrambling (pbrt-v4 `FastOwenScrambler`): flips each
@@ -152,5 +180,18 @@ mod tests {
         assert_ne!(a, b);
         assert_ne!(c, d);
         assert_eq!(a, c, "same pixel, index and dimension must repeat exactly");
+    }
+
+    #[test]
+    fn table_sobol_matches_the_bitwise_generator() {
+        // Reference: the 32-step generator loop, over every single bit, small indices and a
+        // hashed spread of full-width ones.
+        let mut idx: Vec<u32> = (0..4096).collect();
+        idx.extend((0..32).map(|b| 1u32 << b));
+        idx.extend((0..100_000u64).map(|k| (mix64(k) >> 32) as u32));
+        idx.push(u32::MAX);
+        for i in idx {
+            assert_eq!(sobol_dim1(i), sobol_dim1_bitwise(i), "index {i:#x}");
+        }
     }
 }
