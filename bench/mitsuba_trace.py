@@ -31,7 +31,7 @@ Matching specgraph's conventions (trace/standard.rs, trace/integrator.rs):
 
 Convergence (time to equal relMSE, issue 10): with `"convergence"` in the config, each listed
 resolution is rendered with a `specfilm` whose channels are the config's Gaussian bands (centre,
-FWHM in nm: the same virtual camera as specgraph's 6 bands), twice at `ref_spp` with
+FWHM in nm: the same virtual camera as specgraph's 6 bands), twice at its reference spp with
 `ref_sampler` and the seeds `ref_seeds` (Mitsuba's own reference, as two independent halves;
 cached in out_dir under a hash of the mesh, the environment and the settings) and at each test
 spp with each sampler (`independent`, `ldsampler`, `multijitter`); the JIT compile is excluded
@@ -189,7 +189,7 @@ def main():
         ref_key = key_src.hexdigest()[:16]
         films = {}
         out = []
-        for (cw, ch) in conv["resolutions"]:
+        for (cw, ch, ref_spp) in conv["resolutions"]:
             film = {"type": "specfilm", "width": cw, "height": ch, "component_format": "float32",
                     "rfilter": {"type": "box"}}
             for i, (c, fwhm) in enumerate(conv["bands"]):
@@ -206,11 +206,12 @@ def main():
             # The reference: two independent halves (the caller subtracts their noise), each
             # cached on disk under a key of everything that changes it (files by content).
             for seed in conv["ref_seeds"]:
-                path = os.path.join(out_dir, f"conv_ref_{ref_key}_{cw}x{ch}_s{seed}.f32")
+                path = os.path.join(out_dir,
+                                    f"conv_ref_{ref_key}_{cw}x{ch}_{ref_spp}spp_s{seed}.f32")
                 want = cw * ch * len(conv["bands"]) * 4
                 if not (os.path.exists(path) and os.path.getsize(path) == want):
-                    sc = load(conv["ref_sampler"], conv["ref_spp"])
-                    ref, _ = timed_render(sc, seed, conv["ref_spp"])
+                    sc = load(conv["ref_sampler"], ref_spp)
+                    ref, _ = timed_render(sc, seed, ref_spp)
                     tmp = path + ".tmp"
                     np.array(ref, dtype=np.float32).tofile(tmp)
                     os.replace(tmp, path)

@@ -530,15 +530,20 @@ pub fn run_peer() {
 
 /// The convergence comparison: resolutions, spp of each half of a reference (each renderer's
 /// reference is the mean of two independent halves, seeds [`CONV_REF_SEEDS`]), test spp.
-const CONV_RES: [[u32; 2]; 2] = [[256, 192], [512, 512]];
+/// Per size: width, height, spp of each reference half. The reference's own noise is
+/// subtracted (see [`SplitReference`]), so a 512² reference of 2 × 64 spp still gives
+/// unbiased relMSEs; it keeps the section to minutes on 2 cores.
+const CONV_RES: [[u32; 3]; 2] = [[256, 192, 256], [512, 512, 64]];
+/// The JSON config's nominal reference spp (part of Mitsuba's reference cache key).
 const CONV_REF_SPP: u32 = 256;
 const CONV_REF_SEEDS: [u64; 2] = [1000, 1001];
 const CONV_SPP: [u32; 2] = [16, 64];
 /// Mitsuba's samplers compared (its reference uses the first low-discrepancy one).
 const CONV_SAMPLERS: [&str; 3] = ["independent", "ldsampler", "multijitter"];
 const CONV_REF_SAMPLER: &str = "ldsampler";
-/// Our renders for the time-vs-relMSE curve.
-const CONV_LADDER: [u32; 6] = [4, 8, 16, 32, 64, 128];
+/// Our renders for the time-vs-relMSE curve, per size of [`CONV_RES`] (shorter at 512², where
+/// each spp costs 5× more).
+const CONV_LADDERS: [&[u32]; 2] = [&[4, 8, 16, 32, 64, 128], &[8, 16, 32, 64]];
 /// Mitsuba's `specfilm` channels: (centre, FWHM) nm of the bench's virtual camera
 /// `gaussian:6:420-680:60`, each normalised to unit area.
 const CONV_BANDS: [[f64; 2]; 6] = [
@@ -709,7 +714,7 @@ fn print_convergence(c: &serde_json::Value, desc: &SceneDesc, env: &Image, paint
     let intro = format!(
         "Time to equal relMSE (ε = {REL_MSE_EPS}) and samples/s, the standard scene, max_depth {DEPTH}, \
          2 threads each. Each renderer is measured against its own reference: the mean of two \
-         independent {CONV_REF_SPP}-spp halves (ours: uniform Sobol, seeds {:?}; Mitsuba: \
+         independent halves of the spp listed (ours: uniform Sobol, seeds {:?}; Mitsuba: \
          `llvm_ad_spectral` with `{CONV_REF_SAMPLER}`), with the reference's own noise \
          (¼ relMSE between the halves) subtracted. Bands: ours carries the 6 band values of the \
          band-projected scene on every path; Mitsuba's `specfilm` has 6 channels, unit-area \
@@ -720,14 +725,16 @@ fn print_convergence(c: &serde_json::Value, desc: &SceneDesc, env: &Image, paint
          are smooth upsamplings where ours are the bands themselves. Times are CPU seconds of \
          each process (this machine is shared; wall-clock samples/s beside them); a time ratio \
          = our CPU time to reach the Mitsuba row's relMSE (log–log interpolation along our \
-         spp ladder {CONV_LADDER:?}) ÷ Mitsuba's CPU time.",
-        CONV_REF_SEEDS
+         spp ladder {:?}, by size) ÷ Mitsuba's CPU time.",
+        CONV_REF_SEEDS,
+        CONV_LADDERS
     );
     println!("{intro}");
     let header = "| size | renderer, sampler | spp | samples/s (wall) | samples per CPU s | ours ÷ it, per CPU s | relMSE object | relMSE image | our time ÷ its, object | our time ÷ its, image |\n|---|---|---|---|---|---|---|---|---|---|";
     let mut lines: Vec<String> = Vec::new();
     let mut summary: Vec<String> = Vec::new();
-    for e in entries {
+    for (e, ([_, _, ref_spp], ladder)) in entries.iter().zip(CONV_RES.iter().zip(CONV_LADDERS)) {
+        let ref_spp = *ref_spp;
         let (Some(w), Some(h), Some(refs), Some(runs)) = (
             e.get("width").and_then(|v| v.as_u64()),
             e.get("height").and_then(|v| v.as_u64()),
@@ -755,7 +762,7 @@ fn print_convergence(c: &serde_json::Value, desc: &SceneDesc, env: &Image, paint
                 desc,
                 env,
                 paint,
-                RenderSettings::uniform(w, h, CONV_REF_SPP, DEPTH, seed),
+                RenderSettings::uniform(w, h, ref_spp, DEPTH, seed),
             )
         };
         let ((o1, mask), (o2, _)) = (ours_half(CONV_REF_SEEDS[0]), ours_half(CONV_REF_SEEDS[1]));
@@ -763,7 +770,7 @@ fn print_convergence(c: &serde_json::Value, desc: &SceneDesc, env: &Image, paint
         let object = |p: usize| mask[p] == 1.0;
         let all = |_: usize| true;
         let mut ours: Vec<ConvRow> = Vec::new();
-        for spp in CONV_LADDER {
+        for &spp in ladder {
             let (r, wall_s, cpu_s) = timed_render_with(
                 desc,
                 env,
@@ -808,12 +815,12 @@ fn print_convergence(c: &serde_json::Value, desc: &SceneDesc, env: &Image, paint
         let samples = |r: &ConvRow| px as f64 * r.spp as f64;
         let ours_at = |spp: u32| ours.iter().find(|r| r.spp == spp);
         lines.push(format!(
-            "| {w}×{h} | reference noise floor (relMSE object / image), ours | 2 × {CONV_REF_SPP} | | | | {:.2e} | {:.2e} | | |",
+            "| {w}×{h} | reference noise floor (relMSE object / image), ours | 2 × {ref_spp} | | | | {:.2e} | {:.2e} | | |",
             oref.floor(&object),
             oref.floor(&all)
         ));
         lines.push(format!(
-            "| {w}×{h} | reference noise floor, Mitsuba | 2 × {CONV_REF_SPP} | | | | {:.2e} | {:.2e} | | |",
+            "| {w}×{h} | reference noise floor, Mitsuba | 2 × {ref_spp} | | | | {:.2e} | {:.2e} | | |",
             mref.floor(&object),
             mref.floor(&all)
         ));
@@ -889,6 +896,10 @@ fn print_convergence(c: &serde_json::Value, desc: &SceneDesc, env: &Image, paint
     );
 }
 
+/// The adaptive run whose spp per pixel the heat map shows (at the 64-spp budget): the loosest
+/// threshold, the one that beats uniform sampling at equal time.
+const HEAT_MAP_THRESHOLD: f32 = 0.1;
+
 /// Adaptive sampling against uniform spp at equal wall time (issue 10): the uniform render's
 /// time is the adaptive render's `time_budget_s`; relMSE against a high-spp reference, object
 /// pixels and whole image; a heat map of spp per pixel to docs/.
@@ -898,14 +909,15 @@ pub fn run_adaptive() {
     let paint = synthetic_paint(6);
     let desc = standard_scene_with(100_000, Reflectance::Sample("paint".into()));
     let (w, h) = (W, H);
-    let (reference, ref_s, _) = timed_render_with(
+    // The reference is cached on disk by its settings (see `cached_render`).
+    let (ref_image, ref_mask) = cached_render(
         &desc,
         &env,
-        Some(&paint),
+        &paint,
         RenderSettings::uniform(w, h, 1024, DEPTH, 1000),
     );
-    let object = |p: usize| reference.mask[p] == 1.0;
-    println!("reference: {w}×{h}, 1024 spp uniform, seed 1000 ({ref_s:.1} s)");
+    let object = |p: usize| ref_mask[p] == 1.0;
+    println!("reference: {w}×{h}, 1024 spp uniform, seed 1000");
     println!("| run | spp (mean / max) | wall s | relMSE object | relMSE image | object ÷ uniform | image ÷ uniform |\n|---|---|---|---|---|---|---|");
     let mut lines = Vec::new();
     for uniform_spp in [16u32, 64] {
@@ -916,8 +928,8 @@ pub fn run_adaptive() {
             RenderSettings::uniform(w, h, uniform_spp, DEPTH, 2),
         );
         let (uo, ui) = (
-            rel_mse(&u.image, &reference.image, 6, object),
-            rel_mse(&u.image, &reference.image, 6, |_| true),
+            rel_mse(&u.image, &ref_image, 6, object),
+            rel_mse(&u.image, &ref_image, 6, |_| true),
         );
         let line = format!(
             "| uniform {uniform_spp} spp | {uniform_spp} / {uniform_spp} | {us:.2} | {uo:.3e} | {ui:.3e} | 1 | 1 |"
@@ -932,8 +944,8 @@ pub fn run_adaptive() {
             };
             let (a, secs, _) = timed_render_with(&desc, &env, Some(&paint), settings);
             let (ao, ai) = (
-                rel_mse(&a.image, &reference.image, 6, object),
-                rel_mse(&a.image, &reference.image, 6, |_| true),
+                rel_mse(&a.image, &ref_image, 6, object),
+                rel_mse(&a.image, &ref_image, 6, |_| true),
             );
             let mean = a.spp.iter().map(|&s| s as f64).sum::<f64>() / a.spp.len() as f64;
             let max = a.spp.iter().copied().max().unwrap_or(0);
@@ -945,7 +957,7 @@ pub fn run_adaptive() {
             );
             println!("{line}");
             lines.push(line);
-            if uniform_spp == 64 && threshold == 0.05 {
+            if uniform_spp == 64 && threshold == HEAT_MAP_THRESHOLD {
                 let png = repo().join("docs/trace_adaptive_spp.png");
                 match write_heat_map(&png, &a.spp, w, h) {
                     Ok(()) => println!("written: {}", png.display()),
@@ -954,20 +966,36 @@ pub fn run_adaptive() {
             }
         }
     }
-    let md = format!(
-        "# Adaptive sampling at equal wall time\n\n\
-         Written by `cargo run --release -p specgraph-bench -- trace-adaptive` (do not edit by hand).\n\n\
-         The standard scene (100k-triangle knot, glossy paint, synthetic sky, 6 bands) at {w}×{h}, \
+    let table = format!(
+        "| run | spp (mean / max) | wall s | relMSE object | relMSE image | object ÷ uniform | image ÷ uniform |\n|---|---|---|---|---|---|---|\n{}",
+        lines.join("\n")
+    );
+    let setup = format!(
+        "The standard scene (100k-triangle knot, glossy paint, synthetic sky, 6 bands) at {w}×{h}, \
          max_depth {DEPTH}, on this machine's rayon pool ({} threads, shared with other work). Each \
          adaptive render gets the uniform render's wall time as its `time_budget_s`, at most 16× its \
          spp per pixel, `min_spp` 16; relMSE (ε = {REL_MSE_EPS}) against a 1024-spp uniform \
-         reference at another seed. Ratios below 1 mean adaptive sampling wins.\n\n\
-         | run | spp (mean / max) | wall s | relMSE object | relMSE image | object ÷ uniform | image ÷ uniform |\n|---|---|---|---|---|---|---|\n{}\n\n\
-         ![spp per pixel, threshold 0.05 at the 64-spp budget](trace_adaptive_spp.png)\n\n\
-         The heat map: samples per pixel of the threshold-0.05 render at the 64-spp uniform render's \
-         time, log2 scale, dark = `min_spp` (16), bright = the most any pixel took.\n",
-        rayon::current_num_threads(),
-        lines.join("\n")
+         reference at another seed. Ratios below 1 mean adaptive sampling wins.",
+        rayon::current_num_threads()
+    );
+    let heat = format!(
+        "The heat map: samples per pixel of the threshold-{HEAT_MAP_THRESHOLD} render at the 64-spp \
+         uniform render's time, log2 scale, dark = the fewest any pixel took (`min_spp` 16), bright = \
+         the most."
+    );
+    let md = format!(
+        "# Adaptive sampling at equal wall time\n\n\
+         Written by `cargo run --release -p specgraph-bench -- trace-adaptive` (do not edit by hand).\n\n\
+         {setup}\n\n{table}\n\n\
+         ![spp per pixel, threshold {HEAT_MAP_THRESHOLD} at the 64-spp budget](trace_adaptive_spp.png)\n\n\
+         {heat}\n"
+    );
+    super::timing::update_readme(
+        "trace-adaptive",
+        &format!(
+            "{setup}\n\n{table}\n\n\
+             ![spp per pixel, threshold {HEAT_MAP_THRESHOLD} at the 64-spp budget](docs/trace_adaptive_spp.png)\n\n{heat}\n"
+        ),
     );
     let path = repo().join("docs/trace_adaptive.md");
     match std::fs::write(&path, md) {

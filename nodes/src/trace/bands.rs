@@ -37,6 +37,23 @@ impl<const C: usize> Bands<C> {
         Bands(b)
     }
 
+    /// `data[start..start + n]`, the rest zero, from a buffer that may go on past those n
+    /// values (a texel row, n bands per texel). Where C values fit from `start` it reads them
+    /// as one fixed-size block and zeroes the lanes ≥ n by a select: a constant-length copy the
+    /// compiler keeps in registers, where copying n values with n known only at run time
+    /// (`from_slice`) is a `memcpy` call, measured at ~5 % of a render. The same values either
+    /// way.
+    #[inline]
+    pub fn from_window(data: &[f32], start: usize, n: usize) -> Self {
+        if let Some(w) = data
+            .get(start..start + C)
+            .and_then(|w| <&[f32; C]>::try_from(w).ok())
+        {
+            return Bands(std::array::from_fn(|k| if k < n { w[k] } else { 0.0 }));
+        }
+        Self::from_slice(&data[start..start + n.min(C)])
+    }
+
     #[inline]
     pub fn scale(self, s: f32) -> Self {
         let mut b = self.0;
@@ -150,5 +167,22 @@ mod tests {
         assert_eq!(band_capacity(81), Some(128));
         assert_eq!(band_capacity(128), Some(128));
         assert_eq!(band_capacity(129), None);
+    }
+
+    #[test]
+    fn window_reads_the_same_values_as_a_slice() {
+        // Reference: from_slice of exactly the n values, at every start of a buffer of 3-band
+        // and 6-band texels, including the last texels where no full C-wide block fits.
+        let data: Vec<f32> = (0..60).map(|i| i as f32 + 0.5).collect();
+        for n in [3usize, 6] {
+            for start in (0..=data.len() - n).step_by(n) {
+                let want = Bands::<8>::from_slice(&data[start..start + n]);
+                assert_eq!(Bands::<8>::from_window(&data, start, n), want, "n {n}, start {start}");
+                assert_eq!(
+                    Bands::<4>::from_window(&data, start, n.min(4)),
+                    Bands::<4>::from_slice(&data[start..start + n.min(4)])
+                );
+            }
+        }
     }
 }

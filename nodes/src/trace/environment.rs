@@ -117,14 +117,27 @@ impl EnvironmentMap {
     /// f_back · scale along a world direction (what a camera ray that misses sees).
     #[inline]
     pub fn background<const C: usize>(&self, d: Vec3) -> Bands<C> {
-        let i = self.texel_index(self.uv(d));
-        Bands::from_slice(&self.texels[i * self.n..(i + 1) * self.n])
+        self.background_at(self.uv(d))
+    }
+
+    /// [`EnvironmentMap::background`] at (u, v) = `uv(d)`, for a caller that needs the (u, v) for
+    /// the pdf as well (one `atan2` and `acos` per escaped ray instead of two).
+    #[inline]
+    pub fn background_at<const C: usize>(&self, uv: [f32; 2]) -> Bands<C> {
+        let i = self.texel_index(uv);
+        Bands::from_window(&self.texels, i * self.n, self.n)
     }
 
     /// Radiance arriving along a reflected ray: background plus the flat ambient k.
     #[inline]
     pub fn radiance<const C: usize>(&self, d: Vec3) -> Bands<C> {
-        let b = self.background::<C>(d);
+        self.radiance_at(self.uv(d))
+    }
+
+    /// [`EnvironmentMap::radiance`] at (u, v) = `uv(d)`.
+    #[inline]
+    pub fn radiance_at<const C: usize>(&self, uv: [f32; 2]) -> Bands<C> {
+        let b = self.background_at::<C>(uv);
         if self.ambient > 0.0 {
             b + Bands::flat(self.ambient, self.n)
         } else {
@@ -140,6 +153,12 @@ impl EnvironmentMap {
     /// The solid-angle density `sample` draws world direction `d` with.
     #[inline]
     pub fn pdf(&self, d: Vec3) -> f32 {
+        self.pdf_at(d, self.uv(d))
+    }
+
+    /// [`EnvironmentMap::pdf`] of `d` with its (u, v) = `uv(d)` already computed.
+    #[inline]
+    pub fn pdf_at(&self, d: Vec3, uv: [f32; 2]) -> f32 {
         if !self.can_sample() {
             return 0.0;
         }
@@ -148,7 +167,7 @@ impl EnvironmentMap {
         if sin_theta == 0.0 {
             return 0.0;
         }
-        self.distribution.pdf(self.uv(d)) / (2.0 * PI * PI * sin_theta)
+        self.distribution.pdf(uv) / (2.0 * PI * PI * sin_theta)
     }
 
     pub fn sample<const C: usize>(&self, u: [f32; 2]) -> Option<EnvironmentSample<C>> {
@@ -167,7 +186,7 @@ impl EnvironmentMap {
         let l = Vec3::new(st * phi.sin(), ct, -st * phi.cos());
         let wi = self.to_world(l);
         let i = self.texel_index(uv);
-        let mut radiance = Bands::from_slice(&self.texels[i * self.n..(i + 1) * self.n]);
+        let mut radiance = Bands::from_window(&self.texels, i * self.n, self.n);
         if self.ambient > 0.0 {
             radiance += Bands::flat(self.ambient, self.n);
         }

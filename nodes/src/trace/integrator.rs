@@ -247,14 +247,15 @@ impl<const C: usize> Tracer<'_, C> {
                     l += env.background::<C>(d);
                     break;
                 }
+                let uv = env.uv(d);
                 let w = match strategy {
                     _ if prev_delta => 1.0,
                     Strategy::BsdfOnly => 1.0,
                     Strategy::LightOnly => 0.0,
-                    Strategy::Mis => power_heuristic(prev_pdf, env.pdf(d)),
+                    Strategy::Mis => power_heuristic(prev_pdf, env.pdf_at(d, uv)),
                 };
                 if w > 0.0 {
-                    l += beta * env.radiance::<C>(d).scale(w);
+                    l += beta * env.radiance_at::<C>(uv).scale(w);
                 }
                 break;
             };
