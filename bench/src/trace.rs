@@ -752,7 +752,9 @@ fn print_convergence(c: &serde_json::Value, desc: &SceneDesc, env: &Image, paint
             .filter(|v| v.len() == px * 6)
             .collect();
         let Ok([m1, m2]) = <[Vec<f32>; 2]>::try_from(halves) else {
-            println!("convergence {w}×{h}: Mitsuba's two reference halves are missing or mis-sized");
+            println!(
+                "convergence {w}×{h}: Mitsuba's two reference halves are missing or mis-sized"
+            );
             continue;
         };
         let mref = SplitReference::new(m1, m2, 6);

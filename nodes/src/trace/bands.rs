@@ -177,7 +177,11 @@ mod tests {
         for n in [3usize, 6] {
             for start in (0..=data.len() - n).step_by(n) {
                 let want = Bands::<8>::from_slice(&data[start..start + n]);
-                assert_eq!(Bands::<8>::from_window(&data, start, n), want, "n {n}, start {start}");
+                assert_eq!(
+                    Bands::<8>::from_window(&data, start, n),
+                    want,
+                    "n {n}, start {start}"
+                );
                 assert_eq!(
                     Bands::<4>::from_window(&data, start, n.min(4)),
                     Bands::<4>::from_slice(&data[start..start + n.min(4)])

@@ -201,7 +201,13 @@ mod tests {
                 us.push(f32::from_bits(c.to_bits().saturating_sub(1)));
             }
             for u in us.into_iter().filter(|u| (0.0..1.0).contains(u)) {
-                let want = d.cdf.iter().filter(|&&c| c <= u).count().saturating_sub(1).min(n - 1);
+                let want = d
+                    .cdf
+                    .iter()
+                    .filter(|&&c| c <= u)
+                    .count()
+                    .saturating_sub(1)
+                    .min(n - 1);
                 assert_eq!(d.sample(u).2, want, "n = {n}, u = {u}");
             }
         }
