@@ -3,10 +3,10 @@
 //! a ratio is the figure that means something).
 //!
 //! Sections: `engine`, `colour`, `capture` (rewrites docs/capture_tables.md), `trace`
-//! (= `trace-peer` + `trace-scaling`; the peer needs python3 and installs Mitsuba 3 into
-//! bench/.venv), `relight`, `view` (the viewer's frame time in headless Chromium), `plugin`,
-//! `exr` (EXR write speed against OpenImageIO, installed into bench/.venv); default: all of
-//! these. `evaluate` regenerates the colour
+//! (= `trace-peer` + `trace-adaptive` + `trace-scaling`; the peer needs python3 and installs
+//! Mitsuba 3 into bench/.venv), `relight`, `view` (the viewer's frame time in headless
+//! Chromium), `plugin`, `exr` (EXR write speed against OpenImageIO, installed into bench/.venv);
+//! default: all of these. `evaluate` regenerates the colour
 //! evaluation and its docs, `evaluate --check` compares a fresh run with the docs; it is not
 //! part of `all` because it rewrites files. `python` (issue 13) builds the Python package into
 //! target/pyvenv and measures it; not part of `all` either.
@@ -56,6 +56,10 @@ fn main() {
         trace::run_peer();
         ran = true;
     }
+    if want("trace") || want("trace-adaptive") {
+        trace::run_adaptive();
+        ran = true;
+    }
     if want("trace") || want("trace-scaling") {
         trace::run_scaling();
         ran = true;
@@ -89,7 +93,8 @@ fn main() {
     if !ran {
         eprintln!(
             "unknown section(s) {args:?}; sections: engine, colour, exr, capture, trace \
-             (= trace-peer + trace-scaling), relight, view, plugin, all; evaluate [--check]; python"
+             (= trace-peer + trace-adaptive + trace-scaling), relight, view, plugin, all; \
+             evaluate [--check]; python"
         );
         std::process::exit(2);
     }
