@@ -1,8 +1,8 @@
 //! The quantitative colour evaluation (issue 6): `graphs/evaluate.ron` through the real CLI, and
 //! the docs' table against the committed numbers.
 //!
-//! Why two tests and an ignored one: the evaluation at the docs' settings (128×96, 128 spp, ten
-//! renders, two of them at 81 bands) takes about a minute on two cores — too slow for the
+//! Why two tests and an ignored one: the evaluation at the docs' settings (128×96, 64 spp, 12
+//! renders, three of them at 81 bands, and three band optimisations) takes minutes — too slow for the
 //! default suite. So
 //! - `evaluation_key_facts_hold_at_a_tiny_size` runs the shipped graph itself (every node, every
 //!   wire) at 40×30, 24 spp and checks what must hold at any size: more bands beat three under
@@ -20,7 +20,8 @@ use std::path::Path;
 
 use common::{repo, specgraph};
 use specgraph_nodes::evaluation::{
-    extract_between, markdown_table, parse_csv, EvaluationRow, TABLE_BEGIN, TABLE_END,
+    convergence_table, extract_between, markdown_table, parse_csv, EvaluationRow, TABLE_2X_BEGIN,
+    TABLE_2X_END, TABLE_BEGIN, TABLE_END,
 };
 
 const TRACES: &[&str] = &[
@@ -32,8 +33,14 @@ const TRACES: &[&str] = &[
     "trace_n9",
     "trace_n12",
     "trace_n16",
+    "trace_opt4",
+    "trace_opt6",
+    "trace_opt8",
     "trace_rgb",
 ];
+
+/// The optimised virtual cameras of the graph.
+const OPTIMISED: &[&str] = &["opt_n4", "opt_n6", "opt_n8"];
 
 /// A temporary project holding the shipped evaluation graph and its scene.
 fn project() -> tempfile::TempDir {
@@ -68,6 +75,18 @@ fn evaluation_key_facts_hold_at_a_tiny_size() {
             args.push(format!("{t}.{p}={v}"));
         }
     }
+    // A short optimisation: the tiny run checks the wiring, not how good the bands get.
+    for o in OPTIMISED {
+        for (p, v) in [
+            ("max_iters", "60"),
+            ("restarts", "0"),
+            ("pairs", "40"),
+            ("triples", "40"),
+        ] {
+            args.push("--set".into());
+            args.push(format!("{o}.{p}={v}"));
+        }
+    }
     args.extend([
         "--set".into(),
         "capture.width=128".into(),
@@ -79,7 +98,7 @@ fn evaluation_key_facts_hold_at_a_tiny_size() {
     let out = d.path().join("out/evaluation");
     let csv = std::fs::read_to_string(out.join("evaluation.csv")).expect("csv written");
     let rows = parse_csv(&csv).expect("csv parses");
-    assert_eq!(rows.len(), 56, "14 cases × 4 illuminants");
+    assert_eq!(rows.len(), 80, "20 cases × 4 illuminants");
     for ill in ILLUMINANTS {
         // The paper's claim in numbers: more virtual bands approximate the spectral render
         // better. Three bands cannot follow a ColorChecker spectrum; sixteen can.
@@ -90,9 +109,16 @@ fn evaluation_key_facts_hold_at_a_tiny_size() {
                 "{case} {ill}: N=16 {n16:?} vs N=3 {n3:?}"
             );
         }
+        // The optimised cameras are in the table at their N.
+        for n in [4, 6, 8] {
+            for case in ["optimised", "optimised_vs_estimated"] {
+                let r = find(&rows, case, n, ill);
+                assert!(r.mean.is_finite() && r.p99 <= r.max, "{r:?}");
+            }
+        }
         // The reference against itself: identical arithmetic on identical pixels.
         let r = find(&rows, "reference", 81, ill);
-        assert_eq!((r.mean, r.p95, r.max), (0.0, 0.0, 0.0), "{ill}");
+        assert_eq!((r.mean, r.p95, r.p99, r.max), (0.0, 0.0, 0.0, 0.0), "{ill}");
         assert!(r.pixels > 100, "the objects cover the frame: {}", r.pixels);
         // Every case looks at the same object pixels (one mask).
         assert!(rows
@@ -143,11 +169,27 @@ fn docs_table_is_the_committed_csv() {
     for ill in ILLUMINANTS {
         assert_eq!(
             rows.iter().filter(|r| &r.illuminant == ill).count(),
-            14,
+            20,
             "{ill}"
         );
     }
-    for png in ["delta_e_vs_n.png", "delta_e_vs_n_band_error.png"] {
+    // The 1× / 2× spp convergence table is the one made from the two committed CSVs.
+    let csv_2x = std::fs::read_to_string(root.join("docs/evaluation/evaluation_2x.csv"))
+        .expect("docs/evaluation/evaluation_2x.csv is committed");
+    let rows_2x = parse_csv(&csv_2x).expect("the committed 2× CSV parses");
+    let shown_2x = extract_between(&doc, TABLE_2X_BEGIN, TABLE_2X_END).expect("2× markers");
+    assert_eq!(
+        shown_2x.trim(),
+        convergence_table(&rows, &rows_2x, 2)
+            .expect("same cases")
+            .trim(),
+        "docs/evaluation.md's 2× table is stale"
+    );
+    for png in [
+        "delta_e_vs_n.png",
+        "delta_e_vs_n_band_error.png",
+        "optimised_bands.png",
+    ] {
         assert!(
             root.join("docs/evaluation").join(png).exists(),
             "{png} committed"
@@ -160,7 +202,7 @@ fn docs_table_is_the_committed_csv() {
 }
 
 #[test]
-#[ignore = "about a minute on two cores: the evaluation at the docs' settings"]
+#[ignore = "several minutes on two cores: the evaluation at the docs' settings"]
 fn full_evaluation_reproduces_the_docs() {
     let d = project();
     specgraph(d.path(), &["run", "graphs/evaluate.ron", "--no-cache"]).ok();

@@ -39,6 +39,7 @@ pub fn register_builtins(reg: &mut Registry) -> Result<(), DuplicateNodeType> {
     reg.register::<estimation::wiener_matrix::WienerMatrixNode>()?;
     reg.register::<estimation::wiener_estimate::WienerEstimate>()?;
     reg.register::<estimation::band_project::BandProject>()?;
+    reg.register::<estimation::optimise_bands::OptimiseBands>()?;
     reg.register::<trace::NBandTrace>()?;
     reg.register::<colour::illuminant_cct::IlluminantCct>()?;
     reg.register::<colour::delta_e::DeltaENode>()?;

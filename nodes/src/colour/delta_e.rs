@@ -60,7 +60,7 @@ pub struct DeltaEStats {
 }
 
 /// Percentile `q` ∈ [0, 1] of sorted values, linear between order statistics.
-fn percentile(sorted: &[f64], q: f64) -> f64 {
+pub fn percentile(sorted: &[f64], q: f64) -> f64 {
     if sorted.is_empty() {
         return f64::NAN;
     }

@@ -294,18 +294,8 @@ impl CameraSpec {
                 fwhm,
             } => {
                 let centres = centres(*n, *start, *end);
-                // FWHM = 2 √(2 ln 2) σ.
-                let sigma = fwhm / (2.0 * (2.0 * std::f64::consts::LN_2).sqrt());
-                let rows: Vec<Vec<f64>> = centres
-                    .iter()
-                    .map(|&c| {
-                        grid.wavelengths()
-                            .iter()
-                            .map(|&w| (-0.5 * ((w - c) / sigma).powi(2)).exp())
-                            .collect()
-                    })
-                    .collect();
-                virtual_bands(spec, grid, centres, rows)
+                let fwhms = vec![*fwhm; centres.len()];
+                gaussian_bands(spec, grid, &centres, &fwhms)
             }
             CameraSpec::Box { n, start, end } => {
                 let width = (end - start) / *n as f64;
@@ -351,6 +341,32 @@ fn centres(n: usize, start: f64, end: f64) -> Vec<f64> {
     }
     (0..n)
         .map(|i| start + (end - start) * i as f64 / (n - 1) as f64)
+        .collect()
+}
+
+/// Gaussian virtual bands of the given centres and full widths at half maximum (nm), each
+/// normalised to sum 1 on `grid`; `name` is the BandSet's name. Shared by `gaussian:` cameras
+/// and `optimise_bands`.
+pub fn gaussian_bands(
+    name: &str,
+    grid: &SpectralGrid,
+    centres: &[f64],
+    fwhms: &[f64],
+) -> Result<Sensitivity, String> {
+    let rows: Vec<Vec<f64>> = centres
+        .iter()
+        .zip(fwhms)
+        .map(|(&c, &fwhm)| gaussian_row(grid, c, fwhm))
+        .collect();
+    virtual_bands(name, grid, centres.to_vec(), rows)
+}
+
+/// One Gaussian band on `grid`, peak 1 (not normalised): FWHM = 2 √(2 ln 2) σ.
+pub fn gaussian_row(grid: &SpectralGrid, centre: f64, fwhm: f64) -> Vec<f64> {
+    let sigma = fwhm / (2.0 * (2.0 * std::f64::consts::LN_2).sqrt());
+    grid.wavelengths()
+        .iter()
+        .map(|&w| (-0.5 * ((w - centre) / sigma).powi(2)).exp())
         .collect()
 }
 

@@ -106,7 +106,15 @@ pub const EXCLUSION_RMS: f64 = 0.05;
 /// than that. CQS VS is left out (VS1 is 0.007 RMS from the ColorChecker's red). Returns the set
 /// and how many spectra the cut removed.
 pub fn colorchecker_free_training(grid: SpectralGrid) -> Result<(SampleSet, usize), String> {
-    let all = training_set(TRAINING, grid)?;
+    without_colorchecker(&training_set(TRAINING, grid)?, grid)
+}
+
+/// `all` minus every spectrum within [`EXCLUSION_RMS`] of a ColorChecker patch (N. Ohta or
+/// BabelColor average), and how many that removed.
+pub fn without_colorchecker(
+    all: &SampleSet,
+    grid: SpectralGrid,
+) -> Result<(SampleSet, usize), String> {
     let cc = builtin_set("colorchecker_n_ohta", grid)?;
     let bc = builtin_set("colorchecker_babelcolor", grid)?;
     let mut kept = SampleSet::new(all.layout.clone(), Vec::new(), Vec::new());
@@ -268,12 +276,49 @@ pub fn virtual_band_errors(noise: Noise) -> Result<Vec<(String, String, ColourEr
     Ok(out)
 }
 
+/// The optimised virtual cameras of the N-band table (issue 16): `optimise_bands` at its
+/// defaults (trained on CES99 minus the ColorChecker) with these N.
+pub const OPTIMISED_BANDS: &[usize] = &[4, 6, 8];
+
+/// ΔE00 of the ColorChecker after b = S r and r̂ = W b with the bands S and reconstruction W of
+/// `optimise_bands` (N in [`OPTIMISED_BANDS`]), under D65, A and FL11: the same measurement
+/// as [`virtual_band_errors`], and the same projection cost in Step A (an N×L matrix).
+pub fn optimised_band_errors() -> Result<Vec<(String, String, ColourErrors)>, String> {
+    let grid = SpectralGrid::DEFAULT;
+    let cc = builtin_set("colorchecker_n_ohta", grid)?;
+    let mut out = Vec::new();
+    for &n in OPTIMISED_BANDS {
+        let node = super::optimise_bands::OptimiseBands {
+            bands: n,
+            ..Default::default()
+        };
+        let o = node.optimise(grid, &|| false).map_err(|e| e.to_string())?;
+        let project = specgraph_core::LinearMap {
+            input: ChannelLayout::Spectral(grid),
+            output: o.sensitivity.output.clone(),
+            data: o.sensitivity.data.clone(),
+        };
+        let est = apply_to_samples(&o.reconstruction, &apply_to_samples(&project, &cc));
+        for ill in ["D65", "A", "FL11"] {
+            out.push((
+                format!("optimise_bands(bands: {n})"),
+                ill.to_string(),
+                colour_errors(&cc, &est, ill)?,
+            ));
+        }
+    }
+    Ok(out)
+}
+
 /// The N-band table (Markdown), as the README shows it.
 pub fn virtual_band_table() -> Result<String, String> {
-    let rows = virtual_band_errors(REPORT_NOISE)?;
+    let mut rows = virtual_band_errors(REPORT_NOISE)?;
+    rows.extend(optimised_band_errors()?);
     let mut s = String::from(
         "ColorChecker (Ohta) projected onto N Gaussian bands and reconstructed by Wiener \
-         (ColorChecker-free training set, SNR 50 dB)\n\n\
+         (ColorChecker-free training set, SNR 50 dB); `optimise_bands` rows: its Gaussian bands \
+         and reconstruction W_v, trained on CES99 minus the ColorChecker with products of two and \
+         three reflectances under D50, D65, A, FL2, FL11 and LED-B3\n\n\
          | virtual camera | illuminant | spectral RMSE | mean ΔE00 | max ΔE00 |\n|---|---|---|---|---|\n",
     );
     for (cam, ill, e) in &rows {
@@ -431,7 +476,6 @@ mod tests {
             assert!(n12 < n6, "{ill}: 12 bands {n12} vs 6 bands {n6}");
         }
         assert!(mean(BAND_CAMERAS[0], "D65") < 1.0);
-        println!("{}", virtual_band_table().unwrap());
     }
 
     #[test]

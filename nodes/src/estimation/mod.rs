@@ -8,6 +8,7 @@ pub mod evaluation;
 pub mod wiener;
 
 pub mod band_project;
+pub mod optimise_bands;
 pub mod sensitivity;
 pub mod wiener_estimate;
 pub mod wiener_matrix;

@@ -3,10 +3,11 @@
 //!
 //! | param | default | meaning |
 //! |---|---|---|
-//! | `csv` | `"out/evaluation/evaluation.csv"` | `case,N,illuminant,pixels,mean,p95,max`, one line per row, in the list's order; `""` = no CSV |
+//! | `csv` | `"out/evaluation/evaluation.csv"` | `case,N,illuminant,pixels,mean,p95,p99,max`, one line per row, in the list's order; `""` = no CSV |
 //! | `markdown` | `""` | optional Markdown table (one line per case and N, `mean / p95 / max` per illuminant), made from the CSV's rounded values so the two always agree |
 //! | `plot` | `"out/evaluation/delta_e_vs_n.png"` | two panels, mean and p95 ΔE00 against N, one line per illuminant; `""` = no plot |
 //! | `series` | `"nband"` | the case drawn as lines against N |
+//! | `extra_series` | `[]` | further cases drawn against N as dashed lines with square markers (e.g. `optimised`) |
 //! | `baselines` | `["rgb_ibl"]` | cases drawn as horizontal lines (each its own dash pattern), in the illuminant's colour |
 //! | `title` | `"ΔE00 against a full-spectral render"` | the plot's caption |
 //! | `width`, `height` | `1100`, `480` | plot size in pixels (256–8192) |
@@ -29,9 +30,9 @@ use crate::display::chromaticity_plot::register_font;
 
 pub const DOC: &str =
     "Collects relight_delta_e rows (the list input rows: [\"a.stats\", …]) into a CSV \
-(case,N,illuminant,pixels,mean,p95,max), an optional Markdown table for the docs, and a plot of \
+(case,N,illuminant,pixels,mean,p95,p99,max), an optional Markdown table for the docs, and a plot of \
 mean and p95 ΔE00 against N (one line per illuminant, baselines as horizontal lines). Params: \
-csv, markdown, plot, series, baselines, title, width, height.";
+csv, markdown, plot, series, extra_series, baselines, title, width, height.";
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -40,6 +41,7 @@ pub struct EvaluationReport {
     pub markdown: PathBuf,
     pub plot: PathBuf,
     pub series: String,
+    pub extra_series: Vec<String>,
     pub baselines: Vec<String>,
     pub title: String,
     pub width: u32,
@@ -53,6 +55,7 @@ impl Default for EvaluationReport {
             markdown: PathBuf::new(),
             plot: "out/evaluation/delta_e_vs_n.png".into(),
             series: "nband".into(),
+            extra_series: Vec::new(),
             baselines: vec!["rgb_ibl".into()],
             title: "ΔE00 against a full-spectral render".into(),
             width: 1100,
@@ -83,6 +86,10 @@ impl EvaluationReport {
         let mut buf = vec![255u8; w as usize * h as usize * 3];
         let ills = illuminants(rows);
         let series: Vec<&EvaluationRow> = rows.iter().filter(|r| r.case == self.series).collect();
+        let extra: Vec<&EvaluationRow> = rows
+            .iter()
+            .filter(|r| self.extra_series.contains(&r.case))
+            .collect();
         let baselines: Vec<&EvaluationRow> = rows
             .iter()
             .filter(|r| self.baselines.contains(&r.case))
@@ -113,6 +120,7 @@ impl EvaluationReport {
                 let top = series
                     .iter()
                     .chain(&baselines)
+                    .chain(&extra)
                     .map(|r| pick(r))
                     .filter(|v| v.is_finite())
                     .fold(0.0f64, f64::max);
@@ -166,6 +174,30 @@ impl EvaluationReport {
                     chart
                         .draw_series(pts.iter().map(|&p| Circle::new(p, 4, col.filled())))
                         .map_err(|x| e(&x))?;
+                    for case in &self.extra_series {
+                        let mut pts: Vec<(f64, f64)> = extra
+                            .iter()
+                            .filter(|r| &r.case == case && &r.illuminant == ill)
+                            .map(|r| (r.n as f64, pick(r)))
+                            .collect();
+                        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+                        chart
+                            .draw_series(std::iter::once(DashedPathElement::new(
+                                pts.clone(),
+                                6,
+                                4,
+                                col.stroke_width(2),
+                            )))
+                            .map_err(|x| e(&x))?;
+                        chart
+                            .draw_series(pts.iter().map(|&(x, y)| {
+                                Rectangle::new(
+                                    [(x - 0.12, y * 0.985), (x + 0.12, y * 1.015)],
+                                    col.filled(),
+                                )
+                            }))
+                            .map_err(|x| e(&x))?;
+                    }
                     for (b, base) in self.baselines.iter().enumerate() {
                         let (dash, gap) = DASHES[b % DASHES.len()];
                         for r in baselines
@@ -190,6 +222,20 @@ impl EvaluationReport {
                                 .map_err(|x| e(&x))?;
                         }
                     }
+                }
+                for case in &self.extra_series {
+                    chart
+                        .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
+                        .map_err(|x| e(&x))?
+                        .label(format!("{case} (dashed, squares)"))
+                        .legend(move |(x, y)| {
+                            DashedPathElement::new(
+                                vec![(x, y), (x + 22, y)],
+                                6,
+                                4,
+                                BLACK.stroke_width(2),
+                            )
+                        });
                 }
                 for (b, base) in self.baselines.iter().enumerate() {
                     let (dash, gap) = DASHES[b % DASHES.len()];
@@ -223,7 +269,7 @@ impl EvaluationReport {
 
 impl Node for EvaluationReport {
     const TYPE: &'static str = "evaluation_report";
-    const VERSION: u32 = 1;
+    const VERSION: u32 = 2;
     const DOC: &'static str = DOC;
     const SINK: bool = true;
 
@@ -320,6 +366,7 @@ impl Node for EvaluationReport {
                         Cell::Num(r.pixels as f64),
                         Cell::Num(r.mean),
                         Cell::Num(r.p95),
+                        Cell::Num(r.p99),
                         Cell::Num(r.max),
                     ]
                 })
@@ -346,6 +393,7 @@ mod tests {
                 Cell::Num(mean),
                 Cell::Num(mean),
                 Cell::Num(mean * 2.0),
+                Cell::Num(mean * 3.0),
                 Cell::Num(mean * 4.0),
             ]],
         }
@@ -367,13 +415,13 @@ mod tests {
             .with_item("rows", Value::Table(stats_row("rgb_ibl", 3.0, "A", 0.9)));
         node.evaluate(&ctx, &inputs).unwrap();
         let csv = std::fs::read_to_string(dir.path().join("e.csv")).unwrap();
-        // List order, p95 = 2·mean, max = 4·mean, 4 decimals.
+        // List order, p95 = 2·mean, p99 = 3·mean, max = 4·mean, 4 decimals.
         assert_eq!(
             csv,
-            "case,N,illuminant,pixels,mean,p95,max\n\
-             nband,3,A,50,1.5000,3.0000,6.0000\n\
-             nband,6,A,50,0.1235,0.2469,0.4938\n\
-             rgb_ibl,3,A,50,0.9000,1.8000,3.6000\n"
+            "case,N,illuminant,pixels,mean,p95,p99,max\n\
+             nband,3,A,50,1.5000,3.0000,4.5000,6.0000\n\
+             nband,6,A,50,0.1235,0.2469,0.3704,0.4938\n\
+             rgb_ibl,3,A,50,0.9000,1.8000,2.7000,3.6000\n"
         );
         let md = std::fs::read_to_string(dir.path().join("e.md")).unwrap();
         assert_eq!(md, markdown_table(&parse_csv(&csv).unwrap()));

@@ -28,11 +28,12 @@ pub struct EvaluationRow {
     pub pixels: usize,
     pub mean: f64,
     pub p95: f64,
+    pub p99: f64,
     pub max: f64,
 }
 
 /// The header of `evaluation.csv`.
-pub const CSV_HEADER: &str = "case,N,illuminant,pixels,mean,p95,max";
+pub const CSV_HEADER: &str = "case,N,illuminant,pixels,mean,p95,p99,max";
 
 /// Decimals in the CSV and in the Markdown table.
 pub const CSV_DECIMALS: usize = 4;
@@ -75,6 +76,7 @@ pub fn rows_from_table(t: &Table) -> Result<Vec<EvaluationRow>, String> {
                 pixels: num(t, r, "pixels")? as usize,
                 mean: num(t, r, "mean")?,
                 p95: num(t, r, "p95")?,
+                p99: num(t, r, "p99")?,
                 max: num(t, r, "max")?,
             })
         })
@@ -87,8 +89,8 @@ pub fn csv_text(rows: &[EvaluationRow]) -> String {
     let mut s = format!("{CSV_HEADER}\n");
     for r in rows {
         s.push_str(&format!(
-            "{},{},{},{},{:.d$},{:.d$},{:.d$}\n",
-            r.case, r.n, r.illuminant, r.pixels, r.mean, r.p95, r.max
+            "{},{},{},{},{:.d$},{:.d$},{:.d$},{:.d$}\n",
+            r.case, r.n, r.illuminant, r.pixels, r.mean, r.p95, r.p99, r.max
         ));
     }
     s
@@ -108,8 +110,8 @@ pub fn parse_csv(text: &str) -> Result<Vec<EvaluationRow>, String> {
             continue;
         }
         let f: Vec<&str> = line.split(',').collect();
-        let [case, n, ill, px, mean, p95, max] = f[..] else {
-            return Err(format!("line {}: {} fields, expected 7", i + 1, f.len()));
+        let [case, n, ill, px, mean, p95, p99, max] = f[..] else {
+            return Err(format!("line {}: {} fields, expected 8", i + 1, f.len()));
         };
         let p = |s: &str| -> Result<f64, String> {
             s.trim()
@@ -123,6 +125,7 @@ pub fn parse_csv(text: &str) -> Result<Vec<EvaluationRow>, String> {
             pixels: p(px)? as usize,
             mean: p(mean)?,
             p95: p(p95)?,
+            p99: p(p99)?,
             max: p(max)?,
         });
     }
@@ -140,10 +143,8 @@ pub fn illuminants(rows: &[EvaluationRow]) -> Vec<String> {
     out
 }
 
-/// The Markdown table of the docs: one line per (case, N) in first-seen order, one column per
-/// illuminant holding `mean / p95 / max` to [`MARKDOWN_DECIMALS`] decimals.
-pub fn markdown_table(rows: &[EvaluationRow]) -> String {
-    let ills = illuminants(rows);
+/// The (case, N) pairs of `rows`, first seen first.
+fn case_keys(rows: &[EvaluationRow]) -> Vec<(String, usize)> {
     let mut keys: Vec<(String, usize)> = Vec::new();
     for r in rows {
         let k = (r.case.clone(), r.n);
@@ -151,16 +152,30 @@ pub fn markdown_table(rows: &[EvaluationRow]) -> String {
             keys.push(k);
         }
     }
-    let d = MARKDOWN_DECIMALS;
+    keys
+}
+
+/// `| case | N | <one column per illuminant> |` and its alignment line.
+fn table_header(ills: &[String], column: impl Fn(&str) -> String) -> String {
     let mut s = String::from("| case | N |");
-    for i in &ills {
-        s.push_str(&format!(" {i} |"));
+    for i in ills {
+        s.push_str(&format!(" {} |", column(i)));
     }
     s.push_str("\n|---|---:|");
-    for _ in &ills {
+    for _ in ills {
         s.push_str("---:|");
     }
     s.push('\n');
+    s
+}
+
+/// The Markdown table of the docs: one line per (case, N) in first-seen order, one column per
+/// illuminant holding `mean / p95 / p99 / max` to [`MARKDOWN_DECIMALS`] decimals.
+pub fn markdown_table(rows: &[EvaluationRow]) -> String {
+    let ills = illuminants(rows);
+    let keys = case_keys(rows);
+    let d = MARKDOWN_DECIMALS;
+    let mut s = table_header(&ills, |i| i.to_string());
     for (case, n) in &keys {
         s.push_str(&format!("| {case} | {n} |"));
         for i in &ills {
@@ -169,8 +184,8 @@ pub fn markdown_table(rows: &[EvaluationRow]) -> String {
                 .find(|r| &r.case == case && r.n == *n && &r.illuminant == i)
             {
                 Some(r) => s.push_str(&format!(
-                    " {:.d$} / {:.d$} / {:.d$} |",
-                    r.mean, r.p95, r.max
+                    " {:.d$} / {:.d$} / {:.d$} / {:.d$} |",
+                    r.mean, r.p95, r.p99, r.max
                 )),
                 None => s.push_str(" – |"),
             }
@@ -178,6 +193,61 @@ pub fn markdown_table(rows: &[EvaluationRow]) -> String {
         s.push('\n');
     }
     s
+}
+
+/// The cases whose change between spp levels is Monte Carlo noise left in a CRN comparison
+/// (not `noise_floor`, two independent renders, nor `reference`, exactly 0).
+pub const METHOD_CASES: &[&str] = &[
+    "nband",
+    "optimised",
+    "rgb_ibl",
+    "spectral_estimated_env",
+    "nband_vs_estimated",
+    "optimised_vs_estimated",
+];
+
+/// The convergence table (issue 16): per (case, N) and illuminant the mean ΔE00 at 1× and at
+/// `factor`× spp and the change, then a `crn_floor` line: per illuminant, the largest |change|
+/// over [`METHOD_CASES`] — the Monte Carlo noise that remains in the table's means.
+pub fn convergence_table(
+    one: &[EvaluationRow],
+    more: &[EvaluationRow],
+    factor: u32,
+) -> Result<String, String> {
+    let ills = illuminants(one);
+    let d = MARKDOWN_DECIMALS;
+    let mut s = table_header(&ills, |i| format!("{i}: 1× → {factor}× (Δ)"));
+    let keys = case_keys(one);
+    let mut floor = vec![0.0f64; ills.len()];
+    for (case, n) in &keys {
+        s.push_str(&format!("| {case} | {n} |"));
+        for (k, i) in ills.iter().enumerate() {
+            let pick = |rows: &[EvaluationRow]| {
+                rows.iter()
+                    .find(|r| &r.case == case && r.n == *n && &r.illuminant == i)
+                    .map(|r| r.mean)
+            };
+            match (pick(one), pick(more)) {
+                (Some(a), Some(b)) => {
+                    if METHOD_CASES.contains(&case.as_str()) {
+                        floor[k] = floor[k].max((b - a).abs());
+                    }
+                    s.push_str(&format!(" {a:.d$} → {b:.d$} ({:+.d$}) |", b - a));
+                }
+                (Some(_), None) => {
+                    return Err(format!("the {factor}× run has no row {case}, N = {n}, {i}"))
+                }
+                _ => s.push_str(" – |"),
+            }
+        }
+        s.push('\n');
+    }
+    s.push_str("| **crn_floor** (largest \\|Δ\\| of a method row) | |");
+    for f in &floor {
+        s.push_str(&format!(" {f:.d$} |"));
+    }
+    s.push('\n');
+    Ok(s)
 }
 
 /// The Markdown table between `<!-- begin -->` and `<!-- end -->` markers of `doc`.
@@ -195,6 +265,8 @@ pub fn extract_between<'a>(doc: &'a str, begin: &str, end: &str) -> Result<&'a s
 /// The markers around the generated table in `docs/evaluation.md`.
 pub const TABLE_BEGIN: &str = "<!-- evaluation-table:begin (generated by `cargo run --release -p specgraph-bench -- evaluate`) -->";
 pub const TABLE_END: &str = "<!-- evaluation-table:end -->";
+pub const TABLE_2X_BEGIN: &str = "<!-- evaluation-2x:begin (generated by `cargo run --release -p specgraph-bench -- evaluate`) -->";
+pub const TABLE_2X_END: &str = "<!-- evaluation-2x:end -->";
 
 #[cfg(test)]
 mod tests {
@@ -208,6 +280,7 @@ mod tests {
             pixels: 100,
             mean,
             p95: mean * 2.0,
+            p99: mean * 2.5,
             max: mean * 3.0,
         }
     }
@@ -221,7 +294,7 @@ mod tests {
         ];
         let text = csv_text(&rows);
         assert!(text.starts_with(
-            "case,N,illuminant,pixels,mean,p95,max\nnband,3,D65,100,1.2346,2.4691,3.7037\n"
+            "case,N,illuminant,pixels,mean,p95,p99,max\nnband,3,D65,100,1.2346,2.4691,3.0864,3.7037\n"
         ));
         let back = parse_csv(&text).unwrap();
         assert_eq!(back.len(), 3);
@@ -231,11 +304,11 @@ mod tests {
         assert_eq!(
             md,
             "| case | N | D65 | A |\n|---|---:|---:|---:|\n\
-             | nband | 3 | 1.23 / 2.47 / 3.70 | 2.00 / 4.00 / 6.00 |\n\
-             | rgb_ibl | 3 | 0.50 / 1.00 / 1.50 | – |\n"
+             | nband | 3 | 1.23 / 2.47 / 3.09 / 3.70 | 2.00 / 4.00 / 5.00 / 6.00 |\n\
+             | rgb_ibl | 3 | 0.50 / 1.00 / 1.25 / 1.50 | – |\n"
         );
         assert!(parse_csv("case,N\n").unwrap_err().contains("line 1"));
-        assert!(parse_csv(&format!("{CSV_HEADER}\nx,3,D65,1,a,2,3\n"))
+        assert!(parse_csv(&format!("{CSV_HEADER}\nx,3,D65,1,a,2,3,4\n"))
             .unwrap_err()
             .contains("line 2: `a`"));
         let doc = format!("intro\n{TABLE_BEGIN}\n{md}{TABLE_END}\n");
@@ -243,5 +316,32 @@ mod tests {
             extract_between(&doc, TABLE_BEGIN, TABLE_END).unwrap(),
             md.trim_end()
         );
+    }
+
+    #[test]
+    fn the_convergence_table_shows_each_change_and_the_largest_of_the_method_rows() {
+        // Hand-computed: nband moves by +0.03 and −0.05, rgb_ibl by +0.01; noise_floor's
+        // change (0.5) is not a method row and does not set the floor.
+        let one = vec![
+            row("nband", 6, "D65", 1.0),
+            row("nband", 6, "A", 2.0),
+            row("rgb_ibl", 3, "D65", 3.0),
+            row("noise_floor", 81, "D65", 1.0),
+        ];
+        let two = vec![
+            row("nband", 6, "D65", 1.03),
+            row("nband", 6, "A", 1.95),
+            row("rgb_ibl", 3, "D65", 3.01),
+            row("noise_floor", 81, "D65", 0.5),
+        ];
+        let t = convergence_table(&one, &two, 2).unwrap();
+        assert!(
+            t.contains("| nband | 6 | 1.00 → 1.03 (+0.03) | 2.00 → 1.95 (-0.05) |"),
+            "{t}"
+        );
+        assert!(t.ends_with("| 0.03 | 0.05 |\n"), "{t}");
+        assert!(convergence_table(&one, &two[..1], 2)
+            .unwrap_err()
+            .contains("nband, N = 6, A"));
     }
 }

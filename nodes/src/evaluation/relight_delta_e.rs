@@ -26,7 +26,7 @@
 //! ΔE00 by Sharma, Wu & Dalal (2005). An `Xyz` matrix must carry the same white as E (it was
 //! built for this illuminant), else the case is mis-wired and that is an error.
 //!
-//! Outputs: `stats` — a one-row Table `case,N,illuminant,pixels,mean,median,p95,max` (N = the
+//! Outputs: `stats` — a one-row Table `case,N,illuminant,pixels,mean,median,p95,p99,max` (N = the
 //! test image's channel count; percentiles interpolated between order statistics); `map` — the
 //! ΔE00 per pixel (0 outside the object); `files` — the heat map, if any.
 
@@ -38,7 +38,7 @@ use specgraph_core::{
     PortType, Table, Value,
 };
 
-use crate::colour::delta_e::stats;
+use crate::colour::delta_e::{percentile, stats};
 use crate::colour::difference::delta_e_ciede2000;
 use crate::colour::lab::xyz_to_lab;
 use crate::colour::observer::Observer;
@@ -51,7 +51,7 @@ use super::heatmap::{heatmap_png, HeatmapCaption};
 pub const DOC: &str = "CIEDE2000 per object pixel between a test render and a reference render \
 relit under one illuminant, in float: XYZ = T_E·W·b (W = each image's reconstruction matrix to \
 spectra, or a camera→XYZ matrix built for E; none = the channels are the spectrum), CIELAB \
-relative to E's white. Outputs a one-row Table case,N,illuminant,pixels,mean,median,p95,max, the \
+relative to E's white. Outputs a one-row Table case,N,illuminant,pixels,mean,median,p95,p99,max, the \
 ΔE image and an optional heat-map PNG. Params: case, mask_threshold, heatmap, heatmap_max, \
 observer, integration.";
 
@@ -80,7 +80,7 @@ impl Default for RelightDeltaE {
 }
 
 /// The columns of the `stats` table.
-pub const STATS_COLUMNS: [&str; 8] = [
+pub const STATS_COLUMNS: [&str; 9] = [
     "case",
     "N",
     "illuminant",
@@ -88,6 +88,7 @@ pub const STATS_COLUMNS: [&str; 8] = [
     "mean",
     "median",
     "p95",
+    "p99",
     "max",
 ];
 
@@ -229,7 +230,7 @@ pub fn delta_e_image(
 
 impl Node for RelightDeltaE {
     const TYPE: &'static str = "relight_delta_e";
-    const VERSION: u32 = 1;
+    const VERSION: u32 = 2;
     const DOC: &'static str = DOC;
     const SINK: bool = true;
 
@@ -264,7 +265,7 @@ impl Node for RelightDeltaE {
             PortSpec::output(
                 "stats",
                 PortType::Table,
-                "case,N,illuminant,pixels,mean,median,p95,max",
+                "case,N,illuminant,pixels,mean,median,p95,p99,max",
             ),
             PortSpec::output("map", PortType::Image, "ΔE00 per pixel (0 off the object)"),
             PortSpec::output("files", PortType::Files, "the heat map written, if any"),
@@ -358,6 +359,10 @@ impl Node for RelightDeltaE {
             )));
         }
         let s = stats(&values);
+        // p99 beside the max (issue 16): the max of a render comparison is one pixel's path.
+        let mut sorted = values.clone();
+        sorted.sort_by(f64::total_cmp);
+        let p99 = percentile(&sorted, 0.99);
         let n = test.logical_layout().channels();
         let mut files = Vec::new();
         if !self.heatmap.as_os_str().is_empty() {
@@ -390,6 +395,7 @@ impl Node for RelightDeltaE {
                 Cell::Num(s.mean),
                 Cell::Num(s.median),
                 Cell::Num(s.p95),
+                Cell::Num(p99),
                 Cell::Num(s.max),
             ]],
         };

@@ -901,7 +901,10 @@ mod tests {
         );
         let band0 = |img: &Image| -> Vec<f32> {
             let c = img.channels();
-            img.data.iter().step_by(c).copied().collect()
+            img.data
+                .chunks_exact(c)
+                .flat_map(|p| p[..3].to_vec())
+                .collect()
         };
         let render = |crn: bool, env: Image, mats: SampleSet, guide: Option<Image>| {
             let t = node(&format!(
@@ -923,7 +926,7 @@ mod tests {
         };
         let a = render(true, one_env.clone(), one.clone(), Some(guide.clone()));
         let b = render(true, two_env.clone(), two.clone(), Some(guide.clone()));
-        assert_eq!(band0(&a), band0(&b), "CRN: band 0 depends on band 1");
+        assert_eq!(band0(&a), band0(&b), "CRN: bands 1-3 depend on band 4");
         let a = render(false, one_env, one, None);
         let b = render(false, two_env, two, None);
         let differ = band0(&a)
