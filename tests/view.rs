@@ -1,7 +1,10 @@
 //! `specgraph view` (issue 11): the page relights a rendered N-band EXR in a real browser
 //! (Debian's headless Chromium through chromedriver) and its canvas equals `specgraph relight`
 //! within ±1 code for D65, A, F11 and daylight:3000 chosen through the UI, served and as a
-//! self-contained --html file; the probe's XYZ equals the graph's own `to_xyz` output; bad input
+//! self-contained --html file; the probe's XYZ equals the graph's own `to_xyz` output; in A/B
+//! mode the ΔE00 heat map's value (the shader's CIEDE2000) and the probe's ΔE00 (plan.ts's)
+//! equal `delta_e_ciede2000` of relight's XYZ under both illuminants; the u′v′ diagram plots
+//! the probed pixel and the white at u′v′ of relight's XYZ as the illuminant changes; bad input
 //! is refused before anything is served; the server answers only its own routes and stops on
 //! SIGINT.
 //!
@@ -16,8 +19,14 @@ mod webdriver;
 use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
+use std::time::Instant;
 
 use common::{bin, specgraph};
+use specgraph_core::Image;
+use specgraph_nodes::colour::difference::delta_e_ciede2000;
+use specgraph_nodes::colour::lab::xyz_to_lab;
+use specgraph_nodes::colour::xyz::uv_prime;
+use specgraph_nodes::display::relight::{relight_plan, RelightOptions};
 use webdriver::{http, Driver};
 
 /// Step A at toy size writing the relightable EXR (affine W_v, so the constant column is
@@ -177,6 +186,35 @@ fn compare(d: &mut Driver, dir: &Path, spec: &str) -> (f64, i32) {
     (exact as f64 / got.len() as f64, worst)
 }
 
+/// Relight's XYZ of pixel (x, y) under `spec`, and the illuminant's white: the XYZ map of
+/// `relight_plan` (what `specgraph relight` composes) applied in f64 to the stored bands and
+/// the constant 1 of an affine W_v.
+fn relight_xyz(image: &Image, spec: &str, x: usize, y: usize) -> ([f64; 3], [f64; 3]) {
+    let opts = RelightOptions {
+        illuminant: spec.into(),
+        ..Default::default()
+    };
+    let plan = relight_plan(image, &opts, Path::new(".")).unwrap();
+    let n = plan.channels;
+    let px = &image.data[(y * image.width + x) * n..][..n];
+    let mut xyz = [0.0; 3];
+    for (r, out) in xyz.iter_mut().enumerate() {
+        for k in 0..plan.cols {
+            let b = px.get(k).map_or(1.0, |&v| f64::from(v));
+            *out += plan.xyz[r * plan.cols + k] * b;
+        }
+    }
+    (xyz, plan.white)
+}
+
+fn f64s(v: &serde_json::Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap_or_else(|| panic!("not an array: {v}"))
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
 fn shots() -> PathBuf {
     let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("view-screenshots");
     std::fs::create_dir_all(&d).unwrap();
@@ -193,8 +231,13 @@ fn the_page_relights_like_specgraph_relight_served_and_self_contained() {
     let (mut viewer, url) = start_viewer(dir, &["out/render.exr", "--no-open"]);
     assert!(url.starts_with("http://127.0.0.1:"), "{url}");
     let profile = tempfile::tempdir().unwrap();
+    let t0 = Instant::now();
     let mut d = Driver::start(profile.path());
     d.goto(&url);
+    println!(
+        "browser started, page ready: {:.1} s",
+        t0.elapsed().as_secs_f64()
+    );
 
     // Opening state: D65, sRGB, exposure 0, 1:1, fully visible in 1400 × 1000.
     let st = d.js("return window.specgraph.state()");
@@ -250,6 +293,118 @@ fn the_page_relights_like_specgraph_relight_served_and_self_contained() {
     d.click("//canvas[@id='view']");
     let text = d.js("return document.getElementById('probe').textContent");
     assert!(text.as_str().unwrap().contains("XYZ"), "{text}");
+    println!(
+        "served: four illuminants and the probe: {:.1} s",
+        t0.elapsed().as_secs_f64()
+    );
+
+    // A/B through the UI: A = A, B = D65, shown as the ΔE00 heat map. The expectation is
+    // Rust's `delta_e_ciede2000` of CIELAB of relight's XYZ, each side against its own white.
+    let render = specgraph_nodes::io::exr::read(&dir.join("out/render.exr")).unwrap();
+    d.click("//input[@id='ab']");
+    d.click("//select[@id='illuminantB']/option[text()='D65']");
+    d.click("//select[@id='abmode']/option[@value='deltae']");
+    let st = d.js("return window.specgraph.state()");
+    assert_eq!(
+        (
+            st["illuminant"].as_str(),
+            st["illuminantB"].as_str(),
+            st["ab"].as_bool(),
+            st["mode"].as_str()
+        ),
+        (Some("A"), Some("D65"), Some(true), Some("deltae")),
+        "{st}"
+    );
+    let de_max = st["deMax"].as_f64().unwrap();
+    let scale: Vec<u8> = f64s(&d.js("return window.specgraph.heatScale()"))
+        .into_iter()
+        .map(|v| v as u8)
+        .collect();
+    let (_, _, heat) = d.canvas();
+    let mut largest = 0.0f64;
+    for (x, y) in [(48usize, 32usize), (10, 50), (80, 5), (30, 20), (70, 45)] {
+        let (xa, wa) = relight_xyz(&render, "A", x, y);
+        let (xb, wb) = relight_xyz(&render, "D65", x, y);
+        let want = delta_e_ciede2000(xyz_to_lab(xa, wa), xyz_to_lab(xb, wb));
+        largest = largest.max(want);
+        // The shader's value (its f32 CIEDE2000 on f32 XYZ maps): to 1e-3 relative.
+        let map = d
+            .js(&format!("return window.specgraph.deltaEMap({x}, {y})"))
+            .as_f64()
+            .unwrap();
+        assert!(
+            (map - want).abs() <= 1e-3 * want.max(1.0),
+            "heat map ΔE00 at ({x}, {y}) = {map}, Rust's delta_e_ciede2000 = {want}"
+        );
+        // The probe's (plan.ts, f64 on the same bands): to 1e-9.
+        let pr = d.js(&format!("return window.specgraph.probe({x}, {y})"));
+        let page = pr["delta_e"].as_f64().unwrap();
+        assert!(
+            (page - want).abs() <= 1e-9 * want.max(1.0),
+            "probe ΔE00 at ({x}, {y}) = {page}, Rust's = {want}"
+        );
+        // And the heat map shows it: the canvas pixel is the scale's entry for Rust's value
+        // (or a neighbour, where the f32 value rounds to the next entry).
+        let k = ((want / de_max) * 255.0).round().clamp(0.0, 255.0) as usize;
+        let got = &heat[(y * 96 + x) * 3..][..3];
+        assert!(
+            (k.saturating_sub(1)..=(k + 1).min(255)).any(|j| &scale[j * 4..j * 4 + 3] == got),
+            "heat map pixel ({x}, {y}) is {got:?}; ΔE00 {want} is scale entry {k}: {:?}",
+            &scale[k * 4..k * 4 + 3]
+        );
+        println!("ΔE00 A vs D65 at ({x}, {y}): Rust {want:.6}, shader {map:.6}, probe {page:.6}");
+    }
+    assert!(largest > 1.0, "A vs D65 should differ visibly: {largest}");
+    d.screenshot(&shots().join("view_AB_deltaE.png"));
+    d.element_screenshot(
+        "//div[@id='main']",
+        &shots().join("view_AB_deltaE_panel.png"),
+    );
+    d.click("//select[@id='abmode']/option[@value='wipe']");
+    d.screenshot(&shots().join("view_AB_wipe.png"));
+    d.click("//input[@id='ab']");
+
+    // The u′v′ diagram: the probed pixel (the canvas click above) and the illuminant's white,
+    // as plotted, against u′v′ of relight's XYZ; the point moves as the illuminant changes.
+    let st = d.js("return window.specgraph.state()");
+    let (px, py) = (
+        st["probe"][0].as_u64().unwrap() as usize,
+        st["probe"][1].as_u64().unwrap() as usize,
+    );
+    let g = d.js("return window.specgraph.diagram()");
+    assert_eq!(g["locus"], 321, "380–700 nm at 1 nm: {g}");
+    let mut plotted: Vec<Vec<f64>> = Vec::new();
+    for spec in ["A", "D65", "F11", "daylight:3000"] {
+        select(&mut d, spec);
+        let g = d.js("return window.specgraph.diagram()");
+        let (xyz, white) = relight_xyz(&render, spec, px, py);
+        for (what, got, want) in [
+            ("probe", &g["probe"], uv_prime(xyz)),
+            ("white", &g["white"], uv_prime(white)),
+        ] {
+            let got = f64s(got);
+            assert!(
+                (got[0] - want.0).abs() < 1e-9 && (got[1] - want.1).abs() < 1e-9,
+                "{spec}: the plotted {what} is at u′v′ {got:?}, relight's XYZ gives {want:?}"
+            );
+        }
+        assert!(g["probe_b"].is_null(), "no B point with A/B off: {g}");
+        println!(
+            "u′v′ at ({px}, {py}) under {spec}: {:?}, white {:?}",
+            g["probe"], g["white"]
+        );
+        plotted.push(f64s(&g["probe"]));
+    }
+    for (i, a) in plotted.iter().enumerate() {
+        for b in &plotted[i + 1..] {
+            assert!(
+                (a[0] - b[0]).hypot(a[1] - b[1]) > 1e-3,
+                "the point did not move: {plotted:?}"
+            );
+        }
+    }
+    d.screenshot(&shots().join("view_uv_daylight_3000.png"));
+    println!("served: A/B and u′v′: {:.1} s", t0.elapsed().as_secs_f64());
 
     // The served surface: only its own routes; nothing from the disk.
     let host = url.trim_start_matches("http://").trim_end_matches('/');
@@ -305,6 +460,7 @@ fn the_page_relights_like_specgraph_relight_served_and_self_contained() {
         println!("--html {spec}: {:.1} % exact, worst {worst}", share * 100.0);
     }
     d.screenshot(&shots().join("view_html_daylight_3000.png"));
+    println!("--html: {:.1} s in all", t0.elapsed().as_secs_f64());
     println!("screenshots in {}", shots().display());
 }
 

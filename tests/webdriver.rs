@@ -14,10 +14,25 @@ use std::time::{Duration, Instant};
 use base64::Engine as _;
 use serde_json::{json, Value};
 
+/// How long one request may take before the test fails naming it (a hung browser fails
+/// instead of hanging the suite; SwiftShader's slowest step here, a 1080p readback, is ~1 s).
+const REQUEST_TIMEOUT: Duration = Duration::from_secs(90);
+
 /// One HTTP/1.1 request on loopback: (status, body).
 pub fn http(addr: &str, method: &str, path: &str, body: Option<&Value>) -> (u16, Vec<u8>) {
-    let mut s = TcpStream::connect(addr).unwrap_or_else(|e| panic!("connect {addr}: {e}"));
-    s.set_read_timeout(Some(Duration::from_secs(120))).unwrap();
+    try_http(addr, method, path, body).unwrap_or_else(|e| panic!("{method} {path}: {e}"))
+}
+
+/// [`http`], with the failure (refused, timed out, malformed) as an error.
+pub fn try_http(
+    addr: &str,
+    method: &str,
+    path: &str,
+    body: Option<&Value>,
+) -> Result<(u16, Vec<u8>), String> {
+    let mut s = TcpStream::connect(addr).map_err(|e| format!("connect {addr}: {e}"))?;
+    s.set_read_timeout(Some(REQUEST_TIMEOUT))
+        .map_err(|e| e.to_string())?;
     let body = body.map(|b| b.to_string()).unwrap_or_default();
     write!(
         s,
@@ -25,38 +40,88 @@ pub fn http(addr: &str, method: &str, path: &str, body: Option<&Value>) -> (u16,
          Content-Type: application/json\r\nContent-Length: {}\r\n\r\n{body}",
         body.len()
     )
-    .unwrap();
+    .map_err(|e| e.to_string())?;
+    // Read the answer by its own framing (Content-Length, or chunks), not to EOF: chromedriver
+    // does not always close the connection after an answer even when asked to, and a client
+    // that waits for the close waits forever with the answer in hand.
     let mut raw = Vec::new();
-    s.read_to_end(&mut raw).unwrap();
-    let split = raw
-        .windows(4)
-        .position(|w| w == b"\r\n\r\n")
-        .expect("a header");
-    let head = String::from_utf8_lossy(&raw[..split]).to_string();
+    let mut buf = [0u8; 64 * 1024];
+    loop {
+        if let Some(done) = framed(&raw)? {
+            return Ok(done);
+        }
+        let n = s
+            .read(&mut buf)
+            .map_err(|e| format!("no answer within {REQUEST_TIMEOUT:?}: {e}"))?;
+        if n == 0 {
+            // Closed: an answer framed by the end of the connection, or a truncated one.
+            return framed_by_close(&raw);
+        }
+        raw.extend_from_slice(&buf[..n]);
+    }
+}
+
+/// The header of `raw`, if complete: (status, lower-cased head, body start).
+fn head(raw: &[u8]) -> Result<Option<(u16, String, usize)>, String> {
+    let Some(split) = raw.windows(4).position(|w| w == b"\r\n\r\n") else {
+        return Ok(None);
+    };
+    let head = String::from_utf8_lossy(&raw[..split]).to_ascii_lowercase();
     let status = head
         .split_whitespace()
         .nth(1)
         .and_then(|c| c.parse().ok())
-        .expect("a status");
-    let mut payload = raw[split + 4..].to_vec();
-    if head
-        .to_ascii_lowercase()
-        .contains("transfer-encoding: chunked")
-    {
+        .ok_or("no HTTP status")?;
+    Ok(Some((status, head, split + 4)))
+}
+
+/// A complete answer in `raw`, or None if more bytes are needed.
+fn framed(raw: &[u8]) -> Result<Option<(u16, Vec<u8>)>, String> {
+    let Some((status, head, start)) = head(raw)? else {
+        return Ok(None);
+    };
+    let body = &raw[start..];
+    if head.contains("transfer-encoding: chunked") {
         let mut out = Vec::new();
-        let mut rest = &payload[..];
+        let mut rest = body;
         loop {
-            let nl = rest.windows(2).position(|w| w == b"\r\n").unwrap();
-            let n = usize::from_str_radix(String::from_utf8_lossy(&rest[..nl]).trim(), 16).unwrap();
+            let Some(nl) = rest.windows(2).position(|w| w == b"\r\n") else {
+                return Ok(None);
+            };
+            let n = usize::from_str_radix(String::from_utf8_lossy(&rest[..nl]).trim(), 16)
+                .map_err(|e| format!("a bad chunk size: {e}"))?;
             if n == 0 {
-                break;
+                return Ok(Some((status, out)));
+            }
+            if rest.len() < nl + 4 + n {
+                return Ok(None);
             }
             out.extend_from_slice(&rest[nl + 2..nl + 2 + n]);
             rest = &rest[nl + 4 + n..];
         }
-        payload = out;
     }
-    (status, payload)
+    let length = head.lines().find_map(|l| {
+        l.strip_prefix("content-length:")
+            .and_then(|v| v.trim().parse::<usize>().ok())
+    });
+    match length {
+        Some(n) if body.len() >= n => Ok(Some((status, body[..n].to_vec()))),
+        _ => Ok(None),
+    }
+}
+
+fn framed_by_close(raw: &[u8]) -> Result<(u16, Vec<u8>), String> {
+    match head(raw)? {
+        Some((status, head, start))
+            if !head.contains("content-length:") && !head.contains("transfer-encoding") =>
+        {
+            Ok((status, raw[start..].to_vec()))
+        }
+        _ => Err(format!(
+            "the connection closed mid-answer ({} bytes)",
+            raw.len()
+        )),
+    }
 }
 
 /// A W3C WebDriver session on chromedriver: the few commands the test uses.
@@ -64,6 +129,8 @@ pub struct Driver {
     addr: String,
     session: String,
     process: Child,
+    /// chromedriver's log (its last lines go into a failed command's message).
+    log: std::path::PathBuf,
 }
 
 impl Driver {
@@ -73,8 +140,10 @@ impl Driver {
             .local_addr()
             .unwrap()
             .port();
+        let log = profile.join("chromedriver.log");
         let process = Command::new("/usr/bin/chromedriver")
             .arg(format!("--port={port}"))
+            .arg(format!("--log-path={}", log.display()))
             .stdout(Stdio::null())
             .stderr(Stdio::null())
             .spawn()
@@ -96,47 +165,60 @@ impl Driver {
                          "--enable-unsafe-swiftshader", "--disable-background-networking",
                          "--disable-component-update", "--disable-sync", "--no-first-run",
                          "--allow-file-access-from-files", "--force-device-scale-factor=1",
+                         "--window-size=1400,1000",
                          format!("--user-data-dir={}", profile.display())]
             }
         }}});
-        let (status, body) = http(&addr, "POST", "/session", Some(&caps));
-        let v: Value = serde_json::from_slice(&body).unwrap();
-        assert_eq!(status, 200, "new session: {v}");
-        let session = v["value"]["sessionId"].as_str().unwrap().to_string();
         let mut d = Driver {
             addr,
-            session,
+            session: String::new(),
             process,
+            log,
         };
-        // The opening-state contract's window: 1400 × 1000 CSS pixels of viewport.
+        let v = d.request("POST", "/session", Some(&caps));
+        d.session = v["sessionId"]
+            .as_str()
+            .unwrap_or_else(|| panic!("new session: {v}"))
+            .to_string();
+        // The opening-state contract's window: a 1400 × 1000 CSS-pixel viewport, set as the
+        // page's device metrics through the DevTools protocol. (Not WebDriver's window/rect:
+        // headless Chromium's window bounds include a simulated browser frame, and resizing the
+        // window waits on the window system; that call was seen never to return under load.)
         d.cmd(
             "POST",
-            "window/rect",
-            json!({"width": 1400, "height": 1000, "x": 0, "y": 0}),
-        );
-        let (iw, ih) = (
-            d.js("return window.innerWidth").as_f64().unwrap(),
-            d.js("return window.innerHeight").as_f64().unwrap(),
-        );
-        d.cmd(
-            "POST",
-            "window/rect",
-            json!({"width": (2800.0 - iw) as i64, "height": (2000.0 - ih) as i64}),
+            "goog/cdp/execute",
+            json!({"cmd": "Emulation.setDeviceMetricsOverride",
+                   "params": {"width": 1400, "height": 1000, "deviceScaleFactor": 1, "mobile": false}}),
         );
         d
     }
 
+    /// One WebDriver request; a failure names it and shows the tail of chromedriver's log.
+    fn request(&mut self, method: &str, path: &str, body: Option<&Value>) -> Value {
+        match try_http(&self.addr, method, path, body) {
+            Ok((200, raw)) => {
+                serde_json::from_slice::<Value>(&raw).unwrap_or(Value::Null)["value"].clone()
+            }
+            Ok((status, raw)) => panic!(
+                "WebDriver {method} {path}: HTTP {status}: {}",
+                String::from_utf8_lossy(&raw)
+            ),
+            Err(e) => {
+                let log = std::fs::read_to_string(&self.log).unwrap_or_default();
+                let tail: Vec<&str> = log.lines().rev().take(25).collect();
+                let tail: Vec<&str> = tail.into_iter().rev().collect();
+                panic!(
+                    "WebDriver {method} {path}: {e}\nchromedriver log ({}), last lines:\n{}",
+                    self.log.display(),
+                    tail.join("\n")
+                )
+            }
+        }
+    }
+
     pub fn cmd(&mut self, method: &str, what: &str, body: Value) -> Value {
         let path = format!("/session/{}/{what}", self.session);
-        let (status, raw) = http(
-            &self.addr,
-            method,
-            &path,
-            (method == "POST").then_some(&body),
-        );
-        let v: Value = serde_json::from_slice(&raw).unwrap_or(Value::Null);
-        assert_eq!(status, 200, "{what}: {v}");
-        v["value"].clone()
+        self.request(method, &path, (method == "POST").then_some(&body))
     }
 
     pub fn js(&mut self, script: &str) -> Value {
@@ -155,6 +237,7 @@ impl Driver {
             if r[0] == "1" {
                 break;
             }
+            assert!(r[1] == "", "the page failed: {}", r[1]);
             assert!(
                 t.elapsed() < Duration::from_secs(60),
                 "the page did not get ready: {r}"
@@ -188,6 +271,17 @@ impl Driver {
 
     pub fn screenshot(&mut self, to: &Path) {
         let b64 = self.cmd("GET", "screenshot", json!({}));
+        self.save_png(&b64, to);
+    }
+
+    /// A screenshot of one element (its bounding box) only.
+    pub fn element_screenshot(&mut self, xpath: &str, to: &Path) {
+        let e = self.element(xpath);
+        let b64 = self.cmd("GET", &format!("element/{e}/screenshot"), json!({}));
+        self.save_png(&b64, to);
+    }
+
+    fn save_png(&mut self, b64: &Value, to: &Path) {
         let png = base64::engine::general_purpose::STANDARD
             .decode(b64.as_str().unwrap())
             .unwrap();
@@ -212,7 +306,7 @@ impl Driver {
 impl Drop for Driver {
     fn drop(&mut self) {
         let path = format!("/session/{}", self.session);
-        let _ = TcpStream::connect(&self.addr).map(|_| http(&self.addr, "DELETE", &path, None));
+        let _ = try_http(&self.addr, "DELETE", &path, None);
         let _ = self.process.kill();
         let _ = self.process.wait();
     }

@@ -19,7 +19,9 @@ use std::time::Duration;
 
 use base64::Engine as _;
 use rayon::prelude::*;
-use specgraph_core::{ChannelLayout, Image, NodeError};
+use specgraph_core::{ChannelLayout, Image, NodeError, SpectralGrid};
+use specgraph_nodes::colour::observer::Observer;
+use specgraph_nodes::colour::xyz::uv_prime;
 use specgraph_nodes::display::deferred::{png_bytes, DisplayEncoding};
 use specgraph_nodes::display::relight::{relight_image, relight_plan, RelightOptions, RelightPlan};
 use specgraph_nodes::spectral::illuminants::table_names;
@@ -113,6 +115,9 @@ struct ProfileEntry {
 #[derive(serde::Serialize)]
 struct Meta<'a> {
     file: String,
+    /// The observer of every XYZ map (relight's default) and its spectral locus in u′v′.
+    observer: &'static str,
+    locus: Vec<[f64; 3]>,
     width: usize,
     height: usize,
     upload_width: usize,
@@ -149,6 +154,21 @@ fn table_specs() -> Vec<(String, &'static str, Option<u32>)> {
         }
     }
     v
+}
+
+/// The spectral locus of `observer` for the page's u′v′ diagram: (λ, u′, v′) of the CMFs at
+/// 1 nm over 380–700 nm (CIE 015:2018 eq. 8.12 on x̄, ȳ, z̄). Beyond 700 nm the CIE 1931
+/// locus stays on one point to four decimals while the CMFs fall towards the table's rounding,
+/// so the purple line is drawn from 700 nm.
+fn locus(observer: Observer) -> Result<Vec<[f64; 3]>, String> {
+    let grid = SpectralGrid::new(380.0, 700.0, 1.0).map_err(|e| e.to_string())?;
+    let c = observer.cmfs(&grid).map_err(|e| e.to_string())?;
+    Ok((0..grid.len())
+        .map(|i| {
+            let (u, v) = uv_prime([c.x[i], c.y[i], c.z[i]]);
+            [grid.wavelength(i), u, v]
+        })
+        .collect())
 }
 
 fn opts(illuminant: &str, display: &str) -> RelightOptions {
@@ -229,8 +249,12 @@ impl Viewer {
             ChannelLayout::Bands(b) => b.names.clone(),
             other => other.channel_names(),
         };
+        let observer = RelightOptions::default().observer;
         let meta = Meta {
             file: file.display().to_string(),
+            observer: observer.name(),
+            locus: locus(observer)
+                .map_err(|e| ViewError::Server(format!("the spectral locus: {e}")))?,
             width: image.width,
             height: image.height,
             upload_width: upload.0,
@@ -526,6 +550,26 @@ pub fn view(args: &ViewArgs) -> u8 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_locus_passes_through_cie_1931_published_chromaticities() {
+        // CIE 015:2018 Table 12 (chromaticity of the CIE 1931 spectral locus): x, y at 460,
+        // 520 and 600 nm, in u′v′ (eq. 8.12).
+        let l = locus(Observer::CIE1931_2).unwrap();
+        assert_eq!(l.len(), 321);
+        for (nm, x, y) in [
+            (460.0, 0.14396, 0.02970),
+            (520.0, 0.07430, 0.83380),
+            (600.0, 0.62704, 0.37249),
+        ] {
+            let p = l.iter().find(|p| p[0] == nm).unwrap();
+            let (u, v) = specgraph_nodes::colour::xyz::xy_to_uv_prime(x, y);
+            assert!(
+                (p[1] - u).abs() < 1e-4 && (p[2] - v).abs() < 1e-4,
+                "{nm} nm: {p:?} vs ({u}, {v})"
+            );
+        }
+    }
 
     #[test]
     fn query_values_are_percent_decoded() {
