@@ -434,7 +434,13 @@ fn the_page_relights_like_specgraph_relight_served_and_self_contained() {
 
     // Frame time (also printed by `cargo run --release -p specgraph-bench -- view`).
     let t = d.js("return window.specgraph.bench(20)");
-    println!("frame times (ms, 96×64×6): {t}");
+    println!("frame times to drawn (ms, 96×64×6): {t}");
+    let t = d.js_async(
+        "const done = arguments[arguments.length - 1]; window.specgraph.benchPresented(5).then(done)",
+    );
+    let t = f64s(&t);
+    assert!(t.len() == 5 && t.iter().all(|&v| v > 0.0), "{t:?}");
+    println!("frame times to presented (ms, 96×64×6): {t:?}");
 
     // SIGINT stops the server cleanly.
     Command::new("kill")

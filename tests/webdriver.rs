@@ -229,6 +229,16 @@ impl Driver {
         )
     }
 
+    /// An asynchronous script: it gets a callback as its last argument and answers with the
+    /// value it is called with (WebDriver's 30 s script timeout applies).
+    pub fn js_async(&mut self, script: &str) -> Value {
+        self.cmd(
+            "POST",
+            "execute/async",
+            json!({"script": script, "args": []}),
+        )
+    }
+
     pub fn goto(&mut self, url: &str) {
         self.cmd("POST", "url", json!({ "url": url }));
         let t = Instant::now();

@@ -1,9 +1,11 @@
 //! `specgraph view` frame time (issue 11, "must show"): a 1920×1080 × 6-band relightable EXR
 //! served by the real `specgraph view` binary, opened in Debian's headless Chromium (software
-//! WebGL, SwiftShader, on this machine: no GPU), and the time from a CCT-slider change to the
-//! pixels read back (`gl.readPixels` of one pixel waits for the frame), median of 30 changes —
-//! printed beside the CPU relight kernel (`encode_u8` of the same image and illuminant, the
-//! work `specgraph relight` does per PNG) measured in the same run.
+//! WebGL, SwiftShader, on this machine: no GPU), and the time from a CCT-slider change to
+//! (a) the frame drawn (`gl.readPixels` of one pixel waits for the draw) and (b) the frame
+//! presented (the second `requestAnimationFrame` after the change, so compositing included and
+//! quantised by the 60 Hz frame clock), medians of 30 changes — printed beside the CPU relight
+//! kernel (`encode_u8` of the same image and illuminant, the work `specgraph relight` does per
+//! PNG) measured in the same run.
 //!
 //! Needs /usr/bin/chromium + /usr/bin/chromedriver (`.ci/setup-viewer.sh`) and the `specgraph`
 //! binary built (`cargo build --release -p specgraph-cli`); says so and skips otherwise.
@@ -74,25 +76,34 @@ pub fn run() {
         .expect("a URL")
         .to_string();
     let profile = tempfile::tempdir().expect("temp dir");
-    let times = {
+    let (drawn, presented) = {
         let mut d = webdriver::Driver::start(profile.path());
         d.goto(&url);
         d.js("window.specgraph.bench(5); return 0"); // warm-up (shader compile, uploads)
-        d.js("return window.specgraph.bench(30)")
+        let drawn = d.js("return window.specgraph.bench(30)");
+        let presented = d.js_async(
+            "const done = arguments[arguments.length - 1]; \
+             window.specgraph.benchPresented(30).then(done)",
+        );
+        (drawn, presented)
     };
     let _ = viewer.kill();
     let _ = viewer.wait();
-    let mut t: Vec<f64> = times
-        .as_array()
-        .map(|a| a.iter().filter_map(|v| v.as_f64()).collect())
-        .unwrap_or_default();
-    t.sort_by(|a, b| a.total_cmp(b));
-    let med = t.get(t.len() / 2).copied().unwrap_or(f64::NAN);
+    let median = |v: &serde_json::Value| {
+        let mut t: Vec<f64> = v
+            .as_array()
+            .map(|a| a.iter().filter_map(|v| v.as_f64()).collect())
+            .unwrap_or_default();
+        t.sort_by(|a, b| a.total_cmp(b));
+        (t.get(t.len() / 2).copied().unwrap_or(f64::NAN), t.len())
+    };
+    let ((drawn, n), (presented, _)) = (median(&drawn), median(&presented));
     println!(
-        "view frame time {w}x{h}, N = 6, slider change -> pixels, headless Chromium (SwiftShader, \
-         software WebGL2): median {med:.1} ms over {} changes (goal on a GPU: 16.7 ms); CPU relight \
-         kernel for the same image: {cpu:.1} ms; ratio browser/CPU {:.2}",
-        t.len(),
-        med / cpu
+        "view frame time {w}x{h}, N = 6, CCT slider change, headless Chromium (SwiftShader, \
+         software WebGL2), medians over {n} changes: to the frame drawn {drawn:.1} ms, to the \
+         frame presented {presented:.1} ms (goal on a GPU: 16.7 ms); CPU relight kernel for the \
+         same image: {cpu:.1} ms; ratio drawn/CPU {:.2}, presented/CPU {:.2}",
+        drawn / cpu,
+        presented / cpu
     );
 }

@@ -323,7 +323,7 @@ function svgEl(name: string, attrs: Record<string, string | number>, parent: Ele
   return e;
 }
 {
-  svg.setAttribute("viewBox", "-0.02 -0.62 0.68 0.64");
+  svg.setAttribute("viewBox", "-0.06 -0.62 0.72 0.64");
   const grid = svgEl("g", { class: "grid" });
   for (let t = 0; t <= 0.6 + 1e-9; t += 0.1) {
     svgEl("line", { x1: t, y1: 0, x2: t, y2: -0.6 }, grid);
@@ -474,6 +474,31 @@ function bench(frames: number): number[] {
   }
   return times;
 }
+/** Slider change → frame presented: as `bench`, but the time runs to the second animation
+ * frame after the change (the first runs before the frame that shows the new pixels is
+ * produced, the second after it), so it includes compositing and is quantised by the frame
+ * rate. Resolves with the times in ms. */
+function benchPresented(frames: number): Promise<number[]> {
+  illSel.value = "daylight";
+  const times: number[] = [];
+  return new Promise((done) => {
+    let i = 0;
+    const step = () => {
+      if (i === frames) return done(times);
+      const t0 = performance.now();
+      cct.value = String(3000 + (i % 40) * 100);
+      cct.dispatchEvent(new Event("input"));
+      i++;
+      requestAnimationFrame(() =>
+        requestAnimationFrame(() => {
+          times.push(performance.now() - t0);
+          setTimeout(step, 0);
+        }),
+      );
+    };
+    step();
+  });
+}
 (window as unknown as { specgraph: unknown }).specgraph = {
   ready: true,
   meta: { width: W, height: H, channels: N, cols: C },
@@ -485,5 +510,6 @@ function bench(frames: number): number[] {
   heatScale: () => Array.from(heatScale()),
   diagram,
   bench,
+  benchPresented,
 };
 document.body.dataset.ready = "1";
