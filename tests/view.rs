@@ -228,7 +228,8 @@ fn the_page_relights_like_specgraph_relight_served_and_self_contained() {
     }
     let p = project();
     let dir = p.path();
-    let (mut viewer, url) = start_viewer(dir, &["out/render.exr", "--no-open"]);
+    let (viewer, url) = start_viewer(dir, &["out/render.exr", "--no-open"]);
+    let mut viewer = webdriver::KillOnDrop(viewer);
     assert!(url.starts_with("http://127.0.0.1:"), "{url}");
     let profile = tempfile::tempdir().unwrap();
     let t0 = Instant::now();
@@ -356,10 +357,12 @@ fn the_page_relights_like_specgraph_relight_served_and_self_contained() {
     }
     assert!(largest > 1.0, "A vs D65 should differ visibly: {largest}");
     d.screenshot(&shots().join("view_AB_deltaE.png"));
-    d.element_screenshot(
-        "//div[@id='main']",
-        &shots().join("view_AB_deltaE_panel.png"),
-    );
+    // The top of the page (controls, probe, image, diagram, legend): the README's picture.
+    image::open(shots().join("view_AB_deltaE.png"))
+        .unwrap()
+        .crop_imm(0, 0, 1400, 400)
+        .save(shots().join("view_AB_deltaE_top.png"))
+        .unwrap();
     d.click("//select[@id='abmode']/option[@value='wipe']");
     d.screenshot(&shots().join("view_AB_wipe.png"));
     d.click("//input[@id='ab']");
@@ -435,19 +438,13 @@ fn the_page_relights_like_specgraph_relight_served_and_self_contained() {
     // Frame time (also printed by `cargo run --release -p specgraph-bench -- view`).
     let t = d.js("return window.specgraph.bench(20)");
     println!("frame times to drawn (ms, 96×64×6): {t}");
-    let t = d.js_async(
-        "const done = arguments[arguments.length - 1]; window.specgraph.benchPresented(5).then(done)",
-    );
-    let t = f64s(&t);
-    assert!(t.len() == 5 && t.iter().all(|&v| v > 0.0), "{t:?}");
-    println!("frame times to presented (ms, 96×64×6): {t:?}");
 
     // SIGINT stops the server cleanly.
     Command::new("kill")
-        .args(["-INT", &viewer.id().to_string()])
+        .args(["-INT", &viewer.0.id().to_string()])
         .status()
         .unwrap();
-    let status = viewer.wait().unwrap();
+    let status = viewer.0.wait().unwrap();
     assert!(status.success(), "the viewer exits 0 on Ctrl-C: {status:?}");
 
     // The self-contained page, opened from disk (bands as halves: ±1 code still).

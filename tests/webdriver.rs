@@ -1,6 +1,6 @@
 //! A minimal W3C WebDriver client for Debian's chromedriver + headless Chromium: the handful
-//! of commands `tests/view.rs` and the benchmark's `view` section use (new session, window
-//! size, navigate, execute script, find/click/type, screenshot), as JSON over HTTP/1.1 on
+//! of commands `tests/view.rs` and the benchmark's `view` section use (new session, viewport
+//! metrics, navigate, execute script, find/click/type, screenshot), as JSON over HTTP/1.1 on
 //! loopback. Included by both with `#[path]` so there is one copy.
 
 #![allow(dead_code)]
@@ -16,7 +16,7 @@ use serde_json::{json, Value};
 
 /// How long one request may take before the test fails naming it (a hung browser fails
 /// instead of hanging the suite; SwiftShader's slowest step here, a 1080p readback, is ~1 s).
-const REQUEST_TIMEOUT: Duration = Duration::from_secs(90);
+const REQUEST_TIMEOUT: Duration = Duration::from_secs(120);
 
 /// One HTTP/1.1 request on loopback: (status, body).
 pub fn http(addr: &str, method: &str, path: &str, body: Option<&Value>) -> (u16, Vec<u8>) {
@@ -131,6 +131,18 @@ pub struct Driver {
     process: Child,
     /// chromedriver's log (its last lines go into a failed command's message).
     log: std::path::PathBuf,
+    /// The browser's process, for when ending the session fails (chromedriver leaves it).
+    browser: Option<u64>,
+}
+
+/// A child process killed when dropped, so a failed test or benchmark leaves no server behind.
+pub struct KillOnDrop(pub Child);
+
+impl Drop for KillOnDrop {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
 }
 
 impl Driver {
@@ -174,16 +186,21 @@ impl Driver {
             session: String::new(),
             process,
             log,
+            browser: None,
         };
         let v = d.request("POST", "/session", Some(&caps));
         d.session = v["sessionId"]
             .as_str()
             .unwrap_or_else(|| panic!("new session: {v}"))
             .to_string();
+        d.browser = v["capabilities"]["goog:processID"].as_u64();
         // The opening-state contract's window: a 1400 × 1000 CSS-pixel viewport, set as the
         // page's device metrics through the DevTools protocol. (Not WebDriver's window/rect:
         // headless Chromium's window bounds include a simulated browser frame, and resizing the
         // window waits on the window system; that call was seen never to return under load.)
+        // Scripts may run for a while in software WebGL (a 1080p frame is ~1 s on a loaded
+        // machine); the HTTP timeout above still bounds every request.
+        d.cmd("POST", "timeouts", json!({"script": 80_000}));
         d.cmd(
             "POST",
             "goog/cdp/execute",
@@ -225,16 +242,6 @@ impl Driver {
         self.cmd(
             "POST",
             "execute/sync",
-            json!({"script": script, "args": []}),
-        )
-    }
-
-    /// An asynchronous script: it gets a callback as its last argument and answers with the
-    /// value it is called with (WebDriver's 30 s script timeout applies).
-    pub fn js_async(&mut self, script: &str) -> Value {
-        self.cmd(
-            "POST",
-            "execute/async",
             json!({"script": script, "args": []}),
         )
     }
@@ -281,17 +288,6 @@ impl Driver {
 
     pub fn screenshot(&mut self, to: &Path) {
         let b64 = self.cmd("GET", "screenshot", json!({}));
-        self.save_png(&b64, to);
-    }
-
-    /// A screenshot of one element (its bounding box) only.
-    pub fn element_screenshot(&mut self, xpath: &str, to: &Path) {
-        let e = self.element(xpath);
-        let b64 = self.cmd("GET", &format!("element/{e}/screenshot"), json!({}));
-        self.save_png(&b64, to);
-    }
-
-    fn save_png(&mut self, b64: &Value, to: &Path) {
         let png = base64::engine::general_purpose::STANDARD
             .decode(b64.as_str().unwrap())
             .unwrap();
@@ -316,8 +312,14 @@ impl Driver {
 impl Drop for Driver {
     fn drop(&mut self) {
         let path = format!("/session/{}", self.session);
-        let _ = try_http(&self.addr, "DELETE", &path, None);
+        let ended = matches!(try_http(&self.addr, "DELETE", &path, None), Ok((200, _)));
         let _ = self.process.kill();
         let _ = self.process.wait();
+        if let (false, Some(pid)) = (ended, self.browser) {
+            // Chromium outlives a killed chromedriver; its process group is its own children.
+            let _ = Command::new("kill")
+                .args(["-KILL", &pid.to_string()])
+                .status();
+        }
     }
 }

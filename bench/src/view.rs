@@ -1,11 +1,11 @@
 //! `specgraph view` frame time (issue 11, "must show"): a 1920×1080 × 6-band relightable EXR
 //! served by the real `specgraph view` binary, opened in Debian's headless Chromium (software
-//! WebGL, SwiftShader, on this machine: no GPU), and the time from a CCT-slider change to
-//! (a) the frame drawn (`gl.readPixels` of one pixel waits for the draw) and (b) the frame
-//! presented (the second `requestAnimationFrame` after the change, so compositing included and
-//! quantised by the 60 Hz frame clock), medians of 30 changes — printed beside the CPU relight
-//! kernel (`encode_u8` of the same image and illuminant, the work `specgraph relight` does per
-//! PNG) measured in the same run.
+//! WebGL, SwiftShader, on this machine: no GPU), and the time from a CCT-slider change to the
+//! frame drawn (`gl.readPixels` of one pixel waits for the draw to finish), median of 10
+//! changes — printed beside the CPU relight kernel (`encode_u8` of the same image and
+//! illuminant, the work `specgraph relight` does per PNG) measured in the same run. (Timing to
+//! the next animation frames instead was tried and dropped: Chromium runs them on the main
+//! thread while its GPU process is still drawing, so it gave 0.16 s for a 12 s frame.)
 //!
 //! Needs /usr/bin/chromium + /usr/bin/chromedriver (`.ci/setup-viewer.sh`) and the `specgraph`
 //! binary built (`cargo build --release -p specgraph-cli`); says so and skips otherwise.
@@ -21,6 +21,15 @@ use specgraph_nodes::display::deferred::{encode_u8, DisplayEncoding};
 use specgraph_nodes::display::relight::{relight_image, RelightOptions};
 
 use crate::relight::band_render;
+
+/// Slider changes timed (each one a full software-rendered frame).
+const FRAMES: usize = 10;
+
+fn f64s(v: &serde_json::Value) -> Vec<f64> {
+    v.as_array()
+        .map(|a| a.iter().filter_map(|v| v.as_f64()).collect())
+        .unwrap_or_default()
+}
 
 pub fn run() {
     let exe = std::env::current_exe()
@@ -67,8 +76,9 @@ pub fn run() {
         .stderr(Stdio::inherit())
         .spawn()
         .expect("specgraph view runs");
-    let mut line = String::new();
     let mut out = BufReader::new(viewer.stdout.take().expect("piped"));
+    let viewer = webdriver::KillOnDrop(viewer);
+    let mut line = String::new();
     out.read_line(&mut line).expect("the URL line");
     let url = line
         .split_whitespace()
@@ -76,34 +86,36 @@ pub fn run() {
         .expect("a URL")
         .to_string();
     let profile = tempfile::tempdir().expect("temp dir");
-    let (drawn, presented) = {
+    let drawn = {
         let mut d = webdriver::Driver::start(profile.path());
         d.goto(&url);
-        d.js("window.specgraph.bench(5); return 0"); // warm-up (shader compile, uploads)
-        let drawn = d.js("return window.specgraph.bench(30)");
-        let presented = d.js_async(
-            "const done = arguments[arguments.length - 1]; \
-             window.specgraph.benchPresented(30).then(done)",
+        // Warm-up (shader compile, uploads), timed for the record.
+        let t = std::time::Instant::now();
+        d.js("window.specgraph.bench(1); return 0");
+        println!(
+            "view: warm-up (first frame at {w}x{h}): {:.1} s",
+            t.elapsed().as_secs_f64()
         );
-        (drawn, presented)
+        // One change per script call: a software-rendered 1080p frame takes seconds on a
+        // loaded machine, and each call must stay within WebDriver's script timeout.
+        let mut drawn = Vec::new();
+        for i in 0..FRAMES {
+            drawn.extend(f64s(
+                &d.js(&format!("return window.specgraph.bench(1, {})", i + 1)),
+            ));
+        }
+        drawn
     };
-    let _ = viewer.kill();
-    let _ = viewer.wait();
-    let median = |v: &serde_json::Value| {
-        let mut t: Vec<f64> = v
-            .as_array()
-            .map(|a| a.iter().filter_map(|v| v.as_f64()).collect())
-            .unwrap_or_default();
+    drop(viewer);
+    let median = |mut t: Vec<f64>| {
         t.sort_by(|a, b| a.total_cmp(b));
         (t.get(t.len() / 2).copied().unwrap_or(f64::NAN), t.len())
     };
-    let ((drawn, n), (presented, _)) = (median(&drawn), median(&presented));
+    let (drawn, n) = median(drawn);
     println!(
-        "view frame time {w}x{h}, N = 6, CCT slider change, headless Chromium (SwiftShader, \
-         software WebGL2), medians over {n} changes: to the frame drawn {drawn:.1} ms, to the \
-         frame presented {presented:.1} ms (goal on a GPU: 16.7 ms); CPU relight kernel for the \
-         same image: {cpu:.1} ms; ratio drawn/CPU {:.2}, presented/CPU {:.2}",
-        drawn / cpu,
-        presented / cpu
+        "view frame time {w}x{h}, N = 6, CCT slider change to the frame drawn, headless Chromium \
+         (SwiftShader, software WebGL2): median {drawn:.1} ms over {n} changes (goal on a GPU: \
+         16.7 ms); CPU relight kernel for the same image: {cpu:.1} ms; ratio browser/CPU {:.2}",
+        drawn / cpu
     );
 }

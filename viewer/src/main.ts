@@ -459,45 +459,20 @@ function diagram() {
   const locus = (svg.querySelector("#uv-locus")?.getAttribute("points") ?? "").trim().split(/\s+/).length;
   return { probe: at(dotA), probe_b: at(dotB), white: at(whiteA), white_b: at(whiteB), locus };
 }
-/** Slider change → frame done: set the CCT, dispatch the input event (the page redraws), and
+/** Slider change → frame done (`frames` changes from CCT step `start`): set the CCT, dispatch the input event (the page redraws), and
  * read one pixel back (readPixels waits for the draw to finish). */
-function bench(frames: number): number[] {
+function bench(frames: number, start = 0): number[] {
   const px = new Uint8Array(4);
   const times: number[] = [];
   illSel.value = "daylight";
   for (let i = 0; i < frames; i++) {
     const t0 = performance.now();
-    cct.value = String(3000 + (i % 40) * 100);
+    cct.value = String(3000 + ((start + i) % 40) * 100);
     cct.dispatchEvent(new Event("input"));
     gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);
     times.push(performance.now() - t0);
   }
   return times;
-}
-/** Slider change → frame presented: as `bench`, but the time runs to the second animation
- * frame after the change (the first runs before the frame that shows the new pixels is
- * produced, the second after it), so it includes compositing and is quantised by the frame
- * rate. Resolves with the times in ms. */
-function benchPresented(frames: number): Promise<number[]> {
-  illSel.value = "daylight";
-  const times: number[] = [];
-  return new Promise((done) => {
-    let i = 0;
-    const step = () => {
-      if (i === frames) return done(times);
-      const t0 = performance.now();
-      cct.value = String(3000 + (i % 40) * 100);
-      cct.dispatchEvent(new Event("input"));
-      i++;
-      requestAnimationFrame(() =>
-        requestAnimationFrame(() => {
-          times.push(performance.now() - t0);
-          setTimeout(step, 0);
-        }),
-      );
-    };
-    step();
-  });
 }
 (window as unknown as { specgraph: unknown }).specgraph = {
   ready: true,
@@ -510,6 +485,5 @@ function benchPresented(frames: number): Promise<number[]> {
   heatScale: () => Array.from(heatScale()),
   diagram,
   bench,
-  benchPresented,
 };
 document.body.dataset.ready = "1";
