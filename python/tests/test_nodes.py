@@ -149,4 +149,5 @@ def test_an_unknown_node_type_is_located_with_a_suggestion(tmp_path):
     (prob,) = info.value.problems
     assert prob.code == "unknown-type"
     assert (prob.line, prob.column) == _line_col(text, '"illuminnant"')
-    assert prob.help == "did you mean `illuminant`?"
+    # The CLI's help, word for word: the suggestion, then where a plugin's node type comes from.
+    assert prob.help.startswith("did you mean `illuminant`? (a plugin's node type needs its library")
