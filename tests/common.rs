@@ -86,11 +86,16 @@ pub fn status_of(st: &[(String, String)], id: &str) -> String {
 
 /// A temporary project folder with `graphs/` holding a copy of the shipped colorimetry graph.
 pub fn project() -> tempfile::TempDir {
+    project_with("colorimetry.ron")
+}
+
+/// A temporary project folder with `graphs/` holding a copy of the shipped graph `name`.
+pub fn project_with(name: &str) -> tempfile::TempDir {
     let d = tempfile::tempdir().expect("temp dir");
     std::fs::create_dir_all(d.path().join("graphs")).unwrap();
     std::fs::copy(
-        repo().join("graphs/colorimetry.ron"),
-        d.path().join("graphs/colorimetry.ron"),
+        repo().join("graphs").join(name),
+        d.path().join("graphs").join(name),
     )
     .unwrap();
     d

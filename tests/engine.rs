@@ -222,7 +222,7 @@ fn one_and_two_threads_give_bit_identical_outputs() {
 
 fn cache_entries(dir: &Path) -> Vec<std::path::PathBuf> {
     let mut out = Vec::new();
-    let v1 = dir.join("graphs/.specgraph-cache/v1");
+    let v1 = dir.join("graphs/.specgraph-cache/v2");
     for d in std::fs::read_dir(&v1).unwrap().flatten() {
         if d.file_name() == "tmp" {
             continue;
@@ -413,6 +413,71 @@ fn cache_clear_removes_entries() {
     assert!(r.stdout.contains("removed 5 entries"), "{}", r.stdout);
     let (_, st) = run_stats(p.path(), &[]);
     assert!(st.iter().all(|(_, s)| s == "computed"));
+}
+
+/// `cache stats` of the graph's cache: (entries, bytes, cap in bytes).
+fn cache_stats(dir: &Path, extra: &[&str]) -> (u64, u64, u64) {
+    let mut args = vec!["cache", "stats", "graphs/colorimetry.ron"];
+    args.extend_from_slice(extra);
+    let r = specgraph(dir, &args);
+    r.ok();
+    // "<dir>: N entries, 51.1 KiB of a 10.0 GiB cap (B of C bytes), …"
+    let n = r
+        .stdout
+        .split(": ")
+        .nth(1)
+        .and_then(|t| t.split(' ').next());
+    let exact = r
+        .stdout
+        .split('(')
+        .nth(1)
+        .and_then(|t| t.split(" bytes)").next());
+    let bc: Vec<u64> = exact
+        .map(|t| t.split(" of ").filter_map(|x| x.parse().ok()).collect())
+        .unwrap_or_default();
+    match (n.and_then(|n| n.parse().ok()), bc.as_slice()) {
+        (Some(n), [b, c]) => (n, *b, *c),
+        _ => panic!("unexpected stats line: {}", r.stdout),
+    }
+}
+
+#[test]
+fn a_run_over_the_cache_cap_evicts_least_recently_used_entries_and_stays_valid() {
+    let p = project();
+    run_stats(p.path(), &[]).0.ok();
+    let (n, full, cap) = cache_stats(p.path(), &[]);
+    assert_eq!(n, 5);
+    assert_eq!(cap, 10 << 30, "the default cap is 10 GiB");
+    // A cap of 60 % of what the run writes: it cannot keep everything.
+    let cap_bytes = full * 6 / 10;
+    let cap_arg = cap_bytes.to_string();
+    std::fs::remove_dir_all(p.path().join("graphs/.specgraph-cache")).unwrap();
+    let table = std::fs::read(p.path().join("out/colorimetry.csv")).unwrap();
+    let (r, st) = run_stats(p.path(), &["--cache-size", &cap_arg]);
+    r.ok();
+    assert!(st.iter().all(|(_, s)| s == "computed"));
+    let (n, bytes, cap) = cache_stats(p.path(), &["--cache-size", &cap_arg]);
+    assert!(n < 5, "some entries were evicted");
+    assert_eq!(cap, cap_bytes);
+    assert!(bytes <= cap, "{bytes} > {cap}");
+    // What is left is whole: the next run reads it without a warning and gives the same table.
+    let (r, st) = run_stats(p.path(), &["--cache-size", &cap_arg]);
+    r.ok();
+    assert!(!r.stderr.contains("corrupt"), "{}", r.stderr);
+    assert!(st.iter().any(|(_, s)| s == "cached"), "{st:?}");
+    assert_eq!(
+        std::fs::read(p.path().join("out/colorimetry.csv")).unwrap(),
+        table
+    );
+    // Sizes with units, as sccache's; a cap that is not a size is a clear error.
+    let (_, _, cap) = cache_stats(p.path(), &["--cache-size", "1.5K"]);
+    assert_eq!(cap, 1536);
+    let r = specgraph(
+        p.path(),
+        &["run", "graphs/colorimetry.ron", "--cache-size", "lots"],
+    );
+    assert_eq!(r.code, 2);
+    assert!(r.stderr.contains("cache size `lots`"), "{}", r.stderr);
 }
 
 /// One broken graph per problem kind of the loader: exit code 2, the node id and line:column.

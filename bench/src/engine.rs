@@ -12,7 +12,7 @@ use std::process::Command;
 use std::sync::Arc;
 
 use specgraph_core::cache::disk::DiskCache;
-use specgraph_core::cache::{encode, Hash};
+use specgraph_core::cache::{encode, Hash, Layers, NodeResult, Output, Store};
 use specgraph_core::exec::{Engine, Quiet, RunOptions};
 use specgraph_core::graph;
 use specgraph_core::{ChannelLayout, Image, Value};
@@ -72,27 +72,14 @@ pub fn run() {
     }
 
     // Disk-cache read throughput.
-    let (w, h, c) = (1920, 1080, 6);
-    let data: Vec<f32> = (0..w * h * c).map(|i| (i % 977) as f32 * 0.001).collect();
-    let img = Value::Image(Image::new(
-        w,
-        h,
-        ChannelLayout::Named((0..c).map(|i| format!("b{i}")).collect()),
-        data,
-    ));
-    let bytes = encode(&img).expect("encode");
+    let (key, entry) = image_entry(b"throughput");
     let cache = DiskCache::open(&tmp.path().join("tp")).expect("cache");
-    let key = Hash::of(b"throughput");
-    cache
-        .put(&key, &[("out", Hash::of(&bytes), &bytes)])
-        .expect("put");
+    cache.put(&key, &entry).expect("put");
     let path = cache.entry_path(&key);
     let mb = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0) as f64 / 1e6;
     let raw = median_ms(9, || std::fs::read(&path).expect("read"));
-    let via_cache = median_ms(9, || {
-        let out = cache.get(&key).expect("get").expect("hit");
-        Arc::new(out)
-    });
+    let layers = Layers::new(vec![Box::new(cache)]);
+    let via_cache = median_ms(9, || read_and_decode(&layers, &key));
     println!(
         "disk-cache read of a {mb:.1} MB image entry (read + checksum + decode): {via_cache:.2} ms = {:.0} MB/s; std::fs::read: {raw:.2} ms = {:.0} MB/s; ratio {:.2}",
         mb / via_cache * 1e3,
@@ -135,4 +122,32 @@ pub fn run() {
         "colorimetry.ron uncached run into an empty disk cache: {run_sync:.2} ms with fsync, {run_nosync:.2} ms without; ratio {:.2}",
         run_sync / run_nosync
     );
+}
+
+/// A cache entry holding one 1920×1080×6 float image (49.8 MB), under a key made from `tag`.
+pub fn image_entry(tag: &[u8]) -> (Hash, Vec<u8>) {
+    let (w, h, c) = (1920, 1080, 6);
+    let data: Vec<f32> = (0..w * h * c).map(|i| (i % 977) as f32 * 0.001).collect();
+    let img = Value::Image(Image::new(
+        w,
+        h,
+        ChannelLayout::Named((0..c).map(|i| format!("b{i}")).collect()),
+        data,
+    ));
+    let bytes = encode(&img).expect("encode");
+    let mut r = NodeResult::default();
+    r.outputs
+        .insert("out".into(), Output::new(Arc::new(img), Hash::of(&bytes)));
+    let key = Hash::of(tag);
+    let entry = r.to_entry(&key).expect("entry");
+    (key, entry)
+}
+
+/// Read `key` through `layers` (verify the checksum) and decode its value.
+pub fn read_and_decode(layers: &Layers, key: &Hash) -> Arc<Value> {
+    let mut warnings = Vec::new();
+    let hit = layers.get(key, &mut warnings).expect("hit");
+    assert!(warnings.is_empty(), "{warnings:?}");
+    let v = hit.result.outputs["out"].value().expect("decodes").clone();
+    v
 }

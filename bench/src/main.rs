@@ -6,7 +6,8 @@
 //! (= `trace-peer` + `trace-scaling`; the peer needs python3 and installs Mitsuba 3 into
 //! bench/.venv), `relight`, `view` (the viewer's frame time in headless Chromium), `plugin`,
 //! `exr` (EXR write speed against OpenImageIO, installed into bench/.venv); default: all of
-//! these. `evaluate` regenerates the colour
+//! these. `cluster` (issue 12: remote cache, sharded render) is not in `all`: it starts many
+//! processes and needs Garage for one figure. `evaluate` regenerates the colour
 //! evaluation and its docs, `evaluate --check` compares a fresh run with the docs; it is not
 //! part of `all` because it rewrites files. `python` (issue 13) builds the Python package into
 //! target/pyvenv and measures it; not part of `all` either.
@@ -14,6 +15,7 @@
 //! Run with `cargo run --release -p specgraph-bench -- [SECTION…]`.
 
 mod capture;
+mod cluster;
 mod colour;
 mod engine;
 mod evaluate;
@@ -77,6 +79,11 @@ fn main() {
         python::run();
         ran = true;
     }
+    // Not in `all`: it starts many processes and, for the S3 figure, needs Garage.
+    if sections.iter().any(|a| *a == "cluster") {
+        cluster::run();
+        ran = true;
+    }
     if sections.iter().any(|a| *a == "evaluate") {
         evaluate::run(args.iter().any(|a| a == "--check"));
         ran = true;
@@ -89,7 +96,8 @@ fn main() {
     if !ran {
         eprintln!(
             "unknown section(s) {args:?}; sections: engine, colour, exr, capture, trace \
-             (= trace-peer + trace-scaling), relight, view, plugin, all; evaluate [--check]; python"
+             (= trace-peer + trace-scaling), relight, view, plugin, all; cluster; \
+             evaluate [--check]; python"
         );
         std::process::exit(2);
     }

@@ -244,7 +244,11 @@ pub fn run() {
 /// of the first. Each relight uses an illuminant not seen before (daylight at 3000 K, 3100 K, …)
 /// so that Step B really runs; its stats must show every Step A node `cached`.
 fn cli_relight() {
-    let exe = super::timing::repo().join("target/release/specgraph");
+    cli_relight_with(&super::timing::repo().join("target/release/specgraph"), "");
+}
+
+/// The CLI relight figure for the binary `exe` (`label` names it in the line printed).
+pub fn cli_relight_with(exe: &std::path::Path, label: &str) {
     if !exe.is_file() {
         println!(
             "(build target/release/specgraph for the CLI relight figure: cargo build --release)"
@@ -262,7 +266,7 @@ fn cli_relight() {
     }
     let run = |extra: &[String]| -> (f64, bool) {
         let t = Instant::now();
-        let ok = Command::new(&exe)
+        let ok = Command::new(exe)
             .current_dir(tmp.path())
             .args(["run", "graphs/paper.ron"])
             .args(extra)
@@ -323,7 +327,7 @@ fn cli_relight() {
     }
     let (c, r) = (med(cached), med(relit));
     println!(
-        "CLI relight of graphs/paper.ron (640x360, new process each): first run {:.1} s; fully \
+        "CLI relight of graphs/paper.ron{label} (640x360, new process each): first run {:.1} s; fully \
          cached run {c:.1} ms; --set illuminant.spec=daylight:<new K> {r:.1} ms; ratio {:.2} \
          (must be <= 1.5); every Step A node cached in all {reps} relights: {step_a_cached}",
         first / 1e3,

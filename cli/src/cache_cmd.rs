@@ -1,37 +1,34 @@
-//! `specgraph cache stats|clear`.
+//! `specgraph cache stats|clear`, on a cache folder or an `s3://bucket/prefix` object store.
 
 use std::path::PathBuf;
 use std::time::{Duration, SystemTime};
 
 use clap::Subcommand;
 use specgraph_core::cache::disk::DiskCache;
+use specgraph_core::cache::Store;
 
 #[derive(Subcommand)]
 pub enum CacheAction {
-    /// Entries, size, oldest and newest use.
+    /// Entries, size (and the disk cache's cap), oldest and newest use.
     Stats {
-        /// Cache folder (default: `.specgraph-cache/` beside GRAPH, or in the current folder).
-        #[arg(long, value_name = "DIR")]
+        /// Cache folder or `s3://bucket/prefix` (default: `.specgraph-cache/` beside GRAPH, or
+        /// in the current folder).
+        #[arg(long, value_name = "DIR|s3://BUCKET/PREFIX")]
         cache: Option<PathBuf>,
+        /// The disk cache's cap, as `run --cache-size` (default 10GiB or SPECGRAPH_CACHE_SIZE).
+        #[arg(long, value_name = "SIZE")]
+        cache_size: Option<String>,
         /// A graph whose default cache to inspect.
         graph: Option<PathBuf>,
     },
     /// Delete entries (all, or those unused for more than DAYS days).
     Clear {
-        #[arg(long, value_name = "DIR")]
+        #[arg(long, value_name = "DIR|s3://BUCKET/PREFIX")]
         cache: Option<PathBuf>,
         #[arg(long, value_name = "DAYS")]
         older_than: Option<f64>,
         graph: Option<PathBuf>,
     },
-}
-
-fn dir(cache: &Option<PathBuf>, graph: &Option<PathBuf>) -> PathBuf {
-    match (cache, graph) {
-        (Some(c), _) => c.clone(),
-        (None, Some(g)) => crate::run_cmd::default_cache_dir(g),
-        (None, None) => PathBuf::from(".specgraph-cache"),
-    }
 }
 
 fn age(t: Option<SystemTime>) -> String {
@@ -43,64 +40,95 @@ fn age(t: Option<SystemTime>) -> String {
     }
 }
 
+/// A size for people: B, KiB, MiB, GiB.
+fn human(bytes: u64) -> String {
+    let b = bytes as f64;
+    match bytes {
+        0..1024 => format!("{bytes} B"),
+        1024..1048576 => format!("{:.1} KiB", b / 1024.0),
+        1048576..1073741824 => format!("{:.1} MiB", b / 1048576.0),
+        _ => format!("{:.1} GiB", b / 1073741824.0),
+    }
+}
+
+/// The store named by `--cache` or a graph; `Ok(None)`: a folder that does not exist.
+fn open(
+    cache: &Option<PathBuf>,
+    graph: &Option<PathBuf>,
+    size: Option<&str>,
+) -> Result<Option<Box<dyn Store>>, String> {
+    if let Some(url) = cache.as_deref().and_then(crate::run_cmd::remote_url) {
+        return crate::run_cmd::open_remote(&url).map(Some);
+    }
+    let d = match (cache, graph) {
+        (Some(c), _) => c.clone(),
+        (None, Some(g)) => crate::run_cmd::default_cache_dir(g),
+        (None, None) => PathBuf::from(".specgraph-cache"),
+    };
+    if !d.exists() {
+        println!("{}: no cache", d.display());
+        return Ok(None);
+    }
+    let cap = crate::run_cmd::cache_cap(size)?;
+    DiskCache::open_with_cap(&d, cap)
+        .map(|c| Some(Box::new(c) as Box<dyn Store>))
+        .map_err(|e| e.to_string())
+}
+
 pub fn cache(action: &CacheAction) -> u8 {
-    match action {
-        CacheAction::Stats { cache, graph } => {
-            let d = dir(cache, graph);
-            if !d.exists() {
-                println!("{}: no cache", d.display());
-                return 0;
-            }
-            let c = match DiskCache::open(&d) {
-                Ok(c) => c,
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    return 2;
-                }
+    let result = match action {
+        CacheAction::Stats {
+            cache,
+            cache_size,
+            graph,
+        } => open(cache, graph, cache_size.as_deref()).and_then(|store| {
+            let Some(c) = store else { return Ok(()) };
+            let s = c.stats().map_err(|e| e.to_string())?;
+            let size = match s.cap {
+                Some(cap) => format!(
+                    "{} of a {} cap ({} of {cap} bytes)",
+                    human(s.bytes),
+                    human(cap),
+                    s.bytes
+                ),
+                None => format!("{} ({} bytes)", human(s.bytes), s.bytes),
             };
-            let s = c.stats();
             println!(
-                "{}: {} entries, {:.2} MiB, oldest used {}, newest used {}",
-                d.display(),
+                "{}: {} entries, {size}, oldest used {}, newest used {}",
+                c.location(),
                 s.entries,
-                s.bytes as f64 / (1 << 20) as f64,
                 age(s.oldest),
                 age(s.newest)
             );
-            0
-        }
+            Ok(())
+        }),
         CacheAction::Clear {
             cache,
             older_than,
             graph,
         } => {
-            let d = dir(cache, graph);
-            if !d.exists() {
-                println!("{}: no cache", d.display());
-                return 0;
-            }
             let older = match older_than {
                 Some(days) if !(days.is_finite() && *days >= 0.0) => {
-                    eprintln!("error: --older-than must be a non-negative number of days");
-                    return 2;
+                    Err("--older-than must be a non-negative number of days".to_string())
                 }
-                Some(days) => Some(Duration::from_secs_f64(days * 86400.0)),
-                None => None,
+                Some(days) => Ok(Some(Duration::from_secs_f64(days * 86400.0))),
+                None => Ok(None),
             };
-            let c = match DiskCache::open(&d) {
-                Ok(c) => c,
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    return 2;
-                }
-            };
-            let (n, bytes) = c.clear(older);
-            println!(
-                "{}: removed {n} entries, {:.2} MiB",
-                d.display(),
-                bytes as f64 / (1 << 20) as f64
-            );
-            0
+            older.and_then(|older| {
+                let Some(c) = open(cache, graph, None)? else {
+                    return Ok(());
+                };
+                let (n, bytes) = c.clear(older).map_err(|e| e.to_string())?;
+                println!("{}: removed {n} entries, {}", c.location(), human(bytes));
+                Ok(())
+            })
+        }
+    };
+    match result {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("error: {e}");
+            2
         }
     }
 }

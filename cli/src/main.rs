@@ -50,9 +50,31 @@ pub struct GraphArgs {
 pub struct RunArgs {
     #[command(flatten)]
     pub graph: GraphArgs,
-    /// Cache folder (default: `.specgraph-cache/` beside the graph).
-    #[arg(long, value_name = "DIR", conflicts_with = "no_cache")]
+    /// Cache: a folder (default: `.specgraph-cache/` beside the graph), or a shared object
+    /// store `s3://bucket/prefix` (endpoint and credentials from the standard AWS variables
+    /// and files) read through the local folder (`--local-cache`).
+    #[arg(
+        long,
+        value_name = "DIR|s3://BUCKET/PREFIX",
+        conflicts_with = "no_cache"
+    )]
     pub cache: Option<PathBuf>,
+    /// The local disk cache in front of an `s3://` cache (default: beside the graph).
+    #[arg(long, value_name = "DIR")]
+    pub local_cache: Option<PathBuf>,
+    /// Size cap of the local disk cache, least recently used entries evicted first (default
+    /// 10GiB, or SPECGRAPH_CACHE_SIZE): bytes, or with K, M, G, T (binary multiples).
+    #[arg(long, value_name = "SIZE")]
+    pub cache_size: Option<String>,
+    /// Compute only shard I of N of every shardable node (`nband_trace`), into the cache, and
+    /// write no outputs; `auto` takes I and N from a Slurm job array, `auto/N` takes I from a
+    /// Kubernetes Indexed Job (JOB_COMPLETION_INDEX).
+    #[arg(long, value_name = "I/N|auto|auto/N", conflicts_with = "assemble")]
+    pub shard: Option<String>,
+    /// Assemble every shardable node from its shards in the cache (a missing one is an
+    /// error; none is computed) and run the rest of the graph.
+    #[arg(long)]
+    pub assemble: bool,
     /// Do not read or write the disk cache.
     #[arg(long)]
     pub no_cache: bool,

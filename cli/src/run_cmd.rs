@@ -3,9 +3,11 @@
 use std::path::{Path, PathBuf};
 
 use specgraph_core::cache::disk::DiskCache;
-use specgraph_core::exec::{Engine, NodeStatus, RunOptions, RunReport};
+use specgraph_core::cache::{Layers, Store};
+use specgraph_core::exec::{Engine, NodeStatus, RunOptions, RunReport, ShardMode};
 use specgraph_core::graph::{self, Graph, Override};
 use specgraph_core::Registry;
+use specgraph_core::Shard;
 
 use crate::diagnostics::print_load_error;
 use crate::progress::Progress;
@@ -63,19 +65,84 @@ pub fn load(args: &GraphArgs, reg: &Registry) -> Result<Graph, u8> {
     })
 }
 
-/// The disk cache a run uses: `--cache DIR`, none with `--no-cache`, else beside the graph.
-pub fn open_cache(args: &RunArgs, graph_path: &Path) -> Result<Option<DiskCache>, u8> {
+/// The persistent caches a run uses: the local disk cache (`--cache DIR`, `--local-cache DIR`
+/// or beside the graph; capped by `--cache-size`) and, with `--cache s3://…`, the remote
+/// object store behind it. None with `--no-cache`. Errors are printed; the caller exits 2.
+pub fn open_cache(args: &RunArgs, graph_path: &Path) -> Result<Layers, u8> {
     if args.no_cache {
-        return Ok(None);
+        return Ok(Layers::default());
     }
-    let dir = match &args.cache {
-        Some(d) => d.clone(),
-        None => default_cache_dir(graph_path),
-    };
-    DiskCache::open(&dir).map(Some).map_err(|e| {
+    let fail = |e: &dyn std::fmt::Display| {
         eprintln!("error: {e}");
         2
-    })
+    };
+    let cap = cache_cap(args.cache_size.as_deref()).map_err(|e| fail(&e))?;
+    let remote = args.cache.as_ref().and_then(|c| remote_url(c));
+    // `--local-cache` is the folder in front of a remote cache; a folder `--cache` is the cache.
+    let local_dir = match (&remote, &args.cache, &args.local_cache) {
+        (Some(_), _, Some(d)) | (None, Some(d), _) => d.clone(),
+        _ => default_cache_dir(graph_path),
+    };
+    let local = DiskCache::open_with_cap(&local_dir, cap).map_err(|e| fail(&e))?;
+    let mut stores: Vec<Box<dyn Store>> = vec![Box::new(local)];
+    if let Some(url) = remote {
+        stores.push(open_remote(&url).map_err(|e| fail(&e))?);
+    }
+    Ok(Layers::new(stores))
+}
+
+/// The object-store cache at `url`.
+#[cfg(feature = "remote")]
+pub fn open_remote(url: &str) -> Result<Box<dyn Store>, String> {
+    specgraph_core::cache::object::ObjectCache::open(url)
+        .map(|c| Box::new(c) as Box<dyn Store>)
+        .map_err(|e| e.to_string())
+}
+
+#[cfg(not(feature = "remote"))]
+pub fn open_remote(url: &str) -> Result<Box<dyn Store>, String> {
+    Err(format!(
+        "{url}: this specgraph was built without the remote cache (cargo feature `remote`)"
+    ))
+}
+
+/// `s3://…` as given to `--cache`, or None for a folder.
+pub fn remote_url(cache: &Path) -> Option<String> {
+    let s = cache.to_str()?;
+    s.starts_with("s3://").then(|| s.to_string())
+}
+
+/// The disk cache's cap: `--cache-size`, else SPECGRAPH_CACHE_SIZE, else 10 GiB.
+pub fn cache_cap(flag: Option<&str>) -> Result<u64, String> {
+    let env = std::env::var("SPECGRAPH_CACHE_SIZE").ok();
+    match flag.or(env.as_deref()) {
+        None => Ok(specgraph_core::cache::disk::DEFAULT_CAP),
+        Some(s) => parse_size(s).ok_or_else(|| {
+            format!(
+                "cache size `{s}`: expected bytes or a number with K, M, G or T (e.g. 10G, \
+                 500MiB)"
+            )
+        }),
+    }
+}
+
+/// `10G`, `10GiB`, `500M`, `1024`: binary multiples, as sccache's SCCACHE_CACHE_SIZE.
+pub fn parse_size(s: &str) -> Option<u64> {
+    let t = s.trim();
+    let t = t
+        .strip_suffix("iB")
+        .or_else(|| t.strip_suffix('B'))
+        .unwrap_or(t);
+    let (num, mult) = match t.char_indices().last()? {
+        (i, 'K' | 'k') => (&t[..i], 1u64 << 10),
+        (i, 'M' | 'm') => (&t[..i], 1 << 20),
+        (i, 'G' | 'g') => (&t[..i], 1 << 30),
+        (i, 'T' | 't') => (&t[..i], 1 << 40),
+        _ => (t, 1),
+    };
+    let v: f64 = num.trim().parse().ok()?;
+    (v.is_finite() && v >= 0.0 && v * (mult as f64) < u64::MAX as f64)
+        .then(|| (v * mult as f64) as u64)
 }
 
 pub fn default_cache_dir(graph_path: &Path) -> PathBuf {
@@ -91,7 +158,82 @@ pub fn run_options(args: &RunArgs) -> RunOptions {
         targets: args.targets.clone(),
         threads: args.threads,
         checked: args.checked,
+        shard: ShardMode::Whole,
     }
+}
+
+/// `--shard I/N`, `auto` (a Slurm job array) or `auto/N` (a Kubernetes Indexed Job, or a Slurm
+/// array checked against N). `env` reads the environment.
+pub fn parse_shard(spec: &str, env: &dyn Fn(&str) -> Option<String>) -> Result<Shard, String> {
+    let num = |what: &str, v: &str| -> Result<usize, String> {
+        v.trim()
+            .parse::<usize>()
+            .map_err(|_| format!("--shard {spec}: {what} `{v}` is not a whole number ≥ 0"))
+    };
+    let (index, count) = match spec.split_once('/') {
+        Some(("auto", n)) => (None, Some(num("the count", n)?)),
+        None if spec == "auto" => (None, None),
+        Some((i, n)) => (Some(num("the index", i)?), Some(num("the count", n)?)),
+        None => {
+            return Err(format!(
+                "--shard {spec}: expected I/N (e.g. 0/3), `auto` or `auto/N`"
+            ))
+        }
+    };
+    let (index, count) = match index {
+        Some(i) => (i, count.unwrap_or(0)),
+        None => {
+            if let Some(id) = env("SLURM_ARRAY_TASK_ID") {
+                let id = num("SLURM_ARRAY_TASK_ID", &id)?;
+                let min = match env("SLURM_ARRAY_TASK_MIN") {
+                    Some(m) => num("SLURM_ARRAY_TASK_MIN", &m)?,
+                    None => 0,
+                };
+                let n = match env("SLURM_ARRAY_TASK_COUNT") {
+                    Some(n) => num("SLURM_ARRAY_TASK_COUNT", &n)?,
+                    None => count.ok_or_else(|| {
+                        format!("--shard {spec}: SLURM_ARRAY_TASK_COUNT is not set")
+                    })?,
+                };
+                if count.is_some_and(|c| c != n) {
+                    return Err(format!(
+                        "--shard {spec}: the Slurm array has {n} tasks, not {}",
+                        count.unwrap_or(0)
+                    ));
+                }
+                (id.checked_sub(min).ok_or_else(|| {
+                    format!("--shard {spec}: SLURM_ARRAY_TASK_ID {id} is below SLURM_ARRAY_TASK_MIN {min}")
+                })?, n)
+            } else if let Some(i) = env("JOB_COMPLETION_INDEX") {
+                let n = count.ok_or_else(|| {
+                    format!(
+                        "--shard {spec}: a Kubernetes Indexed Job gives the index only; give \
+                         the count as `--shard auto/N` (N = the Job's completions)"
+                    )
+                })?;
+                (num("JOB_COMPLETION_INDEX", &i)?, n)
+            } else {
+                return Err(format!(
+                    "--shard {spec}: no scheduler index in the environment \
+                     (SLURM_ARRAY_TASK_ID for a Slurm job array, JOB_COMPLETION_INDEX for a \
+                     Kubernetes Indexed Job)"
+                ));
+            }
+        }
+    };
+    if count == 0 {
+        return Err(format!(
+            "--shard {spec}: the shard count must be at least 1"
+        ));
+    }
+    if index >= count {
+        return Err(format!(
+            "--shard {spec}: shard index {index} is out of range; {count} shards are numbered \
+             0 to {}",
+            count - 1
+        ));
+    }
+    Ok(Shard { index, count })
 }
 
 /// Print a run's warnings and summary, write its stats; the exit code.
@@ -108,8 +250,19 @@ pub fn finish_run(report: &RunReport, args: &RunArgs) -> u8 {
         }
     }
     let count = |w: &str| report.nodes.iter().filter(|n| n.status.word() == w).count();
+    // Hits from a remote store, by store.
+    let mut remote: std::collections::BTreeMap<&str, usize> = Default::default();
+    for n in &report.nodes {
+        if let Some(from) = n.cache_from.as_deref().filter(|f| f.contains("://")) {
+            *remote.entry(from).or_default() += 1;
+        }
+    }
+    let from: String = remote
+        .iter()
+        .map(|(url, k)| format!(" ({k} from {url})"))
+        .collect();
     println!(
-        "{} computed, {} cached, {} failed, {} skipped in {:.1} ms",
+        "{} computed, {} cached{from}, {} failed, {} skipped in {:.1} ms",
         count("computed"),
         count("cached"),
         count("failed"),
@@ -137,13 +290,29 @@ pub fn run(args: &RunArgs) -> u8 {
         Ok(g) => g,
         Err(c) => return c,
     };
-    let disk = match open_cache(args, &args.graph.graph) {
+    let mut opts = run_options(args);
+    if let Some(spec) = &args.shard {
+        match parse_shard(spec, &|k| std::env::var(k).ok()) {
+            Ok(s) => opts.shard = ShardMode::Only(s),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return 2;
+            }
+        }
+    } else if args.assemble {
+        opts.shard = ShardMode::Assemble;
+    }
+    let layers = match open_cache(args, &args.graph.graph) {
         Ok(d) => d,
         Err(c) => return c,
     };
-    let engine = Engine::new(disk);
+    if opts.shard != ShardMode::Whole && layers.is_empty() {
+        eprintln!("error: --shard and --assemble work through the cache: drop --no-cache");
+        return 2;
+    }
+    let engine = Engine::with_layers(layers);
     let progress = Progress::new(true);
-    let report = engine.run(&graph, &run_options(args), &progress);
+    let report = engine.run(&graph, &opts, &progress);
     progress.finish();
     match report {
         Ok(r) => finish_run(&r, args),

@@ -124,7 +124,7 @@ pub fn sweep(args: &RunArgs, reg: &Registry, spec: &str) -> u8 {
         Ok(d) => d,
         Err(c) => return c,
     };
-    let engine = Engine::new(disk);
+    let engine = Engine::with_layers(disk);
     let mut worst = 0u8;
     let mut sheets: Vec<Sheet> = sinks
         .iter()

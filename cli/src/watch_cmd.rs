@@ -22,7 +22,7 @@ pub fn watch(args: &RunArgs, max_runs: Option<usize>) -> u8 {
         Ok(d) => d,
         Err(c) => return c,
     };
-    let engine = Engine::new(disk);
+    let engine = Engine::with_layers(disk);
     let (tx, rx) = mpsc::channel();
     let mut watcher = match notify::recommended_watcher(move |res| {
         let _ = tx.send(res);

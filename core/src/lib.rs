@@ -13,7 +13,7 @@ pub mod value;
 pub use grid::SpectralGrid;
 pub use node::{
     EvalContext, Inputs, Node, NodeDescriptor, NodeError, NodeInstance, NodeType, Outputs,
-    ParamError, PortSpec,
+    ParamError, PortSpec, Shard,
 };
 pub use registry::Registry;
 pub use value::*;

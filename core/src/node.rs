@@ -370,6 +370,19 @@ pub trait NodeType: Send + Sync {
     fn configure(&self, params: Option<&str>) -> Result<Arc<dyn NodeInstance>, ParamError>;
 }
 
+/// One part of a sharded evaluation (`specgraph run --shard I/N`): part `index` of `count`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Shard {
+    pub index: usize,
+    pub count: usize,
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
 /// A node with its params fixed: ready to evaluate.
 pub trait NodeInstance: Send + Sync {
     /// The params re-serialized with every default filled in: the cache key's view of them.
@@ -381,6 +394,25 @@ pub trait NodeInstance: Send + Sync {
         Vec::new()
     }
     fn evaluate(&self, ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError>;
+    /// A shardable node (Step A) splits its evaluation into at most this many parts, each
+    /// evaluated alone ([`NodeInstance::evaluate_shard`]) and joined by
+    /// [`NodeInstance::assemble`] into exactly the bytes of [`NodeInstance::evaluate`].
+    /// `None`: not shardable.
+    fn max_shards(&self) -> Option<usize> {
+        None
+    }
+    fn evaluate_shard(
+        &self,
+        _ctx: &EvalContext,
+        _inputs: &Inputs,
+        _shard: Shard,
+    ) -> Result<Outputs, NodeError> {
+        Err(NodeError::invalid("this node cannot be sharded"))
+    }
+    /// Join the parts of shards 0..count, in order.
+    fn assemble(&self, _parts: Vec<Outputs>) -> Result<Outputs, NodeError> {
+        Err(NodeError::invalid("this node cannot be sharded"))
+    }
 }
 
 /// The typed node trait built-in nodes implement. See the module doc.
@@ -402,6 +434,23 @@ pub trait Node: Serialize + DeserializeOwned + Default + Send + Sync + 'static {
         Vec::new()
     }
     fn evaluate(&self, ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError>;
+    /// See [`NodeInstance::max_shards`].
+    fn max_shards(&self) -> Option<usize> {
+        None
+    }
+    /// See [`NodeInstance::evaluate_shard`].
+    fn evaluate_shard(
+        &self,
+        _ctx: &EvalContext,
+        _inputs: &Inputs,
+        _shard: Shard,
+    ) -> Result<Outputs, NodeError> {
+        Err(NodeError::invalid("this node cannot be sharded"))
+    }
+    /// See [`NodeInstance::assemble`].
+    fn assemble(&self, _parts: Vec<Outputs>) -> Result<Outputs, NodeError> {
+        Err(NodeError::invalid("this node cannot be sharded"))
+    }
 }
 
 /// Adapts a typed [`Node`] to [`NodeType`].
@@ -548,6 +597,23 @@ impl<N: Node> NodeInstance for TypedInstance<N> {
         let mut out = self.0.evaluate(ctx, inputs)?;
         stamp_provenance(N::TYPE, &N::inputs(), inputs, &mut out);
         Ok(out)
+    }
+    fn max_shards(&self) -> Option<usize> {
+        self.0.max_shards()
+    }
+    fn evaluate_shard(
+        &self,
+        ctx: &EvalContext,
+        inputs: &Inputs,
+        shard: Shard,
+    ) -> Result<Outputs, NodeError> {
+        // Stamped as a whole evaluation is: the assembled image keeps the first part's attrs.
+        let mut out = self.0.evaluate_shard(ctx, inputs, shard)?;
+        stamp_provenance(N::TYPE, &N::inputs(), inputs, &mut out);
+        Ok(out)
+    }
+    fn assemble(&self, parts: Vec<Outputs>) -> Result<Outputs, NodeError> {
+        self.0.assemble(parts)
     }
 }
 

@@ -356,6 +356,7 @@ impl PyGraph {
             targets,
             threads,
             checked,
+            ..RunOptions::default()
         };
         let observer = Progress {
             callback: progress,

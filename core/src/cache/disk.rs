@@ -1,68 +1,43 @@
 //! The persistent, content-addressed cache on disk (default `.specgraph-cache/` beside the
-//! graph).
+//! graph): a size-bounded LRU, as sccache's local cache.
 //!
-//! Layout: `<root>/v1/<kk>/<key>.entry`, where `<key>` is the node's cache key in hex and
-//! `<kk>` its first two digits. An entry is
-//!
-//! ```text
-//! "SGCACHE1" | key (32) | n_outputs u32 | { name_len u32 | name | hash (32) | len u64 | bytes }* | blake3 of all before (32)
-//! ```
+//! Layout: `<root>/v2/<kk>/<key>.entry`, where `<key>` is the node's cache key in hex and
+//! `<kk>` its first two digits; the file holds one [`super::entry`].
 //!
 //! **Architecture Invariant:** an entry is never trusted without its checksum. Writes go through
-//! [`crate::atomic::write_atomic_with`] (a temporary file beside the entry, fsynced, renamed
-//! into place), so a reader sees a whole entry
-//! or none, and two processes writing the same key at once each rename a complete, identical
-//! file. A corrupt or truncated entry is reported, deleted and recomputed by the scheduler.
+//! [`crate::atomic::write_atomic`] (a temporary file beside the entry, fsynced, renamed into
+//! place; [`DiskCache::write_entry_file`] is the one place an entry file is written), so a
+//! reader sees a whole entry or none, and two processes writing the same key at once each
+//! rename a complete, identical file. A corrupt or truncated entry is reported, deleted and
+//! recomputed by the scheduler. A read touches the file's modification time, so it records the
+//! last use; when a write takes the cache over its cap, the least recently used entries are
+//! deleted, whole, until it fits.
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, SystemTime};
 
-use super::{decode, Hash, Key};
-use crate::value::Value;
+pub use super::CacheError;
+use super::{entry::MAX_ENTRY_BYTES, CacheStats, Key, Store};
 
-const MAGIC: &[u8; 8] = b"SGCACHE1";
-/// Refuse entries larger than this before reading them (a corrupt length field must not make
-/// us allocate terabytes).
-const MAX_ENTRY_BYTES: u64 = 16 << 30;
-
-/// What can go wrong with the disk cache.
-#[derive(Debug, thiserror::Error)]
-pub enum CacheError {
-    #[error("cache folder {}: {source}", path.display())]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
-    #[error("corrupt cache entry {}: {reason}", path.display())]
-    Corrupt { path: PathBuf, reason: String },
-}
-
-/// One output as stored: port name, content hash, decoded value.
-pub struct StoredOutput {
-    pub name: String,
-    pub hash: Hash,
-    pub value: Value,
-}
-
-/// Totals for `specgraph cache stats`.
-#[derive(Debug, Default, Clone, PartialEq)]
-pub struct CacheStats {
-    pub entries: u64,
-    pub bytes: u64,
-    pub oldest: Option<SystemTime>,
-    pub newest: Option<SystemTime>,
-}
+/// The default size cap, as sccache's: 10 GiB.
+pub const DEFAULT_CAP: u64 = 10 << 30;
 
 pub struct DiskCache {
     root: PathBuf,
+    cap: u64,
 }
 
 impl DiskCache {
-    /// Open (creating if needed) a cache rooted at `root`.
+    /// Open (creating if needed) a cache rooted at `root`, with the default cap.
     pub fn open(root: &Path) -> Result<DiskCache, CacheError> {
+        Self::open_with_cap(root, DEFAULT_CAP)
+    }
+
+    /// Open with a size cap in bytes.
+    pub fn open_with_cap(root: &Path, cap: u64) -> Result<DiskCache, CacheError> {
         let c = DiskCache {
             root: root.to_path_buf(),
+            cap,
         };
         let tmp = c.tmp_dir();
         std::fs::create_dir_all(&tmp).map_err(|source| CacheError::Io {
@@ -84,8 +59,12 @@ impl DiskCache {
         &self.root
     }
 
+    pub fn cap(&self) -> u64 {
+        self.cap
+    }
+
     fn version_dir(&self) -> PathBuf {
-        self.root.join("v1")
+        self.root.join("v2")
     }
 
     fn tmp_dir(&self) -> PathBuf {
@@ -100,96 +79,137 @@ impl DiskCache {
             .join(format!("{hex}.entry"))
     }
 
-    /// Read `key`'s entry. `Ok(None)`: no entry. `Err(Corrupt)`: the caller reports it and calls
-    /// [`DiskCache::remove`].
-    pub fn get(&self, key: &Key) -> Result<Option<Vec<StoredOutput>>, CacheError> {
-        let path = self.entry_path(key);
-        let corrupt = |reason: &str| CacheError::Corrupt {
-            path: path.clone(),
-            reason: reason.to_string(),
+    /// Write `bytes` to `path` through a temporary file and a rename: the only place an entry
+    /// file is written.
+    fn write_entry_file(&self, path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+        // The shared atomic writer: temp file in the entry's folder, fsync, rename, fsync the
+        // folder, the umask's mode (crate::atomic).
+        crate::atomic::write_atomic(path, bytes)
+    }
+
+    fn entries(&self) -> Vec<(PathBuf, std::fs::Metadata)> {
+        self.scan().0
+    }
+
+    /// Every entry file, and every temporary file (the atomic writer's, beside the entries, or
+    /// an older build's in `v2/tmp/`), with their metadata.
+    #[allow(clippy::type_complexity)]
+    fn scan(
+        &self,
+    ) -> (
+        Vec<(PathBuf, std::fs::Metadata)>,
+        Vec<(PathBuf, std::fs::Metadata)>,
+    ) {
+        let (mut entries, mut temps) = (Vec::new(), Vec::new());
+        let Ok(dirs) = std::fs::read_dir(self.version_dir()) else {
+            return (entries, temps);
         };
+        for d in dirs.flatten() {
+            let in_tmp = d.file_name() == "tmp";
+            let Ok(files) = std::fs::read_dir(d.path()) else {
+                continue;
+            };
+            for f in files.flatten() {
+                let p = f.path();
+                let Ok(m) = f.metadata() else { continue };
+                if !in_tmp && p.extension().is_some_and(|e| e == "entry") {
+                    entries.push((p, m));
+                } else if in_tmp || p.extension().is_some_and(|e| e == "tmp") {
+                    temps.push((p, m));
+                }
+            }
+        }
+        (entries, temps)
+    }
+
+    /// Delete least recently used entries until the cache is within its cap: (entries, bytes)
+    /// removed. Each deletion removes a whole file, so the cache stays valid at every step.
+    pub fn evict_to_cap(&self) -> (u64, u64) {
+        let mut entries = self.entries();
+        let mut total: u64 = entries.iter().map(|(_, m)| m.len()).sum();
+        if total <= self.cap {
+            return (0, 0);
+        }
+        entries.sort_by_key(|(_, m)| m.modified().unwrap_or(SystemTime::UNIX_EPOCH));
+        let (mut n, mut freed) = (0, 0);
+        for (p, m) in entries {
+            if total <= self.cap {
+                break;
+            }
+            if std::fs::remove_file(&p).is_ok() {
+                total -= m.len();
+                n += 1;
+                freed += m.len();
+            }
+        }
+        (n, freed)
+    }
+}
+
+impl Store for DiskCache {
+    fn location(&self) -> String {
+        self.root.display().to_string()
+    }
+
+    fn location_of(&self, key: &Key) -> String {
+        self.entry_path(key).display().to_string()
+    }
+
+    fn get(&self, key: &Key) -> Result<Option<Vec<u8>>, CacheError> {
+        let path = self.entry_path(key);
         let meta = match std::fs::metadata(&path) {
             Ok(m) => m,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
             Err(source) => return Err(CacheError::Io { path, source }),
         };
         if meta.len() > MAX_ENTRY_BYTES {
-            return Err(corrupt("entry is larger than any value specgraph writes"));
+            return Err(CacheError::Corrupt {
+                location: path.display().to_string(),
+                reason: "entry is larger than any value specgraph writes".into(),
+            });
         }
         let bytes = match std::fs::read(&path) {
             Ok(b) => b,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
             Err(source) => return Err(CacheError::Io { path, source }),
         };
-        let outputs = parse_entry(&bytes, key).map_err(|r| corrupt(&r))?;
-        // Touch the entry so `cache clear --older-than` removes what was least recently used.
+        // Touch the entry: its modification time is its last use, for the LRU and for
+        // `cache clear --older-than`.
         if let Ok(f) = std::fs::File::options().append(true).open(&path) {
             let _ = f.set_modified(SystemTime::now());
         }
-        Ok(Some(outputs))
+        Ok(Some(bytes))
     }
 
-    /// Store `outputs` under `key`, atomically.
-    pub fn put(&self, key: &Key, outputs: &[(&str, Hash, &[u8])]) -> Result<(), CacheError> {
+    fn put(&self, key: &Key, entry: &[u8]) -> Result<(), CacheError> {
         let path = self.entry_path(key);
-        let io = |source| CacheError::Io {
-            path: path.clone(),
-            source,
-        };
-        // The shared atomic writer: temp file in the entry's folder, fsync, rename, fsync the
-        // folder, the umask's mode (crate::atomic).
-        crate::atomic::write_atomic_with(&path, |w| {
-            let mut hasher = blake3::Hasher::new();
-            let mut put = |b: &[u8]| -> std::io::Result<()> {
-                hasher.update(b);
-                w.write_all(b)
-            };
-            put(MAGIC)?;
-            put(&key.0)?;
-            put(&(outputs.len() as u32).to_le_bytes())?;
-            for (name, hash, bytes) in outputs {
-                put(&(name.len() as u32).to_le_bytes())?;
-                put(name.as_bytes())?;
-                put(&hash.0)?;
-                put(&(bytes.len() as u64).to_le_bytes())?;
-                put(bytes)?;
-            }
-            w.write_all(hasher.finalize().as_bytes())
-        })
-        .map_err(io)
-    }
-
-    /// Delete `key`'s entry (after it was found corrupt). Missing is fine.
-    pub fn remove(&self, key: &Key) {
-        let _ = std::fs::remove_file(self.entry_path(key));
-    }
-
-    fn entries(&self) -> Vec<(PathBuf, std::fs::Metadata)> {
-        let mut out = Vec::new();
-        let Ok(dirs) = std::fs::read_dir(self.version_dir()) else {
-            return out;
-        };
-        for d in dirs.flatten() {
-            if d.file_name() == "tmp" {
-                continue;
-            }
-            let Ok(files) = std::fs::read_dir(d.path()) else {
-                continue;
-            };
-            for f in files.flatten() {
-                let p = f.path();
-                if p.extension().is_some_and(|e| e == "entry") {
-                    if let Ok(m) = f.metadata() {
-                        out.push((p, m));
-                    }
-                }
-            }
+        // Put-if-absent: a present entry holds the same bytes (content addressing), and a
+        // corrupt one was deleted by the read that found it.
+        if path.exists() {
+            return Ok(());
         }
-        out
+        self.write_entry_file(&path, entry)
+            .map_err(|source| CacheError::Io { path, source })?;
+        self.evict_to_cap();
+        Ok(())
     }
 
-    pub fn stats(&self) -> CacheStats {
-        let mut s = CacheStats::default();
+    fn remove(&self, key: &Key) -> Result<(), CacheError> {
+        match std::fs::remove_file(self.entry_path(key)) {
+            Ok(()) => Ok(()),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+            Err(source) => Err(CacheError::Io {
+                path: self.entry_path(key),
+                source,
+            }),
+        }
+    }
+
+    fn stats(&self) -> Result<CacheStats, CacheError> {
+        let mut s = CacheStats {
+            cap: Some(self.cap),
+            ..CacheStats::default()
+        };
         for (_, m) in self.entries() {
             s.entries += 1;
             s.bytes += m.len();
@@ -198,12 +218,10 @@ impl DiskCache {
                 s.newest = Some(s.newest.map_or(t, |n| n.max(t)));
             }
         }
-        s
+        Ok(s)
     }
 
-    /// Remove entries last used more than `older_than` ago (all when `None`), and stale
-    /// temporary files. Returns (entries removed, bytes freed).
-    pub fn clear(&self, older_than: Option<Duration>) -> (u64, u64) {
+    fn clear(&self, older_than: Option<Duration>) -> Result<(u64, u64), CacheError> {
         let now = SystemTime::now();
         let old = |m: &std::fs::Metadata| match older_than {
             None => true,
@@ -220,162 +238,103 @@ impl DiskCache {
                 bytes += m.len();
             }
         }
-        // Temporary files older than an hour belong to a process that died mid-write.
-        if let Ok(tmps) = std::fs::read_dir(self.tmp_dir()) {
-            for t in tmps.flatten() {
-                if let Ok(m) = t.metadata() {
-                    let stale = m
-                        .modified()
-                        .ok()
-                        .and_then(|t| now.duration_since(t).ok())
-                        .is_some_and(|age| age > Duration::from_secs(3600));
-                    if stale || older_than.is_none() && m.len() == 0 {
-                        let _ = std::fs::remove_file(t.path());
-                    }
-                }
+        // Temporary files older than an hour belong to a process that died mid-write (a
+        // killed shard): never an entry, only space.
+        for (p, m) in self.scan().1 {
+            let stale = m
+                .modified()
+                .ok()
+                .and_then(|t| now.duration_since(t).ok())
+                .is_some_and(|age| age > Duration::from_secs(3600));
+            if stale || older_than.is_none() && m.len() == 0 {
+                let _ = std::fs::remove_file(p);
             }
         }
-        (n, bytes)
-    }
-}
-
-/// Parse and verify an entry; the error is a human reason.
-fn parse_entry(bytes: &[u8], key: &Key) -> Result<Vec<StoredOutput>, String> {
-    if bytes.len() > MAX_ENTRY_BYTES as usize {
-        return Err("entry is larger than any value specgraph writes".into());
-    }
-    if bytes.len() < MAGIC.len() + 32 + 4 + 32 {
-        return Err(format!("truncated ({} bytes)", bytes.len()));
-    }
-    let (body, sum) = bytes.split_at(bytes.len() - 32);
-    // Large entries are hashed on all cores; blake3's tree hash gives the same digest.
-    let mut hasher = blake3::Hasher::new();
-    if body.len() > 1 << 20 {
-        hasher.update_rayon(body);
-    } else {
-        hasher.update(body);
-    }
-    if hasher.finalize().as_bytes() != sum {
-        return Err("checksum mismatch (truncated or modified)".into());
-    }
-    if &body[..8] != MAGIC {
-        return Err("not a specgraph cache entry (bad magic)".into());
-    }
-    if body[8..40] != key.0 {
-        return Err("entry holds a different key".into());
-    }
-    let mut r = Reader { b: body, at: 40 };
-    let n = r.u32()? as usize;
-    let mut out = Vec::with_capacity(n.min(64));
-    for _ in 0..n {
-        let name_len = r.u32()? as usize;
-        let name = String::from_utf8(r.take(name_len)?.to_vec())
-            .map_err(|_| "output name is not UTF-8".to_string())?;
-        let mut hash = [0u8; 32];
-        hash.copy_from_slice(r.take(32)?);
-        let len = r.u64()? as usize;
-        // The trailing checksum covers these bytes; a value that still fails to decode was
-        // written by an incompatible build.
-        let value =
-            decode(r.take(len)?).map_err(|e| format!("output `{name}` does not decode: {e}"))?;
-        out.push(StoredOutput {
-            name,
-            hash: Hash(hash),
-            value,
-        });
-    }
-    if r.at != body.len() {
-        return Err("trailing bytes after the last output".into());
-    }
-    Ok(out)
-}
-
-struct Reader<'a> {
-    b: &'a [u8],
-    at: usize,
-}
-
-impl<'a> Reader<'a> {
-    fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
-        let end = self
-            .at
-            .checked_add(n)
-            .filter(|&e| e <= self.b.len())
-            .ok_or_else(|| "truncated".to_string())?;
-        let s = &self.b[self.at..end];
-        self.at = end;
-        Ok(s)
-    }
-    fn u32(&mut self) -> Result<u32, String> {
-        let s = self.take(4)?;
-        Ok(u32::from_le_bytes([s[0], s[1], s[2], s[3]]))
-    }
-    fn u64(&mut self) -> Result<u64, String> {
-        let s = self.take(8)?;
-        let mut a = [0u8; 8];
-        a.copy_from_slice(s);
-        Ok(u64::from_le_bytes(a))
+        Ok((n, bytes))
     }
 }
 
 #[cfg(test)]
 mod tests {
+    use super::super::{entry, Hash, Layers};
     use super::*;
 
-    fn sample() -> (Key, Vec<u8>) {
-        let v = Value::Table(crate::value::Table {
-            columns: vec!["a".into()],
-            rows: vec![vec![crate::value::Cell::Num(1.5)]],
-        });
-        (Hash::of(b"key"), crate::cache::encode(&v).unwrap())
+    fn entry_of(key: &Key, len: usize) -> Vec<u8> {
+        let v = vec![3u8; len];
+        entry::encode(
+            key,
+            &[entry::OutputRef {
+                name: "out",
+                hash: Hash::of(&v),
+                byte_size: len as u64,
+                bytes: &v,
+            }],
+        )
     }
 
     #[test]
-    fn round_trip_and_every_truncation_is_detected() {
+    fn a_truncated_entry_is_reported_deleted_and_missed() {
         let dir = tempfile::tempdir().unwrap();
         let c = DiskCache::open(dir.path()).unwrap();
-        let (key, v) = sample();
-        c.put(&key, &[("out", Hash::of(&v), &v)]).unwrap();
-        let got = c.get(&key).unwrap().unwrap();
-        assert_eq!(got.len(), 1);
-        assert_eq!(got[0].name, "out");
-        assert_eq!(crate::cache::encode(&got[0].value).unwrap(), v);
-        // Brute force: every truncation and every single-byte flip must be refused.
-        let path = c.entry_path(&key);
-        let full = std::fs::read(&path).unwrap();
-        for cut in 0..full.len() {
-            std::fs::write(&path, &full[..cut]).unwrap();
-            assert!(
-                matches!(c.get(&key), Err(CacheError::Corrupt { .. })),
-                "cut at {cut}"
-            );
-        }
-        for i in 0..full.len() {
-            let mut b = full.clone();
-            b[i] ^= 0x40;
-            std::fs::write(&path, &b).unwrap();
-            assert!(
-                matches!(c.get(&key), Err(CacheError::Corrupt { .. })),
-                "flip at {i}"
-            );
-        }
-        c.remove(&key);
-        assert!(c.get(&key).unwrap().is_none());
+        let key = Hash::of(b"key");
+        let full = entry_of(&key, 100);
+        c.put(&key, &full).unwrap();
+        let layers = Layers::new(vec![Box::new(DiskCache::open(dir.path()).unwrap())]);
+        let mut w = Vec::new();
+        assert!(layers.get(&key, &mut w).is_some() && w.is_empty());
+        std::fs::write(c.entry_path(&key), &full[..full.len() - 1]).unwrap();
+        assert!(layers.get(&key, &mut w).is_none());
+        assert!(w[0].contains("corrupt cache entry"), "{w:?}");
+        assert!(!c.entry_path(&key).exists(), "the corrupt entry is deleted");
     }
 
     #[test]
     fn stats_and_clear_count_entries() {
         let dir = tempfile::tempdir().unwrap();
         let c = DiskCache::open(dir.path()).unwrap();
-        let (_, v) = sample();
         for i in 0..5u8 {
             let k = Hash::of(&[i]);
-            c.put(&k, &[("out", Hash::of(&v), &v)]).unwrap();
+            c.put(&k, &entry_of(&k, 10)).unwrap();
         }
-        assert_eq!(c.stats().entries, 5);
-        assert_eq!(c.clear(Some(Duration::from_secs(3600))), (0, 0));
-        let (n, _) = c.clear(None);
+        assert_eq!(c.stats().unwrap().entries, 5);
+        assert_eq!(c.clear(Some(Duration::from_secs(3600))).unwrap(), (0, 0));
+        let (n, _) = c.clear(None).unwrap();
         assert_eq!(n, 5);
-        assert_eq!(c.stats().entries, 0);
+        assert_eq!(c.stats().unwrap().entries, 0);
+    }
+
+    #[test]
+    fn over_the_cap_the_least_recently_used_entries_go_first() {
+        let dir = tempfile::tempdir().unwrap();
+        let one = entry_of(&Hash::of(b"x"), 1000).len() as u64;
+        // Room for three entries.
+        let c = DiskCache::open_with_cap(dir.path(), 3 * one + one / 2).unwrap();
+        let keys: Vec<Key> = (0..5u8).map(|i| Hash::of(&[i])).collect();
+        let base = SystemTime::now() - Duration::from_secs(1000);
+        for (i, k) in keys.iter().take(3).enumerate() {
+            c.put(k, &entry_of(k, 1000)).unwrap();
+            // Distinct, ordered last-use times (file systems may have coarse clocks).
+            let f = std::fs::File::options()
+                .append(true)
+                .open(c.entry_path(k))
+                .unwrap();
+            f.set_modified(base + Duration::from_secs(10 * i as u64))
+                .unwrap();
+        }
+        // Use key 0: it becomes the most recently used, so key 1 is now the oldest.
+        assert!(c.get(&keys[0]).unwrap().is_some());
+        c.put(&keys[3], &entry_of(&keys[3], 1000)).unwrap();
+        let present: Vec<bool> = keys.iter().map(|k| c.entry_path(k).exists()).collect();
+        assert_eq!(present, [true, false, true, true, false]);
+        let s = c.stats().unwrap();
+        assert_eq!(s.entries, 3);
+        assert!(s.bytes <= s.cap.unwrap());
+        // Whatever is left is whole.
+        let layers = Layers::new(vec![Box::new(DiskCache::open(dir.path()).unwrap())]);
+        let mut w = Vec::new();
+        for (k, p) in keys.iter().zip(&present) {
+            assert_eq!(layers.get(k, &mut w).is_some(), *p);
+        }
+        assert!(w.is_empty(), "{w:?}");
     }
 }

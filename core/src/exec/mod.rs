@@ -18,11 +18,11 @@ use std::sync::mpsc;
 use std::sync::Arc;
 use std::time::Instant;
 
-use crate::cache::disk::{CacheError, DiskCache};
-use crate::cache::{encode, Hash, Key, MemoryCache, NodeResult, Output};
+use crate::cache::disk::DiskCache;
+use crate::cache::{encode, Hash, Key, Layers, MemoryCache, NodeResult, Output, Store};
 use crate::graph::Graph;
-use crate::node::{resolve_path, EvalContext, Inputs, NodeOrigin};
-use crate::value::Value;
+use crate::node::{resolve_path, EvalContext, Inputs, NodeOrigin, Outputs, Shard};
+use crate::value::{Cell, Table, Value};
 
 pub use report::{NodeReport, NodeStatus, RunReport};
 
@@ -36,6 +36,26 @@ pub struct RunOptions {
     /// Gaffer's checked cache mode: recompute every cache hit and compare content hashes, to
     /// catch a node whose key misses one of its real inputs.
     pub checked: bool,
+    /// Sharded Step A: a whole run, one shard only, or an assembly of cached shards.
+    pub shard: ShardMode,
+}
+
+/// How a run treats shardable nodes ([`crate::node::NodeInstance::max_shards`]).
+///
+/// Shard `I/N` of a node with key `k` is cached under `k.derive("shard", [I, N])`, and every
+/// shard run also records `N` under `k.derive("shard-plan")`, so an assembly finds them. The
+/// assembled result is the node's whole result, cached under `k` itself.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ShardMode {
+    /// Reuse the whole result or a plan's cached shards (computing the missing ones), else
+    /// evaluate whole: the same bytes either way.
+    #[default]
+    Whole,
+    /// Run only what the shardable nodes need and compute (or find) this one shard of each;
+    /// no sink runs.
+    Only(Shard),
+    /// Assemble every shardable node from its cached shards, computing none; run the rest.
+    Assemble,
 }
 
 /// Observer of a run, for progress bars and watch mode.
@@ -55,24 +75,42 @@ pub enum RunError {
     UnknownTarget(String),
     #[error("cannot start {0} worker threads: {1}")]
     Threads(usize, String),
+    #[error("--shard: no node the run needs can be sharded (only `nband_trace` can)")]
+    NothingToShard,
+    #[error("--shard {shard}: node `{node}` splits into at most {max} shards")]
+    TooManyShards {
+        shard: Shard,
+        node: String,
+        max: usize,
+    },
 }
 
 /// The engine: caches that outlive one run (watch mode, sweeps).
 pub struct Engine {
     memory: MemoryCache,
-    disk: Option<DiskCache>,
+    layers: Layers,
 }
 
 impl Engine {
+    /// An engine over the memory cache and, optionally, a disk cache.
     pub fn new(disk: Option<DiskCache>) -> Self {
+        let stores: Vec<Box<dyn Store>> = match disk {
+            Some(d) => vec![Box::new(d)],
+            None => Vec::new(),
+        };
+        Self::with_layers(Layers::new(stores))
+    }
+
+    /// An engine over the memory cache and these persistent stores, fastest first.
+    pub fn with_layers(layers: Layers) -> Self {
         Engine {
             memory: MemoryCache::default(),
-            disk,
+            layers,
         }
     }
 
-    pub fn disk(&self) -> Option<&DiskCache> {
-        self.disk.as_ref()
+    pub fn layers(&self) -> &Layers {
+        &self.layers
     }
 
     /// Run `graph` for `opts.targets`.
@@ -83,7 +121,27 @@ impl Engine {
         observer: &dyn RunObserver,
     ) -> Result<RunReport, RunError> {
         let t0 = Instant::now();
-        let needed = needed_nodes(graph, &opts.targets)?;
+        let mut needed = needed_nodes(graph, &opts.targets)?;
+        if let ShardMode::Only(shard) = opts.shard {
+            // Only the shardable nodes and what they need: no sink runs.
+            let roots: Vec<usize> = (0..graph.nodes.len())
+                .filter(|&i| needed[i] && graph.nodes[i].instance.max_shards().is_some())
+                .collect();
+            if roots.is_empty() {
+                return Err(RunError::NothingToShard);
+            }
+            for &i in &roots {
+                let max = graph.nodes[i].instance.max_shards().unwrap_or(1);
+                if shard.count > max {
+                    return Err(RunError::TooManyShards {
+                        shard,
+                        node: graph.nodes[i].id.clone(),
+                        max,
+                    });
+                }
+            }
+            needed = ancestors(graph, roots);
+        }
         let threads = opts.threads.unwrap_or(0);
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -155,6 +213,7 @@ impl Engine {
                     graph_node: NodeRef::new(graph, i),
                     inputs,
                     checked: opts.checked,
+                    shard: opts.shard,
                     cancel: cancel.clone(),
                 };
                 let tx = tx.clone();
@@ -162,7 +221,7 @@ impl Engine {
                 scope.spawn(move |_| {
                     let out = match self.prepare(job) {
                         Prepared::Done(res, rep) => (i, res, rep),
-                        Prepared::Evaluate(work) => work.evaluate(),
+                        Prepared::Evaluate(work) => work.evaluate(self),
                     };
                     let _ = tx.send(out);
                 });
@@ -210,64 +269,157 @@ impl Engine {
         Ok(out)
     }
 
+    /// Look `key` up in the memory cache, then the persistent layers (copying a persistent hit
+    /// into memory). Problems become the report's warnings; a hit from a persistent store is
+    /// recorded in `rep.cache_from`.
+    fn lookup(&self, key: &Key, rep: &mut NodeReport) -> Option<Arc<NodeResult>> {
+        if let Some(hit) = self.memory.get(key) {
+            return Some(hit);
+        }
+        let hit = self.layers.get(key, &mut rep.warnings)?;
+        rep.cache_from = Some(self.layers.stores()[hit.layer].location());
+        let r = Arc::new(hit.result);
+        self.memory.put(*key, r.clone());
+        Some(r)
+    }
+
     /// Look a job up in the caches; hand back either a finished result or the work to do.
     fn prepare(&self, job: Job) -> Prepared {
         let node = &job.graph_node;
         let mut rep = NodeReport::blank(&node.id, &node.type_name);
         let t0 = Instant::now();
         let key = node.key(&job.inputs);
-        if let Some(hit) = self.memory.get(&key) {
+        let shardable = node.instance.max_shards().is_some();
+        if let (ShardMode::Only(shard), true) = (job.shard, shardable) {
+            let skey = shard_key(&key, shard);
+            rep.notes
+                .push(format!("shard {shard} (key {})", skey.hex()));
+            if let Some(hit) = self.lookup(&skey, &mut rep) {
+                rep.status = NodeStatus::Cached;
+                rep.key = Some(skey);
+                rep.ms = t0.elapsed().as_secs_f64() * 1e3;
+                return Prepared::Done(Ok(hit), rep);
+            }
+            return Prepared::Evaluate(Box::new(Work::new(
+                job,
+                skey,
+                Kind::Shard(shard, key),
+                rep,
+            )));
+        }
+        if let Some(hit) = self.lookup(&key, &mut rep) {
             if node.sink_is_intact(&hit) {
                 if job.checked {
-                    return Prepared::Evaluate(Box::new(Work::checked(job, key, hit, rep)));
+                    return Prepared::Evaluate(Box::new(Work::new(
+                        job,
+                        key,
+                        Kind::Check(hit),
+                        rep,
+                    )));
                 }
                 rep.status = NodeStatus::Cached;
                 rep.ms = t0.elapsed().as_secs_f64() * 1e3;
                 return Prepared::Done(Ok(hit), rep);
             }
+            rep.cache_from = None;
             rep.notes
                 .push("output file is missing or changed on disk: rewritten".into());
-        } else if let Some(disk) = &self.disk {
-            match disk.get(&key) {
-                Ok(Some(stored)) => match decode_stored(stored) {
-                    Ok(hit) => {
-                        let hit = Arc::new(hit);
-                        if node.sink_is_intact(&hit) {
-                            self.memory.put(key, hit.clone());
-                            if job.checked {
-                                return Prepared::Evaluate(Box::new(Work::checked(
-                                    job, key, hit, rep,
-                                )));
-                            }
-                            rep.status = NodeStatus::Cached;
-                            rep.ms = t0.elapsed().as_secs_f64() * 1e3;
-                            return Prepared::Done(Ok(hit), rep);
-                        }
-                        rep.notes
-                            .push("output file is missing or changed on disk: rewritten".into());
-                    }
-                    Err(reason) => {
-                        rep.warnings.push(format!(
-                            "cache entry {} cannot be decoded ({reason}); deleted and recomputed",
-                            disk.entry_path(&key).display()
-                        ));
-                        disk.remove(&key);
-                    }
-                },
-                Ok(None) => {}
-                Err(e @ CacheError::Corrupt { .. }) => {
-                    rep.warnings.push(format!("{e}; deleted and recomputed"));
-                    disk.remove(&key);
-                }
-                Err(e) => rep.warnings.push(format!("{e}; recomputing")),
+        }
+        if !shardable {
+            return Prepared::Evaluate(Box::new(Work::new(job, key, Kind::Whole, rep)));
+        }
+        // A shardable node without its whole result: its shards, if a shard run planned them.
+        let count = self.plan(&key, &mut rep);
+        let parts: Vec<Option<Arc<NodeResult>>> = match count {
+            Some(n) => (0..n)
+                .map(|index| self.lookup(&shard_key(&key, Shard { index, count: n }), &mut rep))
+                .collect(),
+            None => Vec::new(),
+        };
+        rep.cache_from = None;
+        if job.shard == ShardMode::Assemble {
+            let missing: Vec<String> = parts
+                .iter()
+                .enumerate()
+                .filter(|(_, p)| p.is_none())
+                .map(|(index, _)| {
+                    let shard = Shard {
+                        index,
+                        count: parts.len(),
+                    };
+                    format!("{shard} (key {})", shard_key(&key, shard).hex())
+                })
+                .collect();
+            let msg = match count {
+                None => Some(format!(
+                    "--assemble: no shard of node `{}` (key {}) is in the cache; run `specgraph \
+                     run GRAPH --shard I/N` for every I first",
+                    node.id,
+                    key.hex()
+                )),
+                Some(n) if !missing.is_empty() => Some(format!(
+                    "--assemble: {} of {n} shards of node `{}` (key {}) are missing from the \
+                     cache: shard {}; run `specgraph run GRAPH --shard I/{n}` for each",
+                    missing.len(),
+                    node.id,
+                    key.hex(),
+                    missing.join(", shard ")
+                )),
+                Some(_) => None,
+            };
+            if let Some(msg) = msg {
+                rep.key = Some(key);
+                rep.ms = t0.elapsed().as_secs_f64() * 1e3;
+                return Prepared::Done(Err(msg), rep);
             }
         }
-        Prepared::Evaluate(Box::new(Work {
-            job,
-            key,
-            check_against: None,
-            report: rep,
-        }))
+        let kind = if parts.is_empty() {
+            Kind::Whole
+        } else {
+            Kind::Assemble(parts)
+        };
+        Prepared::Evaluate(Box::new(Work::new(job, key, kind, rep)))
+    }
+
+    /// The shard count a shard run recorded for `key`.
+    fn plan(&self, key: &Key, rep: &mut NodeReport) -> Option<usize> {
+        let r = self.lookup(&key.derive("shard-plan", &[]), rep)?;
+        let v = r.outputs.get("shards")?.value().ok()?;
+        match v.as_ref() {
+            Value::Table(t) => match t.rows.first()?.first()? {
+                Cell::Num(n) if *n >= 1.0 && n.fract() == 0.0 => Some(*n as usize),
+                _ => None,
+            },
+            _ => None,
+        }
+    }
+
+    /// Record that `key`'s node was split into `count` shards.
+    fn write_plan(&self, key: &Key, count: usize, warnings: &mut Vec<String>) {
+        let v = Value::Table(Table {
+            columns: vec!["shards".into()],
+            rows: vec![vec![Cell::Num(count as f64)]],
+        });
+        match encode(&v) {
+            Ok(bytes) => {
+                let mut r = NodeResult::default();
+                r.outputs
+                    .insert("shards".into(), Output::new(Arc::new(v), Hash::of(&bytes)));
+                self.put(&key.derive("shard-plan", &[]), Arc::new(r), warnings);
+            }
+            Err(e) => warnings.push(format!("could not encode the shard plan: {e}")),
+        }
+    }
+
+    /// Put a result into the memory cache and every persistent layer.
+    fn put(&self, key: &Key, r: Arc<NodeResult>, warnings: &mut Vec<String>) {
+        if !self.layers.is_empty() {
+            match r.to_entry(key) {
+                Ok(entry) => self.layers.put(key, &entry, warnings),
+                Err(e) => warnings.push(format!("could not encode for the cache: {e}")),
+            }
+        }
+        self.memory.put(*key, r);
     }
 
     /// Put a freshly computed result into the caches.
@@ -276,47 +428,13 @@ impl Engine {
         if rep.status != NodeStatus::Computed {
             return;
         }
-        self.memory.put(key, r.clone());
-        if let Some(disk) = &self.disk {
-            let encoded: Result<Vec<(String, Hash, Vec<u8>)>, String> = r
-                .outputs
-                .iter()
-                .map(|(name, o)| {
-                    encode(&o.value)
-                        .map(|b| (name.clone(), o.hash, b))
-                        .map_err(|e| e.to_string())
-                })
-                .collect();
-            match encoded {
-                Ok(list) => {
-                    let refs: Vec<(&str, Hash, &[u8])> = list
-                        .iter()
-                        .map(|(n, h, b)| (n.as_str(), *h, b.as_slice()))
-                        .collect();
-                    if let Err(e) = disk.put(&key, &refs) {
-                        rep.warnings.push(format!("could not write the cache: {e}"));
-                    }
-                }
-                Err(e) => rep
-                    .warnings
-                    .push(format!("could not encode for the cache: {e}")),
-            }
-        }
+        self.put(&key, r.clone(), &mut rep.warnings);
     }
 }
 
-fn decode_stored(stored: Vec<crate::cache::disk::StoredOutput>) -> Result<NodeResult, String> {
-    let mut r = NodeResult::default();
-    for s in stored {
-        r.outputs.insert(
-            s.name,
-            Output {
-                value: Arc::new(s.value),
-                hash: s.hash,
-            },
-        );
-    }
-    Ok(r)
+/// The cache key of one shard of the node with key `key`.
+fn shard_key(key: &Key, shard: Shard) -> Key {
+    key.derive("shard", &[shard.index as u64, shard.count as u64])
 }
 
 /// Which nodes the targets need: the targets and all their ancestors.
@@ -344,7 +462,12 @@ fn needed_nodes(graph: &Graph, targets: &[String]) -> Result<Vec<bool>, RunError
             roots.push(i);
         }
     }
-    let mut needed = vec![false; n];
+    Ok(ancestors(graph, roots))
+}
+
+/// `roots` and every node they depend on.
+fn ancestors(graph: &Graph, roots: Vec<usize>) -> Vec<bool> {
+    let mut needed = vec![false; graph.nodes.len()];
     let mut stack = roots;
     while let Some(i) = stack.pop() {
         if std::mem::replace(&mut needed[i], true) {
@@ -352,7 +475,7 @@ fn needed_nodes(graph: &Graph, targets: &[String]) -> Result<Vec<bool>, RunError
         }
         stack.extend(graph.nodes[i].inputs.iter().map(|e| e.from));
     }
-    Ok(needed)
+    needed
 }
 
 /// What a pool job needs of its graph node, owned.
@@ -434,14 +557,18 @@ impl NodeRef {
         if !self.sink {
             return true;
         }
-        r.outputs.values().all(|o| match o.value.as_ref() {
-            Value::Files(files) => files.iter().all(|f| {
-                std::fs::read(&f.path)
-                    .map(|b| *blake3::hash(&b).as_bytes() == f.hash)
-                    .unwrap_or(false)
-            }),
-            _ => true,
-        })
+        r.outputs
+            .values()
+            .all(|o| match o.value().map(|v| v.as_ref()) {
+                Ok(Value::Files(files)) => files.iter().all(|f| {
+                    std::fs::read(&f.path)
+                        .map(|b| *blake3::hash(&b).as_bytes() == f.hash)
+                        .unwrap_or(false)
+                }),
+                Ok(_) => true,
+                // An entry of an incompatible build: run the sink again.
+                Err(_) => false,
+            })
     }
 }
 
@@ -453,6 +580,7 @@ struct Job {
     graph_node: NodeRef,
     inputs: Vec<JobInput>,
     checked: bool,
+    shard: ShardMode,
     cancel: Arc<AtomicBool>,
 }
 
@@ -465,72 +593,82 @@ enum Prepared {
 struct Work {
     job: Job,
     key: Key,
-    /// In checked mode, the cached result this evaluation must reproduce.
-    check_against: Option<Arc<NodeResult>>,
+    kind: Kind,
     report: NodeReport,
 }
 
+enum Kind {
+    Whole,
+    /// Checked mode: the cached result this evaluation must reproduce.
+    Check(Arc<NodeResult>),
+    /// One shard, cached under its own key; the node's key, for the shard plan.
+    Shard(Shard, Key),
+    /// The whole result from shards 0..n: the cached ones given, the missing ones computed.
+    Assemble(Vec<Option<Arc<NodeResult>>>),
+}
+
 impl Work {
-    fn checked(job: Job, key: Key, hit: Arc<NodeResult>, report: NodeReport) -> Work {
+    fn new(job: Job, key: Key, kind: Kind, report: NodeReport) -> Work {
         Work {
             job,
             key,
-            check_against: Some(hit),
+            kind,
             report,
         }
     }
 
-    fn evaluate(self) -> (usize, Result<Arc<NodeResult>, String>, NodeReport) {
+    fn evaluate(self, engine: &Engine) -> (usize, Result<Arc<NodeResult>, String>, NodeReport) {
         let Work {
             job,
             key,
-            check_against,
+            kind,
             mut report,
         } = self;
         let t0 = Instant::now();
         let node = &job.graph_node;
         let ctx = EvalContext::new(&node.id, node.grid, &node.base_dir, job.cancel.clone());
         let mut inputs = Inputs::new();
+        let mut bad_input = None;
         for (port, index, out) in &job.inputs {
-            match (out, index) {
-                (Some(o), None) => inputs.insert(port.clone(), o.value.clone()),
-                (Some(o), Some(_)) => inputs.push(port.clone(), o.value.clone()),
-                (None, _) => {}
+            if let Some(o) = out {
+                // Lazy decoding: a cached input is decoded here, by the node that needs it.
+                match o.value() {
+                    Ok(v) if index.is_some() => inputs.push(port.clone(), v.clone()),
+                    Ok(v) => inputs.insert(port.clone(), v.clone()),
+                    Err(e) => {
+                        bad_input = Some(format!(
+                            "input `{port}`: {e} (written by an incompatible build?); run \
+                             `specgraph cache clear`"
+                        ))
+                    }
+                }
             }
         }
-        let evaluated = catch_unwind(AssertUnwindSafe(|| node.instance.evaluate(&ctx, &inputs)));
+        let evaluated = match bad_input {
+            Some(e) => Ok(Err(e)),
+            None => catch_unwind(AssertUnwindSafe(|| match &kind {
+                Kind::Whole | Kind::Check(_) => into_result(node.instance.evaluate(&ctx, &inputs)),
+                Kind::Shard(shard, _) => {
+                    into_result(node.instance.evaluate_shard(&ctx, &inputs, *shard))
+                }
+                Kind::Assemble(parts) => {
+                    assemble(engine, &key, node, &ctx, &inputs, parts).map(|(r, note)| {
+                        report.notes.push(note);
+                        r
+                    })
+                }
+            })),
+        };
         report.warnings.extend(ctx.take_warnings());
         report.notes.extend(ctx.take_notes());
         let result = match evaluated {
             Err(panic) => Err(format!("panicked: {}", panic_message(&panic))),
-            Ok(Err(e)) => Err(e.to_string()),
-            Ok(Ok(outputs)) => {
-                let mut r = NodeResult::default();
-                let mut err = None;
-                for (port, value) in outputs.map {
-                    match encode(&value) {
-                        Ok(bytes) => {
-                            r.outputs.insert(
-                                port,
-                                Output {
-                                    value: Arc::new(value),
-                                    hash: Hash::of(&bytes),
-                                },
-                            );
-                        }
-                        Err(e) => err = Some(format!("output `{port}` cannot be encoded: {e}")),
-                    }
-                }
-                match err {
-                    Some(e) => Err(e),
-                    None => Ok(Arc::new(r)),
-                }
-            }
+            Ok(r) => r,
         };
         report.ms = t0.elapsed().as_secs_f64() * 1e3;
         report.key = Some(key);
-        let result = match (result, check_against) {
-            (Ok(fresh), Some(cached)) => {
+        let result = match (result, kind) {
+            (Ok(fresh), Kind::Check(cached)) => {
                 let same = fresh.outputs.len() == cached.outputs.len()
                     && fresh
                         .outputs
@@ -547,7 +685,14 @@ impl Work {
                 }
                 Ok(fresh)
             }
-            (Ok(fresh), None) => {
+            (Ok(fresh), Kind::Shard(shard, node_key)) => {
+                report.status = NodeStatus::Computed;
+                // The plan before the shard itself (stored by the caller): an assembly that
+                // finds the shard also finds its count.
+                engine.write_plan(&node_key, shard.count, &mut report.warnings);
+                Ok(fresh)
+            }
+            (Ok(fresh), _) => {
                 report.status = NodeStatus::Computed;
                 Ok(fresh)
             }
@@ -555,6 +700,68 @@ impl Work {
         };
         (job.index, result, report)
     }
+}
+
+/// A node's outputs as a result: each value encoded once for its content hash.
+fn into_result(
+    evaluated: Result<Outputs, crate::node::NodeError>,
+) -> Result<Arc<NodeResult>, String> {
+    let outputs = evaluated.map_err(|e| e.to_string())?;
+    let mut r = NodeResult::default();
+    for (port, value) in outputs.map {
+        let bytes =
+            encode(&value).map_err(|e| format!("output `{port}` cannot be encoded: {e}"))?;
+        r.outputs
+            .insert(port, Output::new(Arc::new(value), Hash::of(&bytes)));
+    }
+    Ok(Arc::new(r))
+}
+
+/// Assemble a shardable node's whole result from its shards, computing (and caching) the
+/// missing ones; the note says how many came from where.
+fn assemble(
+    engine: &Engine,
+    key: &Key,
+    node: &NodeRef,
+    ctx: &EvalContext,
+    inputs: &Inputs,
+    parts: &[Option<Arc<NodeResult>>],
+) -> Result<(Arc<NodeResult>, String), String> {
+    let count = parts.len();
+    let mut computed = 0;
+    let mut outputs = Vec::with_capacity(count);
+    for (index, part) in parts.iter().enumerate() {
+        let part = match part {
+            Some(p) => p.clone(),
+            None => {
+                let shard = Shard { index, count };
+                let r = into_result(node.instance.evaluate_shard(ctx, inputs, shard))?;
+                let mut w = Vec::new();
+                engine.put(&shard_key(key, shard), r.clone(), &mut w);
+                for w in w {
+                    ctx.warn(w);
+                }
+                computed += 1;
+                r
+            }
+        };
+        let mut o = Outputs::default();
+        for (port, out) in &part.outputs {
+            let v = out
+                .value()
+                .map_err(|e| format!("shard {index}/{count}, output `{port}`: {e}"))?;
+            o.map.insert(port.clone(), v.as_ref().clone());
+        }
+        outputs.push(o);
+    }
+    let r = into_result(node.instance.assemble(outputs))?;
+    Ok((
+        r,
+        format!(
+            "assembled from {count} shards: {} from the cache, {computed} computed",
+            count - computed
+        ),
+    ))
 }
 
 fn panic_message(p: &Box<dyn std::any::Any + Send>) -> String {

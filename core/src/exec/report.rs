@@ -41,6 +41,8 @@ pub struct NodeReport {
     pub warnings: Vec<String>,
     /// Informational notes (why a sink re-ran).
     pub notes: Vec<String>,
+    /// For a cache hit from a persistent store: which one (a folder, an `s3://` URL).
+    pub cache_from: Option<String>,
 }
 
 impl NodeReport {
@@ -54,6 +56,7 @@ impl NodeReport {
             key: None,
             warnings: Vec::new(),
             notes: Vec::new(),
+            cache_from: None,
         }
     }
     pub fn new(node: &GraphNode, status: NodeStatus) -> Self {
@@ -85,13 +88,15 @@ impl RunReport {
         self.nodes.iter().find(|n| n.id == id)
     }
 
-    /// A node's output value on `port` (its first output when `port` is None).
+    /// A node's output value on `port` (its first output when `port` is None), decoded now if
+    /// it came from a cache; `None` also when a cached value does not decode.
     pub fn output(&self, id: &str, port: Option<&str>) -> Option<&Arc<Value>> {
         let r = self.results.get(id)?;
-        match port {
-            Some(p) => r.outputs.get(p).map(|o| &o.value),
-            None => r.outputs.values().next().map(|o| &o.value),
-        }
+        let o = match port {
+            Some(p) => r.outputs.get(p),
+            None => r.outputs.values().next(),
+        }?;
+        o.value().ok()
     }
 
     /// Exactly `{"total_ms": f64, "nodes": [{"id", "type", "status", "ms", "bytes"}]}`; failed

@@ -116,7 +116,8 @@ pub struct Rendered {
     pub mask: Vec<f32>,
 }
 
-const TILE: u32 = 16;
+/// Tile side in pixels; a shard of `nband_trace` is a run of whole tile rows.
+pub const TILE: u32 = 16;
 
 /// Relative ray-origin offset (× (1 + |p|∞)): far above f32 error at the hit point, far below
 /// any feature of a scene a metre across.
@@ -305,6 +306,7 @@ impl<const C: usize> Tracer<'_, C> {
 fn render_with<const C: usize>(
     scene: &PreparedScene,
     settings: RenderSettings,
+    rows: std::ops::Range<u32>,
     cancelled: &(dyn Fn() -> bool + Sync),
 ) -> Option<Rendered> {
     let tracer = Tracer::<C> {
@@ -317,8 +319,16 @@ fn render_with<const C: usize>(
         settings,
         eps: RAY_OFFSET,
     };
-    let (w, h, n) = (settings.width as usize, settings.height as usize, scene.n);
-    let tiles: Vec<(u32, u32)> = (0..settings.height)
+    // Only rows `rows` of the image (a shard), widened to whole tile rows.
+    let end = rows
+        .end
+        .div_ceil(TILE)
+        .saturating_mul(TILE)
+        .min(settings.height);
+    let rows = (rows.start / TILE * TILE).min(end)..end;
+    let (w, h, n) = (settings.width as usize, rows.len(), scene.n);
+    let tiles: Vec<(u32, u32)> = rows
+        .clone()
         .step_by(TILE as usize)
         .flat_map(|y| {
             (0..settings.width)
@@ -358,7 +368,7 @@ fn render_with<const C: usize>(
             .zip(tmask.chunks_exact(tw))
             .enumerate()
         {
-            let y = y0 as usize + row;
+            let y = (y0 - rows.start) as usize + row;
             let start = y * w + x0 as usize;
             image[start * n..(start + tw) * n].copy_from_slice(src);
             mask[start..start + tw].copy_from_slice(msrc);
@@ -373,12 +383,23 @@ pub fn render(
     settings: RenderSettings,
     cancelled: &(dyn Fn() -> bool + Sync),
 ) -> Option<Rendered> {
+    render_rows(scene, settings, 0..settings.height, cancelled)
+}
+
+/// Render only the tile rows that cover image rows `rows` (a shard): those rows of the whole
+/// image's render, bit for bit, because every pixel depends only on its own samples.
+pub fn render_rows(
+    scene: &PreparedScene,
+    settings: RenderSettings,
+    rows: std::ops::Range<u32>,
+    cancelled: &(dyn Fn() -> bool + Sync),
+) -> Option<Rendered> {
     match scene.n {
-        0..=4 => render_with::<4>(scene, settings, cancelled),
-        5..=8 => render_with::<8>(scene, settings, cancelled),
-        9..=16 => render_with::<16>(scene, settings, cancelled),
-        17..=32 => render_with::<32>(scene, settings, cancelled),
-        33..=64 => render_with::<64>(scene, settings, cancelled),
-        _ => render_with::<128>(scene, settings, cancelled),
+        0..=4 => render_with::<4>(scene, settings, rows, cancelled),
+        5..=8 => render_with::<8>(scene, settings, rows, cancelled),
+        9..=16 => render_with::<16>(scene, settings, rows, cancelled),
+        17..=32 => render_with::<32>(scene, settings, rows, cancelled),
+        33..=64 => render_with::<64>(scene, settings, rows, cancelled),
+        _ => render_with::<128>(scene, settings, rows, cancelled),
     }
 }

@@ -38,11 +38,12 @@ use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 use specgraph_core::{
-    ChannelLayout, EvalContext, Image, Inputs, Node, NodeError, Outputs, PortSpec, PortType, Value,
+    ChannelLayout, EvalContext, Image, Inputs, Node, NodeError, Outputs, PortSpec, PortType, Shard,
+    Value,
 };
 
 use super::accel::BvhLayout;
-use super::integrator::{render, RenderSettings, Strategy};
+use super::integrator::{render_rows, RenderSettings, Strategy, TILE};
 use super::prepare::{load_scene, prepare};
 use super::scene::SceneSource;
 use super::standard::standard_scene;
@@ -195,6 +196,83 @@ outputs: image (N-band, env's layout), mask (object coverage)";
     }
 
     fn evaluate(&self, ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError> {
+        self.render_rows(ctx, inputs, 0..self.height)
+    }
+
+    // Sharding (issue 12): a shard is a run of whole tile rows. Every pixel depends only on
+    // its own samples, so the rows of a shard are the same bits as those rows of the whole
+    // render, and the shards' rows laid one after the other are the whole image.
+    fn max_shards(&self) -> Option<usize> {
+        Some(self.height.div_ceil(TILE) as usize)
+    }
+
+    fn evaluate_shard(
+        &self,
+        ctx: &EvalContext,
+        inputs: &Inputs,
+        shard: Shard,
+    ) -> Result<Outputs, NodeError> {
+        let tile_rows = self.height.div_ceil(TILE) as usize;
+        if shard.count == 0 || shard.index >= shard.count || shard.count > tile_rows {
+            return Err(NodeError::invalid(format!(
+                "shard {shard}: a {}-pixel-high image splits into 1..={tile_rows} shards",
+                self.height
+            )));
+        }
+        let row = |i: usize| ((i * tile_rows / shard.count) as u32 * TILE).min(self.height);
+        self.render_rows(ctx, inputs, row(shard.index)..row(shard.index + 1))
+    }
+
+    fn assemble(&self, parts: Vec<Outputs>) -> Result<Outputs, NodeError> {
+        let mut out = Outputs::default();
+        for port in ["image", "mask"] {
+            let mut images = Vec::with_capacity(parts.len());
+            for (i, p) in parts.iter().enumerate() {
+                match p.map.get(port) {
+                    Some(Value::Image(img)) => images.push(img),
+                    _ => {
+                        return Err(NodeError::invalid(format!(
+                            "shard {i}/{} has no `{port}` image",
+                            parts.len()
+                        )))
+                    }
+                }
+            }
+            let Some(first) = images.first() else {
+                return Err(NodeError::invalid("no shards to assemble"));
+            };
+            let height: usize = images.iter().map(|i| i.height).sum();
+            if height != self.height as usize
+                || images
+                    .iter()
+                    .any(|i| i.width != first.width || i.layout != first.layout)
+            {
+                return Err(NodeError::invalid(format!(
+                    "the shards' `{port}` images do not tile a {}×{} image",
+                    self.width, self.height
+                )));
+            }
+            let mut data = Vec::with_capacity(images.iter().map(|i| i.data.len()).sum());
+            for img in &images {
+                data.extend_from_slice(&img.data);
+            }
+            let mut whole = (*first).clone();
+            whole.height = height;
+            whole.data = std::sync::Arc::new(data);
+            out.map.insert(port.into(), Value::Image(whole));
+        }
+        Ok(out)
+    }
+}
+
+impl NBandTrace {
+    /// Render image rows `rows` (whole tile rows) into `image` and `mask` of that height.
+    fn render_rows(
+        &self,
+        ctx: &EvalContext,
+        inputs: &Inputs,
+        rows: std::ops::Range<u32>,
+    ) -> Result<Outputs, NodeError> {
         self.check_settings().map_err(NodeError::invalid)?;
         let env = inputs.image("env")?;
         if env.width != 2 * env.height {
@@ -251,8 +329,10 @@ outputs: image (N-band, env's layout), mask (object coverage)";
             seed: self.seed,
             strategy: self.strategy,
         };
-        let rendered = render(&scene, settings, &|| ctx.cancelled()).ok_or(NodeError::Cancelled)?;
-        let (w, h) = (self.width as usize, self.height as usize);
+        let rendered =
+            render_rows(&scene, settings, rows, &|| ctx.cancelled()).ok_or(NodeError::Cancelled)?;
+        let w = self.width as usize;
+        let h = rendered.mask.len() / w.max(1);
         let mut image = Image::new(w, h, env.logical_layout().clone(), rendered.image);
         image.attrs = env.attrs.clone();
         image
@@ -851,6 +931,42 @@ mod tests {
         let p = mask.data.iter().position(|&m| m == 1.0).unwrap();
         for (v, r) in img.data[p * n..(p + 1) * n].iter().zip(&rho) {
             assert!((*v as f64 - r).abs() < 2e-3, "{v} vs {r}");
+        }
+    }
+
+    #[test]
+    fn shards_assemble_to_the_whole_render_bit_for_bit() {
+        // The reference is the unsharded render of the same node: its encoded bytes.
+        let env = env_image(3, 16, 8, |x, y, b| 0.2 + 0.1 * ((x + 2 * y + b) % 5) as f32);
+        let scene = sphere_scene("Diffuse(reflectance: Flat(0.5))", "");
+        let t = node(&format!(
+            "(width: 20, height: 50, spp: 4, max_depth: 3, {scene})"
+        ));
+        let ctx = EvalContext::standalone(SpectralGrid::DEFAULT, Path::new("."));
+        let inputs = Inputs::new().with("env", Value::Image(env));
+        let enc = |o: &Outputs, port: &str| specgraph_core::cache::encode(&o.map[port]).unwrap();
+        let whole = t.evaluate(&ctx, &inputs).unwrap();
+        // 50 rows are 4 tile rows (16, 16, 16, 2).
+        assert_eq!(t.max_shards(), Some(4));
+        for count in 1..=4 {
+            let parts = (0..count)
+                .map(|index| {
+                    t.evaluate_shard(&ctx, &inputs, Shard { index, count })
+                        .unwrap()
+                })
+                .collect();
+            let got = t.assemble(parts).unwrap();
+            for port in ["image", "mask"] {
+                assert!(
+                    enc(&got, port) == enc(&whole, port),
+                    "{count} shards, {port}"
+                );
+            }
+        }
+        for (index, count) in [(0, 5), (3, 3), (0, 0)] {
+            assert!(t
+                .evaluate_shard(&ctx, &inputs, Shard { index, count })
+                .is_err());
         }
     }
 

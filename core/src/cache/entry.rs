@@ -1,0 +1,189 @@
+//! The bytes of one cache entry, the same in every store (disk, object store):
+//!
+//! ```text
+//! "SGCACHE2" | key (32) | n_outputs u32
+//!   | { name_len u32 | name | hash (32) | byte_size u64 | len u64 | encoded value }*
+//!   | blake3 of all before (32)
+//! ```
+//!
+//! **Architecture Invariant:** an entry is never trusted without its checksum and its key. The
+//! values stay encoded here; [`super::Output`] decodes one when it is first needed.
+
+use std::ops::Range;
+
+use super::{Hash, Key};
+
+pub const MAGIC: &[u8; 8] = b"SGCACHE2";
+/// Refuse entries larger than this before reading them (a corrupt length field or a foreign
+/// object must not make us allocate terabytes).
+pub const MAX_ENTRY_BYTES: u64 = 16 << 30;
+
+/// One output to encode.
+pub struct OutputRef<'a> {
+    pub name: &'a str,
+    pub hash: Hash,
+    pub byte_size: u64,
+    pub bytes: &'a [u8],
+}
+
+/// A verified entry: its bytes and where each output's encoded value lies in them.
+pub struct Entry {
+    pub bytes: Vec<u8>,
+    pub outputs: Vec<EntryOutput>,
+}
+
+pub struct EntryOutput {
+    pub name: String,
+    pub hash: Hash,
+    pub byte_size: u64,
+    pub range: Range<usize>,
+}
+
+/// Encode an entry.
+pub fn encode(key: &Key, outputs: &[OutputRef]) -> Vec<u8> {
+    let len: usize = outputs
+        .iter()
+        .map(|o| 4 + o.name.len() + 32 + 16 + o.bytes.len())
+        .sum();
+    let mut b = Vec::with_capacity(8 + 32 + 4 + len + 32);
+    b.extend_from_slice(MAGIC);
+    b.extend_from_slice(&key.0);
+    b.extend_from_slice(&(outputs.len() as u32).to_le_bytes());
+    for o in outputs {
+        b.extend_from_slice(&(o.name.len() as u32).to_le_bytes());
+        b.extend_from_slice(o.name.as_bytes());
+        b.extend_from_slice(&o.hash.0);
+        b.extend_from_slice(&o.byte_size.to_le_bytes());
+        b.extend_from_slice(&(o.bytes.len() as u64).to_le_bytes());
+        b.extend_from_slice(o.bytes);
+    }
+    let sum = checksum(&b);
+    b.extend_from_slice(&sum);
+    b
+}
+
+fn checksum(body: &[u8]) -> [u8; 32] {
+    // Large entries are hashed on all cores; blake3's tree hash gives the same digest.
+    let mut hasher = blake3::Hasher::new();
+    if body.len() > 1 << 20 {
+        hasher.update_rayon(body);
+    } else {
+        hasher.update(body);
+    }
+    *hasher.finalize().as_bytes()
+}
+
+/// Verify an entry of `key`; the error is a human reason.
+pub fn parse(bytes: Vec<u8>, key: &Key) -> Result<Entry, String> {
+    if bytes.len() as u64 > MAX_ENTRY_BYTES {
+        return Err("entry is larger than any value specgraph writes".into());
+    }
+    if bytes.len() < MAGIC.len() + 32 + 4 + 32 {
+        return Err(format!("truncated ({} bytes)", bytes.len()));
+    }
+    let body_len = bytes.len() - 32;
+    if checksum(&bytes[..body_len]) != bytes[body_len..] {
+        return Err("checksum mismatch (truncated or modified)".into());
+    }
+    let body = &bytes[..body_len];
+    if &body[..8] != MAGIC {
+        return Err("not a specgraph cache entry (bad magic)".into());
+    }
+    if body[8..40] != key.0 {
+        return Err("entry holds a different key".into());
+    }
+    let mut r = Reader { b: body, at: 40 };
+    let n = r.u32()? as usize;
+    let mut outputs = Vec::with_capacity(n.min(64));
+    for _ in 0..n {
+        let name_len = r.u32()? as usize;
+        let name = String::from_utf8(r.take(name_len)?.to_vec())
+            .map_err(|_| "output name is not UTF-8".to_string())?;
+        let mut hash = [0u8; 32];
+        hash.copy_from_slice(r.take(32)?);
+        let byte_size = r.u64()?;
+        let len = usize::try_from(r.u64()?).map_err(|_| "truncated".to_string())?;
+        let start = r.at;
+        r.take(len)?;
+        outputs.push(EntryOutput {
+            name,
+            hash: Hash(hash),
+            byte_size,
+            range: start..start + len,
+        });
+    }
+    if r.at != body.len() {
+        return Err("trailing bytes after the last output".into());
+    }
+    Ok(Entry { bytes, outputs })
+}
+
+struct Reader<'a> {
+    b: &'a [u8],
+    at: usize,
+}
+
+impl<'a> Reader<'a> {
+    fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
+        let end = self
+            .at
+            .checked_add(n)
+            .filter(|&e| e <= self.b.len())
+            .ok_or_else(|| "truncated".to_string())?;
+        let s = &self.b[self.at..end];
+        self.at = end;
+        Ok(s)
+    }
+    fn u32(&mut self) -> Result<u32, String> {
+        let s = self.take(4)?;
+        Ok(u32::from_le_bytes([s[0], s[1], s[2], s[3]]))
+    }
+    fn u64(&mut self) -> Result<u64, String> {
+        let mut a = [0u8; 8];
+        a.copy_from_slice(self.take(8)?);
+        Ok(u64::from_le_bytes(a))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_trip_and_every_truncation_and_flip_is_refused() {
+        let key = Hash::of(b"key");
+        let a = b"first value".to_vec();
+        let b = vec![7u8; 300];
+        let outs = [
+            OutputRef {
+                name: "image",
+                hash: Hash::of(&a),
+                byte_size: 44,
+                bytes: &a,
+            },
+            OutputRef {
+                name: "mask",
+                hash: Hash::of(&b),
+                byte_size: 1200,
+                bytes: &b,
+            },
+        ];
+        let full = encode(&key, &outs);
+        let e = parse(full.clone(), &key).unwrap();
+        assert_eq!(e.outputs.len(), 2);
+        assert_eq!(e.outputs[0].name, "image");
+        assert_eq!(&e.bytes[e.outputs[0].range.clone()], &a[..]);
+        assert_eq!(&e.bytes[e.outputs[1].range.clone()], &b[..]);
+        assert_eq!(e.outputs[1].byte_size, 1200);
+        assert!(parse(full.clone(), &Hash::of(b"other")).is_err());
+        // Brute force: every truncation and every single-bit flip must be refused.
+        for cut in 0..full.len() {
+            assert!(parse(full[..cut].to_vec(), &key).is_err(), "cut at {cut}");
+        }
+        for i in 0..full.len() {
+            let mut x = full.clone();
+            x[i] ^= 0x40;
+            assert!(parse(x, &key).is_err(), "flip at {i}");
+        }
+    }
+}
