@@ -12,7 +12,7 @@ use std::process::Command;
 use std::sync::Arc;
 
 use specgraph_core::cache::disk::DiskCache;
-use specgraph_core::cache::{encode, Hash, Layers, NodeResult, Output, Store};
+use specgraph_core::cache::{encode, entry, Hash, Layers, NodeResult, Output, Store};
 use specgraph_core::exec::{Engine, Quiet, RunOptions};
 use specgraph_core::graph;
 use specgraph_core::{ChannelLayout, Image, Value};
@@ -89,18 +89,36 @@ pub fn run() {
 
     // Durability: the same cache writes with and without fsync (file before the rename,
     // folder after it). Each write goes to a fresh key, so every one really writes.
+    // The entry's encoded value, re-wrapped under a fresh key for each write (outside the
+    // timed part), so every write is a real 49.8 MB write.
+    let parsed = entry::parse(entry.clone(), &key).expect("the entry parses");
+    let out = &parsed.outputs[0];
+    let value = &parsed.bytes[out.range.clone()];
+    let writer = DiskCache::open(&tmp.path().join("tp")).expect("cache");
     let mut n = 0u32;
     let mut put_ms = |durable: bool| {
         specgraph_core::atomic::set_durable(durable);
-        let ms = median_ms(9, || {
-            n += 1;
-            let key = Hash::of(format!("put-{n}").as_bytes());
-            cache
-                .put(&key, &[("out", Hash::of(&bytes), &bytes)])
-                .expect("put");
-        });
+        let mut times: Vec<f64> = (0..9)
+            .map(|_| {
+                n += 1;
+                let key = Hash::of(format!("put-{n}").as_bytes());
+                let e = entry::encode(
+                    &key,
+                    &[entry::OutputRef {
+                        name: "out",
+                        hash: out.hash,
+                        byte_size: out.byte_size,
+                        bytes: value,
+                    }],
+                );
+                let t = std::time::Instant::now();
+                writer.put(&key, &e).expect("put");
+                t.elapsed().as_secs_f64() * 1e3
+            })
+            .collect();
         specgraph_core::atomic::set_durable(true);
-        ms
+        times.sort_by(|a, b| a.total_cmp(b));
+        times[times.len() / 2]
     };
     let (put_sync, put_nosync) = (put_ms(true), put_ms(false));
     println!(

@@ -71,7 +71,16 @@ impl ObjectCache {
         let (bucket, prefix) = parse_url(url)
             .unwrap_or_else(|| Err(format!("`{url}` is not an s3:// URL")))
             .map_err(remote)?;
-        let mut b = AmazonS3Builder::new().with_bucket_name(&bucket);
+        // The client options first: `with_client_options` replaces them whole, so an
+        // `allow_http` (or AWS_ALLOW_HTTP) set before it would be lost ("URL scheme is not
+        // allowed").
+        let mut b = AmazonS3Builder::new()
+            .with_bucket_name(&bucket)
+            .with_client_options(
+                ClientOptions::new()
+                    .with_connect_timeout(Duration::from_secs(5))
+                    .with_timeout(Duration::from_secs(300)),
+            );
         for (k, v) in &vars {
             if k.starts_with("AWS_") && !v.is_empty() {
                 if let Ok(config_key) = k.to_ascii_lowercase().parse() {
@@ -114,11 +123,6 @@ impl ObjectCache {
                 max_retries: 2,
                 retry_timeout: Duration::from_secs(20),
             })
-            .with_client_options(
-                ClientOptions::new()
-                    .with_connect_timeout(Duration::from_secs(5))
-                    .with_timeout(Duration::from_secs(300)),
-            )
             .build()
             .map_err(|e| remote(format!("cannot configure the S3 client: {e}")))?;
         let c = Self::with_store(url, &prefix, Arc::new(store))?;
