@@ -183,9 +183,16 @@ fn a_second_machine_computes_no_step_a_node_and_writes_the_same_bytes() {
         &["--cache", &url, "--stats-json", dir_arg(&stats)],
     )
     .ok();
+    // paper.ron holds the D65 illuminant twice (`capture_light` and `illuminant`): one key,
+    // so whichever runs second is a memory hit within the run. Nothing else is cached.
+    let cached: Vec<String> = statuses(&stats)
+        .into_iter()
+        .filter(|(_, s)| s == "cached")
+        .map(|(id, _)| id)
+        .collect();
     assert!(
-        statuses(&stats).iter().all(|(_, s)| s == "computed"),
-        "{}",
+        cached.is_empty() || cached == ["capture_light"] || cached == ["illuminant"],
+        "{cached:?}: {}",
         first.stdout
     );
     same_outputs(a.path(), &want, "machine 1");
@@ -204,8 +211,12 @@ fn a_second_machine_computes_no_step_a_node_and_writes_the_same_bytes() {
         assert_eq!(s, if sink { "computed" } else { "cached" }, "{id}: {st:?}");
     }
     let hits = st.len() - 3;
+    // Every hit is read from the bucket, but the duplicate illuminant may be a memory hit.
     assert!(
-        second.stdout.contains(&format!("({hits} from {url})")),
+        second.stdout.contains(&format!("({hits} from {url})"))
+            || second
+                .stdout
+                .contains(&format!("({} from {url})", hits - 1)),
         "every hit is read from the bucket: {}",
         second.stdout
     );

@@ -19,6 +19,9 @@ use std::time::{Duration, SystemTime};
 pub use super::CacheError;
 use super::{entry::MAX_ENTRY_BYTES, CacheStats, Key, Store};
 
+/// A file of the cache folder with its metadata.
+type FileMeta = (PathBuf, std::fs::Metadata);
+
 /// The default size cap, as sccache's: 10 GiB.
 pub const DEFAULT_CAP: u64 = 10 << 30;
 
@@ -87,19 +90,13 @@ impl DiskCache {
         crate::atomic::write_atomic(path, bytes)
     }
 
-    fn entries(&self) -> Vec<(PathBuf, std::fs::Metadata)> {
+    fn entries(&self) -> Vec<FileMeta> {
         self.scan().0
     }
 
     /// Every entry file, and every temporary file (the atomic writer's, beside the entries, or
     /// an older build's in `v2/tmp/`), with their metadata.
-    #[allow(clippy::type_complexity)]
-    fn scan(
-        &self,
-    ) -> (
-        Vec<(PathBuf, std::fs::Metadata)>,
-        Vec<(PathBuf, std::fs::Metadata)>,
-    ) {
+    fn scan(&self) -> (Vec<FileMeta>, Vec<FileMeta>) {
         let (mut entries, mut temps) = (Vec::new(), Vec::new());
         let Ok(dirs) = std::fs::read_dir(self.version_dir()) else {
             return (entries, temps);

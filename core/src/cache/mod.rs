@@ -84,9 +84,12 @@ pub struct Output {
 
 struct LazyValue {
     value: OnceLock<Result<Arc<Value>, String>>,
-    /// The encoded value (a range of a shared entry buffer) until it is decoded.
-    raw: Mutex<Option<(Arc<Vec<u8>>, Range<usize>)>>,
+    /// The encoded value until it is decoded.
+    raw: Mutex<Option<Encoded>>,
 }
+
+/// An encoded value: a range of a shared entry buffer.
+type Encoded = (Arc<Vec<u8>>, Range<usize>);
 
 impl Output {
     /// An output whose value is in hand.

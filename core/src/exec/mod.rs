@@ -220,7 +220,7 @@ impl Engine {
                 in_flight += 1;
                 scope.spawn(move |_| {
                     let out = match self.prepare(job) {
-                        Prepared::Done(res, rep) => (i, res, rep),
+                        Prepared::Done(res, rep) => (i, res, *rep),
                         Prepared::Evaluate(work) => work.evaluate(self),
                     };
                     let _ = tx.send(out);
@@ -298,7 +298,7 @@ impl Engine {
                 rep.status = NodeStatus::Cached;
                 rep.key = Some(skey);
                 rep.ms = t0.elapsed().as_secs_f64() * 1e3;
-                return Prepared::Done(Ok(hit), rep);
+                return Prepared::Done(Ok(hit), Box::new(rep));
             }
             return Prepared::Evaluate(Box::new(Work::new(
                 job,
@@ -319,7 +319,7 @@ impl Engine {
                 }
                 rep.status = NodeStatus::Cached;
                 rep.ms = t0.elapsed().as_secs_f64() * 1e3;
-                return Prepared::Done(Ok(hit), rep);
+                return Prepared::Done(Ok(hit), Box::new(rep));
             }
             rep.cache_from = None;
             rep.notes
@@ -370,7 +370,7 @@ impl Engine {
             if let Some(msg) = msg {
                 rep.key = Some(key);
                 rep.ms = t0.elapsed().as_secs_f64() * 1e3;
-                return Prepared::Done(Err(msg), rep);
+                return Prepared::Done(Err(msg), Box::new(rep));
             }
         }
         let kind = if parts.is_empty() {
@@ -585,7 +585,7 @@ struct Job {
 }
 
 enum Prepared {
-    Done(Result<Arc<NodeResult>, String>, NodeReport),
+    Done(Result<Arc<NodeResult>, String>, Box<NodeReport>),
     Evaluate(Box<Work>),
 }
 
