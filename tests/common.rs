@@ -84,14 +84,76 @@ pub fn status_of(st: &[(String, String)], id: &str) -> String {
         .unwrap_or_else(|| panic!("node {id} not in stats {st:?}"))
 }
 
+/// graphs/paper.ron's capture at test size: 128×64, with the white patch of `merge` moved to
+/// where the chart's `white 9.5` lies at that size (see graphs/hdr.ron, same scene).
+pub const PAPER_SMALL_CAPTURE: &[&str] = &[
+    "--set",
+    "capture.width=128",
+    "--set",
+    "capture.height=64",
+    "--set",
+    "merge.white=Patch(x: 0, y: 31, width: 3, height: 3, reflectance: 0.8866)",
+];
+
 /// A temporary project folder with `graphs/` holding a copy of the shipped colorimetry graph.
 pub fn project() -> tempfile::TempDir {
+    project_with("colorimetry.ron")
+}
+
+/// A temporary project folder with `graphs/` holding a copy of the shipped graph `name`.
+pub fn project_with(name: &str) -> tempfile::TempDir {
     let d = tempfile::tempdir().expect("temp dir");
     std::fs::create_dir_all(d.path().join("graphs")).unwrap();
     std::fs::copy(
-        repo().join("graphs/colorimetry.ron"),
-        d.path().join("graphs/colorimetry.ron"),
+        repo().join("graphs").join(name),
+        d.path().join("graphs").join(name),
     )
     .unwrap();
     d
 }
+
+/// A toy relighting graph (tests/relight.rs, tests/view.rs): Step A at toy size (synthetic
+/// environment → Wiener → 6 bands → N-band trace of `scene.ron` at `width`×`height`, 4 spp)
+/// writing the relightable EXR `out/render.exr`, and Step B under illuminant A up to `xyz`;
+/// `extra` holds the test's own nodes. The virtual camera's Wiener matrix is the affine
+/// (mean-centred) one, so the relighting's constant column is exercised.
+pub fn toy_relight_graph(width: u32, height: u32, extra: &str) -> String {
+    let trace = format!(
+        r#"        (id: "trace", type: "nband_trace",
+         params: (width: {width}, height: {height}, spp: 4, scene: "scene.ron"),
+         inputs: {{"env": "env", "materials": "paint_bands"}}),
+"#
+    );
+    format!("({TOY_RELIGHT_HEAD}{trace}{TOY_RELIGHT_TAIL}{extra}    ],\n)")
+}
+
+const TOY_RELIGHT_HEAD: &str = r#"
+    grid: (start: 380, end: 780, step: 5),
+    nodes: [
+        (id: "capture", type: "synthetic_capture",
+         params: (width: 64, height: 32, folder: "", spectral_truth: false)),
+        (id: "camera", type: "sensitivity", params: (camera: "builtin:nikon_d5100")),
+        (id: "daylight", type: "illuminant", params: (spec: "D65")),
+        (id: "training", type: "spectra", params: (source: "builtin:ces99")),
+        (id: "wiener", type: "wiener_matrix",
+         inputs: {"sensitivity": "camera", "illuminant": "daylight", "training": "training"}),
+        (id: "estimate", type: "wiener_estimate",
+         inputs: {"image": "capture.camera_rgb", "matrix": "wiener"}),
+        (id: "virtual", type: "sensitivity", params: (camera: "gaussian:6:420-680:60")),
+        (id: "virtual_wiener", type: "wiener_matrix", params: (prior: Training(centred: true)),
+         inputs: {"sensitivity": "virtual", "training": "training"}),
+        (id: "env", type: "band_project", inputs: {"image": "estimate", "sensitivity": "virtual"}),
+        (id: "paint_spectra", type: "spectra", params: (source: "builtin:colorchecker", select: ["red"])),
+        (id: "paint_bands", type: "band_project",
+         inputs: {"image": "paint_spectra", "sensitivity": "virtual"}),
+"#;
+
+const TOY_RELIGHT_TAIL: &str = r#"        (id: "relightable", type: "write_image", params: (path: "out/render.exr"),
+         inputs: {"image": "trace.image", "reconstruction": "virtual_wiener"}),
+        (id: "illuminant", type: "illuminant", params: (spec: "A")),
+        (id: "reconstruct", type: "wiener_estimate",
+         inputs: {"image": "trace.image", "matrix": "virtual_wiener"}),
+        (id: "radiance", type: "illuminant_multiply",
+         inputs: {"image": "reconstruct", "illuminant": "illuminant"}),
+        (id: "xyz", type: "to_xyz", inputs: {"spectra": "radiance", "illuminant": "illuminant"}),
+"#;

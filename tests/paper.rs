@@ -10,8 +10,7 @@ use std::path::Path;
 
 use common::{repo, specgraph, status_of, statuses};
 
-/// The shipped graph at toy size. The capture is 128×64, so the white patch of `merge` moves
-/// to where the chart's `white 9.5` lies at that size (see graphs/hdr.ron, same scene).
+/// The shipped graph at toy size (with common::PAPER_SMALL_CAPTURE).
 const TOY: &[&str] = &[
     "--set",
     "trace.width=48",
@@ -19,12 +18,6 @@ const TOY: &[&str] = &[
     "trace.height=27",
     "--set",
     "trace.spp=4",
-    "--set",
-    "capture.width=128",
-    "--set",
-    "capture.height=64",
-    "--set",
-    "merge.white=Patch(x: 0, y: 31, width: 3, height: 3, reflectance: 0.8866)",
     // The display's white level as `specgraph relight --y-white` is given it below.
     "--set",
     "display.y_white=120",
@@ -44,6 +37,7 @@ fn project() -> tempfile::TempDir {
 fn run(dir: &Path, extra: &[&str]) -> common::Run {
     let mut args = vec!["run", "graphs/paper.ron"];
     args.extend_from_slice(TOY);
+    args.extend_from_slice(common::PAPER_SMALL_CAPTURE);
     args.extend_from_slice(extra);
     specgraph(dir, &args)
 }

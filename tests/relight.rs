@@ -8,48 +8,20 @@ use std::path::Path;
 
 use common::specgraph;
 
-/// Step A at toy size (synthetic environment → Wiener → 6 bands → N-band trace) writing the
-/// relightable EXR, and Step B under `illuminant` writing `out/stepb.png`. The virtual camera's
-/// Wiener matrix is the affine (mean-centred) one, so the homogeneous column is exercised.
-const GRAPH: &str = r#"(
-    grid: (start: 380, end: 780, step: 5),
-    nodes: [
-        (id: "capture", type: "synthetic_capture",
-         params: (width: 64, height: 32, folder: "", spectral_truth: false)),
-        (id: "camera", type: "sensitivity", params: (camera: "builtin:nikon_d5100")),
-        (id: "daylight", type: "illuminant", params: (spec: "D65")),
-        (id: "training", type: "spectra", params: (source: "builtin:ces99")),
-        (id: "wiener", type: "wiener_matrix",
-         inputs: {"sensitivity": "camera", "illuminant": "daylight", "training": "training"}),
-        (id: "estimate", type: "wiener_estimate",
-         inputs: {"image": "capture.camera_rgb", "matrix": "wiener"}),
-        (id: "virtual", type: "sensitivity", params: (camera: "gaussian:6:420-680:60")),
-        (id: "virtual_wiener", type: "wiener_matrix", params: (prior: Training(centred: true)),
-         inputs: {"sensitivity": "virtual", "training": "training"}),
-        (id: "env", type: "band_project", inputs: {"image": "estimate", "sensitivity": "virtual"}),
-        (id: "paint_spectra", type: "spectra", params: (source: "builtin:colorchecker", select: ["red"])),
-        (id: "paint_bands", type: "band_project",
-         inputs: {"image": "paint_spectra", "sensitivity": "virtual"}),
-        (id: "trace", type: "nband_trace",
-         params: (width: 40, height: 30, spp: 4, scene: "scene.ron"),
-         inputs: {"env": "env", "materials": "paint_bands"}),
-        (id: "relightable", type: "write_image", params: (path: "out/render.exr"),
-         inputs: {"image": "trace.image", "reconstruction": "virtual_wiener"}),
-        (id: "illuminant", type: "illuminant", params: (spec: "A")),
-        (id: "reconstruct", type: "wiener_estimate",
-         inputs: {"image": "trace.image", "matrix": "virtual_wiener"}),
-        (id: "radiance", type: "illuminant_multiply",
-         inputs: {"image": "reconstruct", "illuminant": "illuminant"}),
-        (id: "xyz", type: "to_xyz", inputs: {"spectra": "radiance", "illuminant": "illuminant"}),
-        (id: "display", type: "display", inputs: {"colours": "xyz"}),
+/// The toy relighting graph's own nodes (common::toy_relight_graph): Step B under `illuminant`
+/// writing `out/stepb.png`.
+const STEP_B_PNG: &str = r#"        (id: "display", type: "display", inputs: {"colours": "xyz"}),
         (id: "output", type: "write_image", params: (path: "out/stepb.png"),
          inputs: {"image": "display"}),
-    ],
-)"#;
+"#;
 
 fn project() -> tempfile::TempDir {
     let d = tempfile::tempdir().expect("temp dir");
-    std::fs::write(d.path().join("paper.ron"), GRAPH).unwrap();
+    std::fs::write(
+        d.path().join("paper.ron"),
+        common::toy_relight_graph(40, 30, STEP_B_PNG),
+    )
+    .unwrap();
     // A small glossy sphere on a diffuse plate: the material named `red` is the ColorChecker
     // patch, projected to the 6 bands.
     std::fs::write(d.path().join("scene.ron"), SCENE).unwrap();

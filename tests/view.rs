@@ -29,49 +29,22 @@ use specgraph_nodes::colour::xyz::uv_prime;
 use specgraph_nodes::display::relight::{relight_plan, RelightOptions};
 use webdriver::{http, Driver};
 
-/// Step A at toy size writing the relightable EXR (affine W_v, so the constant column is
-/// exercised), and the graph's own Step B under A written as an XYZ EXR (the probe's reference)
-/// plus a plain camera-RGB EXR (no relighting metadata).
-const GRAPH: &str = r#"(
-    grid: (start: 380, end: 780, step: 5),
-    nodes: [
-        (id: "capture", type: "synthetic_capture",
-         params: (width: 64, height: 32, folder: "", spectral_truth: false)),
-        (id: "camera", type: "sensitivity", params: (camera: "builtin:nikon_d5100")),
-        (id: "daylight", type: "illuminant", params: (spec: "D65")),
-        (id: "training", type: "spectra", params: (source: "builtin:ces99")),
-        (id: "wiener", type: "wiener_matrix",
-         inputs: {"sensitivity": "camera", "illuminant": "daylight", "training": "training"}),
-        (id: "estimate", type: "wiener_estimate",
-         inputs: {"image": "capture.camera_rgb", "matrix": "wiener"}),
-        (id: "virtual", type: "sensitivity", params: (camera: "gaussian:6:420-680:60")),
-        (id: "virtual_wiener", type: "wiener_matrix", params: (prior: Training(centred: true)),
-         inputs: {"sensitivity": "virtual", "training": "training"}),
-        (id: "env", type: "band_project", inputs: {"image": "estimate", "sensitivity": "virtual"}),
-        (id: "paint_spectra", type: "spectra", params: (source: "builtin:colorchecker", select: ["red"])),
-        (id: "paint_bands", type: "band_project",
-         inputs: {"image": "paint_spectra", "sensitivity": "virtual"}),
-        (id: "trace", type: "nband_trace",
-         params: (width: 96, height: 64, spp: 4, scene: "scene.ron"),
-         inputs: {"env": "env", "materials": "paint_bands"}),
-        (id: "relightable", type: "write_image", params: (path: "out/render.exr"),
-         inputs: {"image": "trace.image", "reconstruction": "virtual_wiener"}),
-        (id: "plain", type: "write_image", params: (path: "out/plain.exr"),
+/// The toy relighting graph's own nodes (common::toy_relight_graph): the graph's Step B under A
+/// written as an XYZ EXR (the probe's reference), and a plain camera-RGB EXR (no relighting
+/// metadata).
+const VIEW_OUTPUTS: &str = r#"        (id: "plain", type: "write_image", params: (path: "out/plain.exr"),
          inputs: {"image": "capture.camera_rgb"}),
-        (id: "illuminant", type: "illuminant", params: (spec: "A")),
-        (id: "reconstruct", type: "wiener_estimate",
-         inputs: {"image": "trace.image", "matrix": "virtual_wiener"}),
-        (id: "radiance", type: "illuminant_multiply",
-         inputs: {"image": "reconstruct", "illuminant": "illuminant"}),
-        (id: "xyz", type: "to_xyz", inputs: {"spectra": "radiance", "illuminant": "illuminant"}),
         (id: "xyz_out", type: "write_image", params: (path: "out/xyz_A.exr"),
          inputs: {"image": "xyz"}),
-    ],
-)"#;
+"#;
 
 fn project() -> tempfile::TempDir {
     let d = tempfile::tempdir().expect("temp dir");
-    std::fs::write(d.path().join("paper.ron"), GRAPH).unwrap();
+    std::fs::write(
+        d.path().join("paper.ron"),
+        common::toy_relight_graph(96, 64, VIEW_OUTPUTS),
+    )
+    .unwrap();
     std::fs::write(
         d.path().join("scene.ron"),
         include_str!("relight_scene.ron"),

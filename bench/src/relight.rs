@@ -39,6 +39,24 @@ fn cpu_ns() -> u64 {
         .sum()
 }
 
+/// `render` relit under `illuminant` (Step B composed, the display deferred) and its display
+/// encoding: what the relight kernel `encode_u8` takes.
+pub fn relit(render: &Image, illuminant: &str) -> (Image, DisplayEncoding) {
+    let (deferred, _) = relight_image(
+        render,
+        &RelightOptions {
+            illuminant: illuminant.into(),
+            ..Default::default()
+        },
+        Path::new("."),
+    )
+    .expect("Step B composes");
+    let enc = DisplayEncoding::of(&deferred)
+        .expect("attr parses")
+        .expect("deferred display");
+    (deferred, enc)
+}
+
 /// (median wall ms, median CPU ms) of `reps` runs after one warm-up.
 fn measure(reps: usize, mut f: impl FnMut()) -> (f64, f64) {
     f();
@@ -171,18 +189,7 @@ pub fn run() {
     let reps = 15;
     for centred in [false, true] {
         let render = band_render(w, h, centred);
-        let (deferred, _) = relight_image(
-            &render,
-            &RelightOptions {
-                illuminant: "A".into(),
-                ..Default::default()
-            },
-            Path::new("."),
-        )
-        .expect("Step B composes");
-        let enc = DisplayEncoding::of(&deferred)
-            .expect("attr parses")
-            .expect("deferred display");
+        let (deferred, enc) = relit(&render, "A");
         let pending = deferred.pending.as_ref().expect("one pending map");
         let stored = deferred.stored_channels();
         let (kw, kc) = measure(reps, || {
@@ -244,7 +251,11 @@ pub fn run() {
 /// of the first. Each relight uses an illuminant not seen before (daylight at 3000 K, 3100 K, …)
 /// so that Step B really runs; its stats must show every Step A node `cached`.
 fn cli_relight() {
-    let exe = super::timing::repo().join("target/release/specgraph");
+    cli_relight_with(&super::timing::repo().join("target/release/specgraph"), "");
+}
+
+/// The CLI relight figure for the binary `exe` (`label` names it in the line printed).
+pub fn cli_relight_with(exe: &std::path::Path, label: &str) {
     if !exe.is_file() {
         println!(
             "(build target/release/specgraph for the CLI relight figure: cargo build --release)"
@@ -262,7 +273,7 @@ fn cli_relight() {
     }
     let run = |extra: &[String]| -> (f64, bool) {
         let t = Instant::now();
-        let ok = Command::new(&exe)
+        let ok = Command::new(exe)
             .current_dir(tmp.path())
             .args(["run", "graphs/paper.ron"])
             .args(extra)
@@ -323,7 +334,7 @@ fn cli_relight() {
     }
     let (c, r) = (med(cached), med(relit));
     println!(
-        "CLI relight of graphs/paper.ron (640x360, new process each): first run {:.1} s; fully \
+        "CLI relight of graphs/paper.ron{label} (640x360, new process each): first run {:.1} s; fully \
          cached run {c:.1} ms; --set illuminant.spec=daylight:<new K> {r:.1} ms; ratio {:.2} \
          (must be <= 1.5); every Step A node cached in all {reps} relights: {step_a_cached}",
         first / 1e3,

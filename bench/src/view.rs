@@ -17,10 +17,9 @@ use std::io::{BufRead, BufReader};
 use std::path::Path;
 use std::process::{Command, Stdio};
 
-use specgraph_nodes::display::deferred::{encode_u8, DisplayEncoding};
-use specgraph_nodes::display::relight::{relight_image, RelightOptions};
+use specgraph_nodes::display::deferred::encode_u8;
 
-use crate::relight::band_render;
+use crate::relight::{band_render, relit};
 
 /// Slider changes timed (each one a full software-rendered frame).
 const FRAMES: usize = 10;
@@ -55,18 +54,7 @@ pub fn run() {
     .expect("EXR written");
 
     // CPU: the relight kernel on the same image, daylight:3000 (the slider's first stop).
-    let (deferred, _) = relight_image(
-        &render,
-        &RelightOptions {
-            illuminant: "daylight:3000".into(),
-            ..Default::default()
-        },
-        Path::new("."),
-    )
-    .expect("Step B composes");
-    let enc = DisplayEncoding::of(&deferred)
-        .expect("attr parses")
-        .expect("deferred display");
+    let (deferred, enc) = relit(&render, "daylight:3000");
     let cpu = crate::timing::median_ms(9, || encode_u8(&deferred, &enc).expect("kernel runs"));
 
     let mut viewer = Command::new(&exe)

@@ -27,19 +27,8 @@ pub fn render_load_error(e: &LoadError) -> String {
     let path = e.path.display().to_string();
     let mut out = String::new();
     for d in &e.diagnostics {
-        let node = d
-            .node
-            .as_ref()
-            .map(|n| format!("node `{n}`: "))
-            .unwrap_or_default();
-        if d.line > 0 {
-            out += &format!(
-                "{path}:{}:{}: error[{}]: {node}{}\n",
-                d.line, d.col, d.code, d.message
-            );
-        } else {
-            out += &format!("{path}: error[{}]: {node}{}\n", d.code, d.message);
-        }
+        out += &d.header(&path);
+        out.push('\n');
         if let (Some(span), true) = (&d.span, d.line > 0) {
             out += &snippet(&e.text, span.clone(), d.line);
         }
@@ -47,10 +36,8 @@ pub fn render_load_error(e: &LoadError) -> String {
             out += &format!("   = help: {h}\n");
         }
     }
-    out += &format!(
-        "{path}: {} problem(s); nothing was run\n",
-        e.diagnostics.len()
-    );
+    out += &e.summary();
+    out.push('\n');
     out
 }
 

@@ -71,19 +71,7 @@ fn graph_error_value<'py>(py: Python<'py>, e: &LoadError) -> PyResult<Bound<'py,
     let problems = PyList::empty(py);
     let mut lines = Vec::new();
     for d in &e.diagnostics {
-        let node = d
-            .node
-            .as_ref()
-            .map(|n| format!("node `{n}`: "))
-            .unwrap_or_default();
-        lines.push(if d.line > 0 {
-            format!(
-                "{path}:{}:{}: error[{}]: {node}{}",
-                d.line, d.col, d.code, d.message
-            )
-        } else {
-            format!("{path}: error[{}]: {node}{}", d.code, d.message)
-        });
+        lines.push(d.header(&path));
         if let Some(h) = &d.help {
             lines.push(format!("  help: {h}"));
         }
@@ -97,10 +85,7 @@ fn graph_error_value<'py>(py: Python<'py>, e: &LoadError) -> PyResult<Bound<'py,
         p.set_item("help", d.help.clone())?;
         problems.append(p)?;
     }
-    lines.push(format!(
-        "{path}: {} problem(s); nothing was run",
-        e.diagnostics.len()
-    ));
+    lines.push(e.summary());
     err_type(py, "GraphError")?.call1((lines.join("\n"), problems))
 }
 
@@ -356,6 +341,7 @@ impl PyGraph {
             targets,
             threads,
             checked,
+            ..RunOptions::default()
         };
         let observer = Progress {
             callback: progress,

@@ -110,3 +110,35 @@ pub struct LoadError {
     pub text: String,
     pub diagnostics: Vec<Diagnostic>,
 }
+
+impl Diagnostic {
+    /// The first line of the report, as compilers write it so that editors jump to the place:
+    /// `PATH:LINE:COL: error[CODE]: node `ID`: MESSAGE` (no line and column without a place).
+    /// The CLI and the Python package both print this.
+    pub fn header(&self, path: &str) -> String {
+        let node = self
+            .node
+            .as_ref()
+            .map(|n| format!("node `{n}`: "))
+            .unwrap_or_default();
+        if self.line > 0 {
+            format!(
+                "{path}:{}:{}: error[{}]: {node}{}",
+                self.line, self.col, self.code, self.message
+            )
+        } else {
+            format!("{path}: error[{}]: {node}{}", self.code, self.message)
+        }
+    }
+}
+
+impl LoadError {
+    /// The report's last line: how many problems, and that nothing ran.
+    pub fn summary(&self) -> String {
+        format!(
+            "{}: {} problem(s); nothing was run",
+            self.path.display(),
+            self.diagnostics.len()
+        )
+    }
+}

@@ -194,7 +194,8 @@ impl Convergence {
     }
 }
 
-const TILE: u32 = 16;
+/// Tile side in pixels; a shard of `nband_trace` is a run of whole tile rows.
+pub const TILE: u32 = 16;
 
 /// Relative ray-origin offset (× (1 + |p|∞)): far above f32 error at the hit point, far below
 /// any feature of a scene a metre across.
@@ -424,10 +425,10 @@ impl TileState {
     }
 }
 
-/// The image's tiles, row-major (TILE × TILE, clipped at the right and bottom edges).
-fn tiles(width: u32, height: u32) -> Vec<(u32, u32)> {
-    (0..height)
-        .step_by(TILE as usize)
+/// The tiles of image rows `rows` (whole tile rows), row-major (TILE × TILE, clipped at the
+/// right and bottom edges).
+fn tiles(width: u32, rows: std::ops::Range<u32>) -> Vec<(u32, u32)> {
+    rows.step_by(TILE as usize)
         .flat_map(|y| (0..width).step_by(TILE as usize).map(move |x| (x, y)))
         .collect()
 }
@@ -496,6 +497,7 @@ pub fn remaining_seconds(elapsed_s: f64, done: u64, total: u64) -> f64 {
 fn render_with<const C: usize>(
     scene: &PreparedScene,
     settings: RenderSettings,
+    rows: std::ops::Range<u32>,
     cancelled: &(dyn Fn() -> bool + Sync),
 ) -> Option<Rendered> {
     let tracer = Tracer::<C> {
@@ -508,9 +510,16 @@ fn render_with<const C: usize>(
         settings,
         eps: RAY_OFFSET,
     };
-    let (w, h, n) = (settings.width as usize, settings.height as usize, scene.n);
+    // Only rows `rows` of the image (a shard), widened to whole tile rows.
+    let end = rows
+        .end
+        .div_ceil(TILE)
+        .saturating_mul(TILE)
+        .min(settings.height);
+    let rows = (rows.start / TILE * TILE).min(end)..end;
+    let (w, h, n) = (settings.width as usize, rows.len(), scene.n);
     let adaptive = settings.noise_threshold > 0.0;
-    let mut states: Vec<TileState> = tiles(settings.width, settings.height)
+    let mut states: Vec<TileState> = tiles(settings.width, rows.clone())
         .into_iter()
         .map(|(x0, y0)| {
             let tw = (x0 + TILE).min(settings.width) - x0;
@@ -592,7 +601,7 @@ fn render_with<const C: usize>(
         for k in 0..tile.taken.len() {
             let (x, y) = (
                 (tile.x0 + k as u32 % tile.w) as usize,
-                (tile.y0 + k as u32 / tile.w) as usize,
+                (tile.y0 - rows.start + k as u32 / tile.w) as usize,
             );
             let p = y * w + x;
             let taken = tile.taken[k].max(1);
@@ -621,13 +630,25 @@ pub fn render(
     settings: RenderSettings,
     cancelled: &(dyn Fn() -> bool + Sync),
 ) -> Option<Rendered> {
+    render_rows(scene, settings, 0..settings.height, cancelled)
+}
+
+/// Render only the tile rows that cover image rows `rows` (a shard): those rows of the whole
+/// image's render, bit for bit, because every pixel depends only on its own samples (with a
+/// time budget the pass count depends on the clock, so a budgeted render is not shardable).
+pub fn render_rows(
+    scene: &PreparedScene,
+    settings: RenderSettings,
+    rows: std::ops::Range<u32>,
+    cancelled: &(dyn Fn() -> bool + Sync),
+) -> Option<Rendered> {
     match scene.n {
-        0..=4 => render_with::<4>(scene, settings, cancelled),
-        5..=8 => render_with::<8>(scene, settings, cancelled),
-        9..=16 => render_with::<16>(scene, settings, cancelled),
-        17..=32 => render_with::<32>(scene, settings, cancelled),
-        33..=64 => render_with::<64>(scene, settings, cancelled),
-        _ => render_with::<128>(scene, settings, cancelled),
+        0..=4 => render_with::<4>(scene, settings, rows, cancelled),
+        5..=8 => render_with::<8>(scene, settings, rows, cancelled),
+        9..=16 => render_with::<16>(scene, settings, rows, cancelled),
+        17..=32 => render_with::<32>(scene, settings, rows, cancelled),
+        33..=64 => render_with::<64>(scene, settings, rows, cancelled),
+        _ => render_with::<128>(scene, settings, rows, cancelled),
     }
 }
 

@@ -22,7 +22,7 @@
 //! | `bvh`       | `Cwbvh`          | `Cwbvh` or `Bvh2` (obvhs layouts) |
 //! | `noise_threshold` | 0 (off)    | adaptive sampling: stop a pixel when the relative error of its mean at 95 % confidence is below this (e.g. 0.02); `spp` is then the most a pixel takes |
 //! | `min_spp`   | 16               | adaptive sampling: samples before a pixel's error is first tested (≥ 2) |
-//! | `time_budget_s` | 0 (none)     | stop after the last whole 8-spp pass that fits in this many seconds |
+//! | `time_budget_s` | 0 (none)     | stop after the last whole 8-spp pass that fits in this many seconds (a budgeted render does not shard) |
 //! | `crn`       | false            | common random numbers: band-independent lobe choice, no Russian roulette |
 //!
 //! Adaptive sampling is deterministic: a pixel's stop depends only on its own samples, tested at
@@ -47,11 +47,12 @@ use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 use specgraph_core::{
-    ChannelLayout, EvalContext, Image, Inputs, Node, NodeError, Outputs, PortSpec, PortType, Value,
+    ChannelLayout, EvalContext, Image, Inputs, Node, NodeError, Outputs, PortSpec, PortType, Shard,
+    Value,
 };
 
 use super::accel::BvhLayout;
-use super::integrator::{render, RenderSettings, Strategy, DEFAULT_MIN_SPP};
+use super::integrator::{render_rows, RenderSettings, Strategy, DEFAULT_MIN_SPP, TILE};
 use super::prepare::{load_scene, prepare};
 use super::scene::SceneSource;
 use super::standard::standard_scene;
@@ -164,7 +165,7 @@ reflectance image F = f·(k + f_back) of a scene lit by an N-band environment re
 | bvh | Cwbvh | Cwbvh or Bvh2 |
 | noise_threshold | 0 (off) | adaptive: stop a pixel at this relative error (95 % confidence); spp = the most |
 | min_spp | 16 | adaptive: samples before the first error test |
-| time_budget_s | 0 (none) | stop after the last whole 8-spp pass that fits (not deterministic: the image is that of spp = passes × 8) |
+| time_budget_s | 0 (none) | stop after the last whole 8-spp pass that fits (not deterministic: the image is that of spp = passes × 8; not shardable) |
 | crn | false | common random numbers: lobe choice independent of the bands, no Russian roulette |
 
 inputs: env (N-band equirectangular Image, Mitsuba envmap mapping), materials (N-band Samples, optional), \
@@ -232,6 +233,92 @@ outputs: image (N-band, env's layout), mask (object coverage), spp (samples per 
     }
 
     fn evaluate(&self, ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError> {
+        self.render_rows(ctx, inputs, 0..self.height)
+    }
+
+    // Sharding (issue 12): a shard is a run of whole tile rows. Every pixel depends only on
+    // its own samples, so the rows of a shard are the same bits as those rows of the whole
+    // render, and the shards' rows laid one after the other are the whole image. A render
+    // with a time budget is not shardable: its pass count depends on the clock.
+    fn max_shards(&self) -> Option<usize> {
+        (self.time_budget_s == 0.0).then(|| self.height.div_ceil(TILE) as usize)
+    }
+
+    fn evaluate_shard(
+        &self,
+        ctx: &EvalContext,
+        inputs: &Inputs,
+        shard: Shard,
+    ) -> Result<Outputs, NodeError> {
+        let tile_rows = self.height.div_ceil(TILE) as usize;
+        if shard.count == 0 || shard.index >= shard.count || shard.count > tile_rows {
+            return Err(NodeError::invalid(format!(
+                "shard {shard}: a {}-pixel-high image splits into 1..={tile_rows} shards",
+                self.height
+            )));
+        }
+        let row = |i: usize| ((i * tile_rows / shard.count) as u32 * TILE).min(self.height);
+        self.render_rows(ctx, inputs, row(shard.index)..row(shard.index + 1))
+    }
+
+    fn assemble(&self, parts: Vec<Outputs>) -> Result<Outputs, NodeError> {
+        let mut out = Outputs::default();
+        for port in ["image", "mask", "spp"] {
+            let mut images = Vec::with_capacity(parts.len());
+            for (i, p) in parts.iter().enumerate() {
+                match p.map.get(port) {
+                    Some(Value::Image(img)) => images.push(img),
+                    _ => {
+                        return Err(NodeError::invalid(format!(
+                            "shard {i}/{} has no `{port}` image",
+                            parts.len()
+                        )))
+                    }
+                }
+            }
+            let Some(first) = images.first() else {
+                return Err(NodeError::invalid("no shards to assemble"));
+            };
+            let height: usize = images.iter().map(|i| i.height).sum();
+            if height != self.height as usize
+                || images
+                    .iter()
+                    .any(|i| i.width != first.width || i.layout != first.layout)
+            {
+                return Err(NodeError::invalid(format!(
+                    "the shards' `{port}` images do not tile a {}×{} image",
+                    self.width, self.height
+                )));
+            }
+            let mut data = Vec::with_capacity(images.iter().map(|i| i.data.len()).sum());
+            for img in &images {
+                data.extend_from_slice(&img.data);
+            }
+            let mut whole = (*first).clone();
+            whole.height = height;
+            whole.data = std::sync::Arc::new(data);
+            out.map.insert(port.into(), Value::Image(whole));
+        }
+        // The whole image's mean spp, as `render_rows` writes it (an exact integer sum).
+        if let (Some(Value::Image(spp)), Some(Value::Image(image))) =
+            (out.map.get("spp").cloned(), out.map.get_mut("image"))
+        {
+            image
+                .attrs
+                .insert("nband_trace.mean_spp".into(), mean_spp(&spp.data));
+        }
+        Ok(out)
+    }
+}
+
+impl NBandTrace {
+    /// Render image rows `rows` (whole tile rows) into `image` and `mask` of that height.
+    fn render_rows(
+        &self,
+        ctx: &EvalContext,
+        inputs: &Inputs,
+        rows: std::ops::Range<u32>,
+    ) -> Result<Outputs, NodeError> {
         self.check_settings().map_err(NodeError::invalid)?;
         let env = inputs.image("env")?;
         if env.width != 2 * env.height {
@@ -291,8 +378,10 @@ outputs: image (N-band, env's layout), mask (object coverage), spp (samples per 
             min_spp: self.min_spp,
             time_budget_s: self.time_budget_s,
         };
-        let rendered = render(&scene, settings, &|| ctx.cancelled()).ok_or(NodeError::Cancelled)?;
-        let (w, h) = (self.width as usize, self.height as usize);
+        let rendered =
+            render_rows(&scene, settings, rows, &|| ctx.cancelled()).ok_or(NodeError::Cancelled)?;
+        let w = self.width as usize;
+        let h = rendered.mask.len() / w.max(1);
         let mut image = Image::new(w, h, env.logical_layout().clone(), rendered.image);
         image.attrs = env.attrs.clone();
         image
@@ -301,10 +390,9 @@ outputs: image (N-band, env's layout), mask (object coverage), spp (samples per 
         image
             .attrs
             .insert("nband_trace.max_depth".into(), self.max_depth.to_string());
-        let total: u64 = rendered.spp.iter().map(|&s| s as u64).sum();
         image.attrs.insert(
             "nband_trace.mean_spp".into(),
-            format!("{:.3}", total as f64 / (w * h) as f64),
+            mean_spp(&rendered.spp.iter().map(|&s| s as f32).collect::<Vec<_>>()),
         );
         image
             .attrs
@@ -323,6 +411,12 @@ outputs: image (N-band, env's layout), mask (object coverage), spp (samples per 
             .with("mask", Value::Image(mask))
             .with("spp", Value::Image(spp)))
     }
+}
+
+/// The `nband_trace.mean_spp` attribute: the mean of a per-pixel spp map, to 3 decimals.
+fn mean_spp(spp: &[f32]) -> String {
+    let total: u64 = spp.iter().map(|&s| s as u64).sum();
+    format!("{:.3}", total as f64 / spp.len().max(1) as f64)
 }
 
 #[cfg(test)]
@@ -1071,6 +1165,50 @@ mod tests {
         for (v, r) in img.data[p * n..(p + 1) * n].iter().zip(&rho) {
             assert!((*v as f64 - r).abs() < 2e-3, "{v} vs {r}");
         }
+    }
+
+    #[test]
+    fn shards_assemble_to_the_whole_render_bit_for_bit() {
+        // The reference is the unsharded render of the same node: its encoded bytes, for a
+        // fixed-spp render and an adaptive one (whose spp map and mean_spp differ per shard).
+        let env = env_image(3, 16, 8, |x, y, b| 0.2 + 0.1 * ((x + 2 * y + b) % 5) as f32);
+        let scene = sphere_scene("Diffuse(reflectance: Flat(0.5))", "");
+        let ctx = EvalContext::standalone(SpectralGrid::DEFAULT, Path::new("."));
+        let inputs = Inputs::new().with("env", Value::Image(env));
+        let enc = |o: &Outputs, port: &str| specgraph_core::cache::encode(&o.map[port]).unwrap();
+        for extra in ["spp: 4", "spp: 32, noise_threshold: 0.05, min_spp: 8"] {
+            let t = node(&format!(
+                "(width: 20, height: 50, max_depth: 3, {extra}, {scene})"
+            ));
+            let whole = t.evaluate(&ctx, &inputs).unwrap();
+            // 50 rows are 4 tile rows (16, 16, 16, 2).
+            assert_eq!(t.max_shards(), Some(4));
+            for count in 1..=4 {
+                let parts = (0..count)
+                    .map(|index| {
+                        t.evaluate_shard(&ctx, &inputs, Shard { index, count })
+                            .unwrap()
+                    })
+                    .collect();
+                let got = t.assemble(parts).unwrap();
+                for port in ["image", "mask", "spp"] {
+                    assert!(
+                        enc(&got, port) == enc(&whole, port),
+                        "{extra}: {count} shards, {port}"
+                    );
+                }
+            }
+            for (index, count) in [(0, 5), (3, 3), (0, 0)] {
+                assert!(t
+                    .evaluate_shard(&ctx, &inputs, Shard { index, count })
+                    .is_err());
+            }
+        }
+        // A time budget's pass count depends on the clock: not shardable.
+        let budgeted = node(&format!(
+            "(width: 20, height: 50, time_budget_s: 5, {scene})"
+        ));
+        assert_eq!(budgeted.max_shards(), None);
     }
 
     /// A knot of glossy paint over a diffuse floor (interreflections, so paths reach the
