@@ -378,6 +378,15 @@ fn shard_specs_out_of_range_are_clear_errors() {
         assert_eq!(r.code, 2, "{spec}: {}", r.stderr);
         assert!(r.stderr.contains(says), "{spec}: {}", r.stderr);
     }
+    // A time budget's pass count depends on the clock: such a render does not shard.
+    let budget = ["--set", "trace.time_budget_s=5", "--shard", "0/2"];
+    let r = run(p.path(), &HashMap::new(), &budget);
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(
+        r.stderr.contains("not with a `time_budget_s`"),
+        "{}",
+        r.stderr
+    );
     assert!(!p.path().join("out").exists(), "nothing written");
 }
 

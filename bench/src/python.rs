@@ -82,6 +82,8 @@ pub fn run() {
     let g = graph::load_file(&gpath, &reg, &[]).expect("graph loads");
     let engine = Engine::new(None);
     let opts = RunOptions::default();
+    // One run to fill the cache; every timed run after it is fully cached.
+    engine.run(&g, &opts, &Quiet).expect("first run");
     let rust_ms = median_ms(50, || {
         let r = engine.run(&g, &opts, &Quiet).expect("run");
         assert!(r.nodes.iter().all(|n| n.status.word() == "cached"));

@@ -75,7 +75,10 @@ pub enum RunError {
     UnknownTarget(String),
     #[error("cannot start {0} worker threads: {1}")]
     Threads(usize, String),
-    #[error("--shard: no node the run needs can be sharded (only `nband_trace` can)")]
+    #[error(
+        "--shard: no node the run needs can be sharded (only `nband_trace` can, and not with a \
+         `time_budget_s`: its pass count depends on the clock)"
+    )]
     NothingToShard,
     #[error("--shard {shard}: node `{node}` splits into at most {max} shards")]
     TooManyShards {
