@@ -318,7 +318,9 @@ impl RealLoo {
 
 fn real_loo(folder: &std::path::Path) -> Result<RealLoo, String> {
     use specgraph_core::{EvalContext, Inputs, Node, SpectralGrid, Value};
-    use specgraph_nodes::capture::align::{apply_shifts, mtb_shifts, shift_exposure};
+    use specgraph_nodes::capture::align::{
+        apply_shifts, mtb_shifts, shift_exposure, split_shift, subpixel_shifts,
+    };
     use specgraph_nodes::capture::evaluation::loo_code_error;
     use specgraph_nodes::capture::hdr_merge::{Align, HdrMerge};
     use specgraph_nodes::capture::load_exposures::LoadExposures;
@@ -357,29 +359,50 @@ fn real_loo(folder: &std::path::Path) -> Result<RealLoo, String> {
         Align::None => Align::OPENCV_DEFAULTS,
         a => a,
     };
-    let Align::Mtb { max_bits, exclude } = aligner else {
+    let Align::Mtb {
+        max_bits,
+        exclude,
+        subpixel,
+    } = aligner
+    else {
         return Err("no alignment".into());
     };
-    // The whole series aligned by MTB, then each held-out exposure scored
-    // against the default merge of the others (already aligned: `align: None`), as the OpenCV
-    // side aligns once with AlignMTB.
-    // Frames MTB cannot measure (too dark or bright: `align::alignable`) stay in place, as
-    // `hdr_merge` keeps them.
-    let shifts: Vec<(i64, i64)> = mtb_shifts(&stack, max_bits, exclude)
-        .into_iter()
-        .map(|s| s.unwrap_or((0, 0)))
-        .collect();
+    // The whole series aligned once (as the OpenCV side aligns once with AlignMTB), then each
+    // held-out exposure scored against the merge of the others with the settings given (the
+    // shifts passed in: `run_shifted`). Frames MTB cannot measure (too dark or bright:
+    // `align::alignable`) stay in place, as `hdr_merge` keeps them. The held-out frame moves
+    // by whole pixels only (its codes are scored as they are, never interpolated); the others
+    // move by their shifts less the held-out frame's remainder, onto its pixel grid.
+    let measured = mtb_shifts(&stack, max_bits, exclude);
+    let totals: Vec<(f64, f64)> = if subpixel {
+        subpixel_shifts(&stack, &measured)
+    } else {
+        measured
+            .iter()
+            .map(|s| s.map_or((0.0, 0.0), |(x, y)| (x as f64, y as f64)))
+            .collect()
+    };
+    let shifts: Vec<(i64, i64)> = measured.iter().map(|s| s.unwrap_or((0, 0))).collect();
     let aligned = apply_shifts(&stack, &shifts);
     let (w, h) = (stack.exposures[0].width, stack.exposures[0].height);
     let mut ours = Vec::new();
     for &k in &held {
-        let mut others = aligned.clone();
-        let heldout = others.exposures.remove(k);
-        let node = HdrMerge {
-            align: Align::None,
-            ..defaults.clone()
-        };
-        let (img, table, _) = node.run(&others, folder).map_err(|e| e.to_string())?;
+        let mut others = stack.clone();
+        others.exposures.remove(k);
+        let (whole, rest) = split_shift(totals[k]);
+        let heldout = shift_exposure(&stack.exposures[k], whole);
+        let mut moves = totals.clone();
+        moves.remove(k);
+        let moves: Vec<(f64, f64)> = moves
+            .iter()
+            .map(|&(x, y)| (x - rest.0, y - rest.1))
+            .collect();
+        let (img, table, _) = defaults
+            .run_shifted(&others, &moves, folder)
+            .map_err(|e| e.to_string())?;
+        if let Some(dir) = std::env::var_os("SPECGRAPH_LOO_DUMP") {
+            dump_loo(std::path::Path::new(&dir), k, &heldout, &img, &table)?;
+        }
         ours.push(loo_code_error(
             &heldout.data,
             &img.data,
@@ -388,6 +411,16 @@ fn real_loo(folder: &std::path::Path) -> Result<RealLoo, String> {
             (w, h),
             LOO_MARGIN,
         )?);
+    }
+    if subpixel {
+        println!(
+            "sub-pixel shifts: {}",
+            totals
+                .iter()
+                .map(|(x, y)| format!("({x:.2}, {y:.2})"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        );
     }
     let ours_ms = t0.elapsed().as_secs_f64() * 1e3;
 
@@ -411,18 +444,31 @@ fn real_loo(folder: &std::path::Path) -> Result<RealLoo, String> {
     }
     let back = mtb_shifts(&moved, max_bits, exclude);
     // Over the frames MTB measures (both times: the move does not change that).
-    let exact = back
+    // Exact to a pixel: MTB is not idempotent, and a frame already aligned may also be kept in
+    // place (no shift clearly better than none: `None`, taken as no shift).
+    let misses: Vec<String> = back
         .iter()
         .zip(&residual)
         .enumerate()
-        .all(|(j, (s, r))| match (s, r) {
-            (Some(s), Some(r)) => {
-                let m = move_of(j);
-                *s == (r.0 - m.0, r.1 - m.1)
+        .filter(|&(j, (s, r))| {
+            let m = move_of(j);
+            let r = r.unwrap_or((0, 0));
+            match s {
+                Some(s) => (s.0 - (r.0 - m.0)).abs() > 1 || (s.1 - (r.1 - m.1)).abs() > 1,
+                None => m != (0, 0),
             }
-            (None, None) => true,
-            _ => false,
-        });
+        })
+        .map(|(j, (s, r))| {
+            format!(
+                "exposure {j} moved by {:?}: measured {s:?}, residual before the move {r:?}",
+                move_of(j)
+            )
+        })
+        .collect();
+    if !misses.is_empty() {
+        println!("known offsets missed: {}", misses.join("; "));
+    }
+    let exact = misses.is_empty();
 
     if std::env::var_os("SPECGRAPH_LOO_NO_OPENCV").is_some() {
         let name = |k: usize| stack.exposures[k].path.display().to_string();
@@ -462,6 +508,31 @@ fn real_loo(folder: &std::path::Path) -> Result<RealLoo, String> {
         ours_ms,
         known_shifts_exact: Some(exact),
     })
+}
+
+/// `SPECGRAPH_LOO_DUMP=DIR`: the inputs of one held-out score, for error maps in a script:
+/// `loo_K_held.u16` (the held-out codes), `loo_K_merge.f32` (the merge of the others), both
+/// little-endian, row-major RGB, and `loo_K_response.csv`.
+fn dump_loo(
+    dir: &std::path::Path,
+    k: usize,
+    held: &specgraph_core::Exposure,
+    img: &specgraph_core::Image,
+    table: &specgraph_core::Table,
+) -> Result<(), String> {
+    let put = |name: String, bytes: Vec<u8>| {
+        std::fs::write(dir.join(&name), bytes).map_err(|e| format!("{name}: {e}"))
+    };
+    put(
+        format!("loo_{k}_held.u16"),
+        held.data.iter().flat_map(|v| v.to_le_bytes()).collect(),
+    )?;
+    put(
+        format!("loo_{k}_merge.f32"),
+        img.data.iter().flat_map(|v| v.to_le_bytes()).collect(),
+    )?;
+    let csv = specgraph_nodes::io::write_table::table_csv(table)?;
+    put(format!("loo_{k}_response.csv"), csv.into_bytes())
 }
 
 /// The OpenCV side of [`real_loo`]: bench/opencv_hdr.py --loo, scored by the same code.
@@ -524,7 +595,7 @@ pub fn run_real() -> Option<String> {
             Ok(r) => {
                 let ours = RealLoo::mean(&r.ours);
                 println!(
-                    "{}: held out {:?}; specgraph LOO code error per held-out exposure {:?} (mean {ours:.2}, {:.0} ms); MTB shifts {:?}; known ±20 px offsets measured exactly: {:?}",
+                    "{}: held out {:?}; specgraph LOO code error per held-out exposure {:?} (mean {ours:.2}, {:.0} ms); MTB shifts {:?}; known ±20 px offsets measured exactly to a pixel: {:?}",
                     r.series, r.held, r.ours, r.ours_ms, r.shifts, r.known_shifts_exact
                 );
                 let (cv_cell, ratio) = match &r.opencv {

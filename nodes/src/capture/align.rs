@@ -13,6 +13,17 @@
 //!
 //! Pixels shifted in from outside a frame get code 0, whose merge weight is 0: the merge there
 //! uses the exposures that saw the pixel. A tripod series measures zero shift and is unchanged.
+//!
+//! Optionally (`align: Mtb(.., subpixel: true)`) each whole-pixel shift is refined to a fraction
+//! of a pixel ([`subpixel_shifts`]): the mean squared difference of the full-resolution grey
+//! images, the moving frame's grey mapped onto the reference's by a least-squares look-up table
+//! (exposure and tone curve differ), on a fixed set of mid-tone pixels, is evaluated at the
+//! neighbouring whole-pixel offsets and the vertex of a parabola per axis gives the fraction
+//! (the classic parabolic sub-pixel peak fit of block matching). The codes are still moved by
+//! the nearest whole pixel; `hdr_merge` interpolates the remainder bilinearly in its weighted
+//! sums. Handheld frames are rarely a whole number of pixels apart: on canon_550d the
+//! remainders reach 0.45 px, and the edges and foliage they blur dominate the leave-one-out
+//! error.
 
 use specgraph_core::{Exposure, ExposureStack};
 
@@ -52,21 +63,26 @@ fn downsample(l: &Level) -> Level {
     Level { w, h, px }
 }
 
-/// The threshold bitmap (above the median) and the exclusion mask (farther than `exclude`).
-fn bitmaps(l: &Level, exclude: u8) -> (Vec<bool>, Vec<bool>) {
+/// The median grey value (the lowest value with more than half the pixels at or below it).
+fn median_of(px: &[u8]) -> u8 {
     let mut hist = [0usize; 256];
-    for &v in &l.px {
+    for &v in px {
         hist[usize::from(v)] += 1;
     }
-    let half = l.px.len() / 2;
-    let (mut acc, mut median) = (0, 0u8);
+    let half = px.len() / 2;
+    let mut acc = 0;
     for (v, n) in hist.iter().enumerate() {
         acc += n;
         if acc > half {
-            median = v as u8;
-            break;
+            return v as u8;
         }
     }
+    0
+}
+
+/// The threshold bitmap (above the median) and the exclusion mask (farther than `exclude`).
+fn bitmaps(l: &Level, exclude: u8) -> (Vec<bool>, Vec<bool>) {
+    let median = median_of(&l.px);
     let tb = l.px.iter().map(|&v| v > median).collect();
     let eb = l.px.iter().map(|&v| v.abs_diff(median) > exclude).collect();
     (tb, eb)
@@ -178,29 +194,39 @@ pub fn shift_exposure(e: &Exposure, (dx, dy): (i64, i64)) -> Exposure {
     Exposure { data, ..e.clone() }
 }
 
-/// Least share of a frame's pixels that must lie clearly on each side of its median (farther
-/// than `exclude` codes) for its bitmap to carry a shift. A nearly black exposure has its
-/// median at code 0 or 1 and nothing clearly below it: its bitmap is the few bright pixels
-/// alone, and whatever shift lines those up with the reference's (they are not the reference's
-/// bright pixels, which are saturated in it) wins. Such a frame measured (−12, −9) and
-/// (−25, −25) on an unmoved tripod bracket. 5 % is far below what a usable frame has (the
-/// exclusion band around the median takes a few %, each side holds tens of %).
+/// Least share of a frame's pixels that must lie clearly (farther than `exclude` codes) on each
+/// side of its median that can hold any, for its bitmap to carry a shift. A nearly black
+/// exposure of a tripod bracket, code 0 but for a few bright specks, has its median at code 0
+/// and nothing below it: its bitmap is the specks alone, and MTB lines them up with whatever
+/// (such a frame measured (−12, −9) and (−25, −25) on an unmoved tripod bracket). A short
+/// exposure of a real scene is dark too (canon_550d's 1/640 s: median 0, 6.3 % of its pixels
+/// clearly above) but its bright part is the scene's structure, and it aligns crisply (cost 0.005
+/// at its shift against 0.09 unshifted). So a side the median leaves empty (the median within
+/// `exclude` codes of 0 or of the top) is not asked for; the other one must hold 5 %.
 const MIN_SIDE_SHARE: f64 = 0.05;
 
 /// Most a measured shift's cost may be, as a fraction of the zero shift's, for the shift to be
-/// trusted. A real move makes the unshifted bitmaps disagree far more than the aligned ones
-/// (the synthetic bracket moved by up to 20 px: 0.000–0.026 aligned, 0.11–0.42 unshifted); a
-/// frame whose bitmap is mostly noise matches about as badly at any shift, and is better left
-/// where it is.
-const MAX_COST_RATIO: f64 = 0.5;
+/// trusted. A frame whose bitmap is noise matches about as badly at any shift (a ratio within
+/// a few 0.1 % of 1 over a megapixel) and is better left where it is; a real move lowers the
+/// cost clearly: the synthetic bracket moved by up to 20 px gives 0.000–0.026 aligned against
+/// 0.11–0.42 unshifted, and the long exposures of handheld canon_550d, whose bitmaps differ
+/// from the reference's also by the tone curve's shoulder and leaves in the wind, 0.79–0.86
+/// (their shifts are OpenCV AlignMTB's too). 0.5 (before) kept 9 of canon_550d's 11 frames in
+/// place.
+const MAX_COST_RATIO: f64 = 0.95;
 
-/// Whether `l`'s threshold bitmap has structure on both sides of its median ([`MIN_SIDE_SHARE`]).
+/// Whether `l`'s threshold bitmap has structure ([`MIN_SIDE_SHARE`]).
 fn alignable(l: &Level, exclude: u8) -> bool {
     let (tb, eb) = bitmaps(l, exclude);
     let above = tb.iter().zip(&eb).filter(|&(&t, &e)| t && e).count();
     let below = tb.iter().zip(&eb).filter(|&(&t, &e)| !t && e).count();
     let min = MIN_SIDE_SHARE * l.px.len() as f64;
-    above as f64 >= min && below as f64 >= min
+    let median = median_of(&l.px);
+    // Sides the median leaves no room for are not asked for.
+    let below_possible = median > exclude;
+    let above_possible = u16::from(median) + u16::from(exclude) < 255;
+    let ok = |n: usize, possible: bool| !possible || n as f64 >= min;
+    (above_possible || below_possible) && ok(above, above_possible) && ok(below, below_possible)
 }
 
 /// Measure every exposure's shift against the middle one (module doc); `shifts[j]` moves
@@ -239,6 +265,152 @@ pub fn mtb_shifts(stack: &ExposureStack, max_bits: u32, exclude: u8) -> Vec<Opti
             }
         })
         .collect()
+}
+
+/// Grey codes a frame must have (in both frames compared) for sub-pixel refinement to use a
+/// pixel: away from black, where JPEG noise and quantisation dominate, and from clipping.
+const SUBPIXEL_CODES: std::ops::RangeInclusive<u8> = 12..=243;
+
+/// The cost of moving `moving` (grey, already on its whole-pixel shift) by (dx, dy) more:
+/// the mean squared difference to `reference` after mapping the moving frame's grey values
+/// onto the reference's by `lut` (the exposure and tone curve differ), over the pixels of
+/// `mask` (the same set at every offset, so the cost is smooth in the offset).
+fn ssd(
+    w: usize,
+    reference: &[u8],
+    moving: &[u8],
+    lut: &[f64; 256],
+    mask: &[usize],
+    (dx, dy): (i64, i64),
+) -> f64 {
+    let mut sum = 0.0;
+    for &p in mask {
+        let q = (p as i64 - dy * w as i64 - dx) as usize;
+        let d = f64::from(reference[p]) - lut[usize::from(moving[q])];
+        sum += d * d;
+    }
+    sum / mask.len().max(1) as f64
+}
+
+/// Sub-pixel refinement of one frame's whole-pixel shift: the cost [`ssd`] on the 3×3
+/// neighbouring whole-pixel offsets (moving to the lowest neighbour once, as MTB's cost is
+/// coarse: on canon_550d's long exposures it was a pixel off), then per axis the vertex of the
+/// parabola through the lowest offset and its two neighbours, at most half a pixel away.
+/// `lut` is the least-squares map of the moving frame's grey onto the reference's (the mean
+/// reference grey per moving grey value, over the pixels in [`SUBPIXEL_CODES`] in both) at the
+/// whole-pixel shift. None when too few pixels (100) are usable or the cost has no minimum.
+fn refine_one(w: usize, h: usize, reference: &[u8], moving: &[u8]) -> Option<(f64, f64)> {
+    // Offsets up to ±2 from the whole-pixel shift (one move and its neighbours), so every
+    // pixel of the mask is compared at every offset tried.
+    const R: i64 = 2;
+    let ok = |v: u8| SUBPIXEL_CODES.contains(&v);
+    let mut mask = Vec::new();
+    for y in R..h as i64 - R {
+        for x in R..w as i64 - R {
+            let p = (y * w as i64 + x) as usize;
+            if !ok(reference[p]) {
+                continue;
+            }
+            let all = (-R..=R)
+                .all(|dy| (-R..=R).all(|dx| ok(moving[(p as i64 - dy * w as i64 - dx) as usize])));
+            if all {
+                mask.push(p);
+            }
+        }
+    }
+    if mask.len() < 100 {
+        return None;
+    }
+    let (mut sum, mut count) = ([0.0f64; 256], [0usize; 256]);
+    for &p in &mask {
+        sum[usize::from(moving[p])] += f64::from(reference[p]);
+        count[usize::from(moving[p])] += 1;
+    }
+    let mut lut = [0.0f64; 256];
+    for v in 0..256 {
+        lut[v] = if count[v] > 0 {
+            sum[v] / count[v] as f64
+        } else {
+            v as f64
+        };
+    }
+    let cost = |d: (i64, i64)| ssd(w, reference, moving, &lut, &mask, d);
+    let mut centre = (0i64, 0i64);
+    for _ in 0..2 {
+        let mut best = (cost(centre), centre);
+        // Candidates in a fixed order, first minimum kept: deterministic.
+        for dy in -1..=1 {
+            for dx in -1..=1 {
+                let d = (centre.0 + dx, centre.1 + dy);
+                if d.0.abs() > R - 1 || d.1.abs() > R - 1 {
+                    continue;
+                }
+                let c = cost(d);
+                if c < best.0 {
+                    best = (c, d);
+                }
+            }
+        }
+        if best.1 == centre {
+            break;
+        }
+        centre = best.1;
+    }
+    let c0 = cost(centre);
+    let vertex = |cm: f64, cp: f64| {
+        let curv = cm - 2.0 * c0 + cp;
+        if curv > 0.0 {
+            Some((0.5 * (cm - cp) / curv).clamp(-0.5, 0.5))
+        } else {
+            None
+        }
+    };
+    let fx = vertex(
+        cost((centre.0 - 1, centre.1)),
+        cost((centre.0 + 1, centre.1)),
+    )?;
+    let fy = vertex(
+        cost((centre.0, centre.1 - 1)),
+        cost((centre.0, centre.1 + 1)),
+    )?;
+    Some((centre.0 as f64 + fx, centre.1 as f64 + fy))
+}
+
+/// Sub-pixel shifts (`align: Mtb(.., subpixel: true)`): each frame's whole-pixel MTB shift
+/// refined by [`refine_one`] against the middle exposure, on the full-resolution grey images.
+/// A frame MTB left in place (`None`), or whose refinement finds no minimum, keeps its
+/// whole-pixel shift. A shift (dx, dy) moves pixel (x − dx, y − dy) onto (x, y), as
+/// [`shift_exposure`]'s.
+pub fn subpixel_shifts(stack: &ExposureStack, shifts: &[Option<(i64, i64)>]) -> Vec<(f64, f64)> {
+    use rayon::prelude::*;
+    let pivot = stack.exposures.len() / 2;
+    let reference = grey_of(&stack.exposures[pivot]);
+    stack
+        .exposures
+        .par_iter()
+        .zip(shifts)
+        .enumerate()
+        .map(|(j, (e, s))| {
+            let whole = s.unwrap_or((0, 0));
+            let as_f = (whole.0 as f64, whole.1 as f64);
+            if j == pivot || s.is_none() {
+                return as_f;
+            }
+            let moved = grey_of(&shift_exposure(e, whole));
+            match refine_one(e.width, e.height, &reference, &moved) {
+                Some((fx, fy)) => (as_f.0 + fx, as_f.1 + fy),
+                None => as_f,
+            }
+        })
+        .collect()
+}
+
+/// A real shift split into the whole-pixel part [`shift_exposure`] applies (the nearest
+/// integer) and the remainder (within ±0.5) the merge interpolates. A whole shift has a
+/// remainder of exactly 0.
+pub fn split_shift((dx, dy): (f64, f64)) -> ((i64, i64), (f64, f64)) {
+    let (ix, iy) = (dx.round(), dy.round());
+    ((ix as i64, iy as i64), (dx - ix, dy - iy))
 }
 
 /// The stack with every exposure moved by its shift.
@@ -325,5 +497,86 @@ mod tests {
             mtb_shifts(&stack, 6, 4),
             vec![None, Some((0, 0)), Some((0, 0))]
         );
+    }
+
+    /// [`scene`]'s picture moved by (dx, dy) (a real offset: pixel (x, y) shows the scene at
+    /// (x − dx, y − dy)), each pixel the mean of 4×4 point samples over its area, as a sensor
+    /// integrates, so a fractional move is what a camera would record.
+    fn scene_moved(w: usize, h: usize, gain: f64, (dx, dy): (f64, f64)) -> Exposure {
+        let value = |x: f64, y: f64, c: usize| {
+            let block = (((x / 9.0).floor() + (y / 7.0).floor()).rem_euclid(3.0)) * 0.25;
+            let wave = 0.5 + 0.4 * ((x * 0.11).sin() * (y * 0.07).cos());
+            (block + wave) * (0.8 + 0.1 * c as f64) * gain
+        };
+        let mut data = Vec::with_capacity(w * h * 3);
+        for y in 0..h {
+            for x in 0..w {
+                for c in 0..3 {
+                    let mut v = 0.0;
+                    for s in 0..16 {
+                        let (sx, sy) = ((s % 4) as f64 / 4.0 + 0.125, (s / 4) as f64 / 4.0 + 0.125);
+                        v += value(x as f64 + sx - dx, y as f64 + sy - dy, c) / 16.0;
+                    }
+                    data.push((255.0 * v.min(1.0).powf(1.0 / 2.2)).round() as u16);
+                }
+            }
+        }
+        Exposure {
+            path: "m.png".into(),
+            time: gain,
+            width: w,
+            height: h,
+            channels: 3,
+            bit_depth: 8,
+            data,
+        }
+    }
+
+    #[test]
+    fn fractional_moves_are_measured_to_a_quarter_of_a_pixel() {
+        // Frames rendered at known real offsets (ground truth by construction), different
+        // exposures, the middle one unmoved: the sub-pixel shifts must undo the moves within
+        // 0.25 px, and a whole-pixel move must keep its whole part exactly.
+        let moves = [
+            (0.3, -0.4),
+            (-7.6, 3.2),
+            (0.0, 0.0),
+            (5.0, -2.0),
+            (12.5, 9.75),
+        ];
+        let stack = ExposureStack {
+            exposures: moves
+                .iter()
+                .enumerate()
+                .map(|(j, &m)| scene_moved(320, 240, 0.3 + 0.2 * j as f64, m))
+                .collect(),
+            camera: "c".into(),
+        };
+        let whole = mtb_shifts(&stack, 6, 4);
+        let fine = subpixel_shifts(&stack, &whole);
+        // A parabola through whole-pixel costs is drawn towards whole pixels ("pixel locking"
+        // of block matching), the more so the sharper the image: a quarter pixel is its bound
+        // here, half what whole pixels alone leave.
+        let errs: Vec<f64> = fine
+            .iter()
+            .zip(moves)
+            .map(|(s, m)| ((s.0 + m.0).powi(2) + (s.1 + m.1).powi(2)).sqrt())
+            .collect();
+        assert!(
+            errs.iter().all(|&e| e <= 0.25),
+            "errors {errs:?}: measured {fine:?} for moves {moves:?}"
+        );
+        assert_eq!(split_shift(fine[3]).0, (-5, 2));
+        assert_eq!(fine[2], (0.0, 0.0));
+        // The whole-pixel MTB alone is off by up to half a pixel: the check can fail.
+        let whole_err = whole
+            .iter()
+            .zip(moves)
+            .map(|(s, m)| {
+                let s = s.unwrap_or((0, 0));
+                ((s.0 as f64 + m.0).powi(2) + (s.1 as f64 + m.1).powi(2)).sqrt()
+            })
+            .fold(0.0, f64::max);
+        assert!(whole_err > 0.45, "{whole_err}");
     }
 }

@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use specgraph_core::{EvalContext, Image, Inputs, Node, SpectralGrid, Value};
 
-use super::hdr_merge::{merge_stack_weighted, relative_errors, Response, Weights};
+use super::hdr_merge::{relative_errors, Align, HdrMerge, Refine, Response, Weights};
 use super::load_exposures::LoadExposures;
 use super::synthetic_capture::SyntheticCapture;
 
@@ -23,7 +23,9 @@ pub struct HdrResult {
 
 /// Write `synthetic_capture` brackets (`width`×`width/2`, defaults otherwise) into `folder`,
 /// then read them back with `load_exposures` and merge with `Recover` and with the true response
-/// (`Csv` of `response.csv`), with the default `Snr` weights, and with `Recover` and D&M's hat. Errors after one global scale against `camera_rgb`.
+/// (`Csv` of `response.csv`), with the default `Snr` weights, with `Recover` and D&M's hat,
+/// and with `Recover` refined by Robertson's alternation under either weight. Errors after one
+/// global scale against `camera_rgb`.
 pub fn hdr_benchmark(folder: &Path, width: usize) -> Result<Vec<HdrResult>, String> {
     let ctx = EvalContext::standalone(SpectralGrid::DEFAULT, folder);
     let cap = SyntheticCapture {
@@ -40,21 +42,40 @@ pub fn hdr_benchmark(folder: &Path, width: usize) -> Result<Vec<HdrResult>, Stri
         return Err("no ground truth".into());
     };
     let mut results = Vec::new();
-    for (name, response, weights) in [
+    let robertson = Refine::Robertson {
+        iterations: 3,
+        pixels: 40000,
+    };
+    for (name, response, weights, refine) in [
         (
             "Recover(lambda: 50, samples: 300), weights Snr",
             Response::default(),
             Weights::Snr,
+            Refine::None,
         ),
         (
             "Csv(true response), weights Snr",
             Response::Csv("response.csv".into()),
             Weights::Snr,
+            Refine::None,
         ),
         (
             "Recover(lambda: 50, samples: 300), weights Hat (D&M 1997)",
             Response::default(),
             Weights::Hat,
+            Refine::None,
+        ),
+        (
+            "Recover + Robertson(iterations: 3, pixels: 40000), weights Snr",
+            Response::default(),
+            Weights::Snr,
+            robertson,
+        ),
+        (
+            "Recover + Robertson(iterations: 3, pixels: 40000), weights Hat",
+            Response::default(),
+            Weights::Hat,
+            robertson,
         ),
     ] {
         let t = Instant::now();
@@ -70,8 +91,14 @@ pub fn hdr_benchmark(folder: &Path, width: usize) -> Result<Vec<HdrResult>, Stri
         let Some(Value::Exposures(stack)) = o.take("out") else {
             return Err("no stack".into());
         };
-        let (img, _, _): (Image, _, _) =
-            merge_stack_weighted(&stack, &response, weights, folder).map_err(|e| e.to_string())?;
+        let node = HdrMerge {
+            response,
+            weights,
+            refine,
+            align: Align::None,
+            ..Default::default()
+        };
+        let (img, _, _): (Image, _, _) = node.run(&stack, folder).map_err(|e| e.to_string())?;
         let ms = t.elapsed().as_secs_f64() * 1e3;
         let (median, p95) = relative_errors(&img.data, &truth.data);
         results.push(HdrResult {
@@ -176,8 +203,10 @@ mod tests {
         // Same bounds as the in-memory test, now through PNG files and load_exposures.
         let dir = tempfile::tempdir().unwrap();
         let r = super::hdr_benchmark(dir.path(), 128).unwrap();
-        assert_eq!(r.len(), 3);
-        for x in &r {
+        // The default, the true response and D&M's hat (the Robertson rows are options the
+        // benchmark measures).
+        assert_eq!(r.len(), 5);
+        for x in &r[..3] {
             assert!(x.median <= 0.015 && x.p95 <= 0.05, "{x:?}");
         }
         assert!(dir.path().join("camera_rgb.pfm").exists());

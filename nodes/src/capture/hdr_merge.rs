@@ -6,7 +6,7 @@
 //! | `white` | `None` | exposure normalisation: `None` keeps the response's relative units; `Patch(x: .., y: .., width: .., height: .., reflectance: ..)` scales the whole image (one factor, all channels, so the camera's white balance is kept) so that the mean of the brightest channel over that pixel rectangle (row 0 at the top) equals `reflectance` — photograph a white or grey card of known reflectance; then a perfect white reflector reads 1 in the brightest channel, as `wiener_matrix` expects; `Scale(k)`: one given factor; `Auto(percentile: 99.0, reflectance: 0.9)`: the factor that puts that percentile of the pixels' brightest channel at `reflectance` (no card: the scene's brightest 1 % taken as lit white). The run report notes the factor used and the saturated and black pixel counts |
 //! | `response` | `Recover(lambda: 50.0, samples: 300)` | how code values map to exposure: `Recover(lambda, samples)` solves for the response (D&M §2.1); `Csv("path")` reads one (`code,R,G,B` of relative exposure, as `hdr_merge.response` and `synthetic_capture` write it); `Gamma(2.2)`: exposure = (Z/Zmax)^γ; `Linear` |
 //! | `weights` | `Snr` | the merge's weight per code: `Snr`, w(z) = hat(z) / g′(z)² (below), or `Hat`, D&M's hat alone |
-//! | `align` | `Mtb(max_bits: 6, exclude: 4)` | Ward's median threshold bitmaps as OpenCV's AlignMTB (`align.rs`), whole-pixel shifts up to ±63 px onto the middle exposure, noted in the run report per exposure and kept in the image's `alignment_shifts` attribute; a frame no shift can be trusted for (too dark or too bright: under 5 % of its pixels clearly on either side of its median; or a best shift not clearly better than none) is kept in place with a warning; a tripod series measures zero shift. `None` uses the frames as they are |
+//! | `align` | `Mtb(max_bits: 6, exclude: 4, subpixel: false)` | Ward's median threshold bitmaps as OpenCV's AlignMTB (`align.rs`), whole-pixel shifts up to ±63 px onto the middle exposure, noted in the run report per exposure and kept in the image's `alignment_shifts` attribute; a frame no shift can be trusted for (too dark or too bright: under 5 % of its pixels clearly on a side of its median that can hold any; or a best shift not clearly better than none, above 0.95 of its cost) is kept in place with a warning; a tripod series measures zero shift. `subpixel: true` refines each shift to a fraction of a pixel (least squares on the grey images, `align::subpixel_shifts`) and interpolates the merge bilinearly there (canon_550d: 11.99 → 11.29 codes of leave-one-out error; off by default because on the shipped tripod bracket's noisy short frames it measures spurious fractions). `None` uses the frames as they are |
 //! | `ghosts` | `Off` | `Suppress(tolerance: 0.1)`: per pixel, an exposure whose ln radiance differs from the reference exposure's by more than `tolerance` (+ two codes of noise) is left out (moving people, leaves); the count of such pixels is noted |
 //! | `refine` | `None` | `Robertson(iterations: .., pixels: ..)`: after `Recover`'s solve, alternate merging a grid of `pixels` pixels and re-estimating g per code (8-bit stacks) |
 //! | `monotone` | `false` | force the recovered curve non-decreasing (pool adjacent violators) |
@@ -240,7 +240,14 @@ pub enum Align {
     None,
     /// Ward's median threshold bitmaps, as OpenCV's AlignMTB: `max_bits` pyramid levels (shifts
     /// up to ±(2^max_bits − 1) px), pixels within `exclude` codes of the median left out.
-    Mtb { max_bits: u32, exclude: u8 },
+    Mtb {
+        max_bits: u32,
+        exclude: u8,
+        /// Refine each whole-pixel shift to a fraction of a pixel (`align.rs`,
+        /// `subpixel_shifts`) and interpolate the merge bilinearly there.
+        #[serde(default)]
+        subpixel: bool,
+    },
 }
 
 impl Default for Align {
@@ -254,6 +261,7 @@ impl Align {
     pub const OPENCV_DEFAULTS: Align = Align::Mtb {
         max_bits: 6,
         exclude: 4,
+        subpixel: false,
     };
 }
 
@@ -657,6 +665,7 @@ fn slope_table(g: &[f64]) -> Vec<f64> {
 /// (2·|g′|, the quantisation and noise allowance) is left out of that pixel.
 fn merge(
     stack: &ExposureStack,
+    fractions: &[(f64, f64)],
     curves: &Curves,
     weights: Weights,
     ghost_tolerance: Option<f64>,
@@ -718,9 +727,40 @@ fn merge(
                         if !kept {
                             continue;
                         }
-                        let wz = wtab[c][z];
-                        num += wz * (curves.g[c][z] - ln_t[j]);
-                        den += wz;
+                        let (fx, fy) = fractions.get(j).copied().unwrap_or((0.0, 0.0));
+                        if (fx, fy) == (0.0, 0.0) {
+                            let wz = wtab[c][z];
+                            num += wz * (curves.g[c][z] - ln_t[j]);
+                            den += wz;
+                        } else {
+                            // Sub-pixel remainder: the weight and the weighted ln E of the
+                            // source point (x − fx, y − fy) interpolated bilinearly from its 4
+                            // pixels, so a clipped or black neighbour adds nothing (its weight
+                            // is 0) and outside the frame is no data.
+                            let (sx, sy) = (x as f64 - fx, y as f64 - fy);
+                            let (x0, y0) = (sx.floor(), sy.floor());
+                            let (tx, ty) = (sx - x0, sy - y0);
+                            for (qx, qy, b) in [
+                                (x0, y0, (1.0 - tx) * (1.0 - ty)),
+                                (x0 + 1.0, y0, tx * (1.0 - ty)),
+                                (x0, y0 + 1.0, (1.0 - tx) * ty),
+                                (x0 + 1.0, y0 + 1.0, tx * ty),
+                            ] {
+                                if b == 0.0
+                                    || qx < 0.0
+                                    || qy < 0.0
+                                    || qx >= w as f64
+                                    || qy >= h as f64
+                                {
+                                    continue;
+                                }
+                                let q = qy as usize * w + qx as usize;
+                                let zq = usize::from(stack.exposures[j].data[q * ch + c]);
+                                let wz = b * wtab[c][zq];
+                                num += wz * (curves.g[c][zq] - ln_t[j]);
+                                den += wz;
+                            }
+                        }
                     }
                     let ln_e = if den > 0.0 {
                         num / den
@@ -769,7 +809,7 @@ pub fn merge_stack_weighted(
         align: Align::None,
         ..Default::default()
     };
-    merge_aligned(stack, &node, base)
+    merge_aligned(stack, &[], &node, base)
 }
 
 /// What [`HdrMerge::run`] produced besides the image and the response table.
@@ -778,6 +818,8 @@ pub struct MergeReport {
     pub stats: MergeStats,
     /// The shift (dx, dy) that moved each exposure (in stack order) onto the reference.
     pub shifts: Vec<(i64, i64)>,
+    /// The shift of each exposure with its sub-pixel part (`subpixel: true`; else `shifts`).
+    pub subpixel: Vec<(f64, f64)>,
     /// Exposures alignment left in place: no shift could be trusted (too dark or too bright
     /// for their median threshold bitmaps to carry one, or none clearly better than no shift;
     /// `align.rs`).
@@ -796,27 +838,66 @@ impl HdrMerge {
         base: &std::path::Path,
     ) -> Result<(Image, Table, MergeReport), NodeError> {
         self.check().map_err(NodeError::invalid)?;
-        let (aligned, shifts, mut unaligned);
-        unaligned = Vec::new();
-        let stack = match self.align {
-            Align::None => {
-                shifts = vec![(0, 0); stack.exposures.len()];
-                stack
-            }
-            Align::Mtb { max_bits, exclude } => {
+        let (totals, unaligned) = match self.align {
+            Align::None => (vec![(0.0, 0.0); stack.exposures.len()], Vec::new()),
+            Align::Mtb {
+                max_bits,
+                exclude,
+                subpixel,
+            } => {
                 if stack.exposures.is_empty() {
                     return Err(NodeError::invalid("the exposure stack is empty"));
                 }
                 let measured = super::align::mtb_shifts(stack, max_bits, exclude);
-                unaligned = (0..measured.len())
+                let unaligned = (0..measured.len())
                     .filter(|&j| measured[j].is_none())
                     .collect();
-                shifts = measured.into_iter().map(|s| s.unwrap_or((0, 0))).collect();
-                aligned = super::align::apply_shifts(stack, &shifts);
-                &aligned
+                let totals = if subpixel {
+                    super::align::subpixel_shifts(stack, &measured)
+                } else {
+                    let whole = measured.into_iter().map(|s| s.unwrap_or((0, 0)));
+                    whole.map(|(x, y)| (x as f64, y as f64)).collect()
+                };
+                (totals, unaligned)
             }
         };
-        let (mut img, table, stats) = merge_aligned(stack, self, base)?;
+        let (img, table, mut report) = self.run_shifted(stack, &totals, base)?;
+        report.unaligned = unaligned;
+        Ok((img, table, report))
+    }
+
+    /// [`HdrMerge::run`] with the shifts given (dx, dy per exposure, in stack order; see
+    /// `align::shift_exposure`) instead of measured: whole pixels move the codes, the
+    /// remainders are interpolated by the merge. `align` is not used. The benchmark's
+    /// leave-one-out uses it to merge a subset of a series aligned as a whole.
+    pub fn run_shifted(
+        &self,
+        stack: &ExposureStack,
+        totals: &[(f64, f64)],
+        base: &std::path::Path,
+    ) -> Result<(Image, Table, MergeReport), NodeError> {
+        self.check().map_err(NodeError::invalid)?;
+        if totals.len() != stack.exposures.len() {
+            return Err(NodeError::invalid(format!(
+                "{} shifts for {} exposures",
+                totals.len(),
+                stack.exposures.len()
+            )));
+        }
+        let split: Vec<_> = totals
+            .iter()
+            .map(|&t| super::align::split_shift(t))
+            .collect();
+        let shifts: Vec<(i64, i64)> = split.iter().map(|s| s.0).collect();
+        let fractions: Vec<(f64, f64)> = split.iter().map(|s| s.1).collect();
+        let aligned;
+        let stack = if shifts.iter().all(|s| *s == (0, 0)) {
+            stack
+        } else {
+            aligned = super::align::apply_shifts(stack, &shifts);
+            &aligned
+        };
+        let (mut img, table, stats) = merge_aligned(stack, &fractions, self, base)?;
         let scale = self.white.factor(&img).map_err(NodeError::invalid)?;
         if scale != 1.0 {
             let k = scale as f32;
@@ -830,10 +911,10 @@ impl HdrMerge {
             img.attrs
                 .insert("exposure_scale".into(), format!("{k:e} ({how})"));
         }
-        if shifts.iter().any(|s| *s != (0, 0)) {
+        if totals.iter().any(|s| *s != (0.0, 0.0)) {
             img.attrs.insert(
                 "alignment_shifts".into(),
-                shifts
+                totals
                     .iter()
                     .map(|(x, y)| format!("{x},{y}"))
                     .collect::<Vec<_>>()
@@ -846,7 +927,8 @@ impl HdrMerge {
             MergeReport {
                 stats,
                 shifts,
-                unaligned,
+                subpixel: totals.to_vec(),
+                unaligned: Vec::new(),
                 scale,
             },
         ))
@@ -856,6 +938,7 @@ impl HdrMerge {
 /// The merge of an (already aligned) stack.
 fn merge_aligned(
     stack: &ExposureStack,
+    fractions: &[(f64, f64)],
     node: &HdrMerge,
     base: &std::path::Path,
 ) -> Result<(Image, Table, MergeStats), NodeError> {
@@ -933,7 +1016,7 @@ fn merge_aligned(
         Ghosts::Off => None,
         Ghosts::Suppress { tolerance } => Some(tolerance),
     };
-    let (data, stats) = merge(stack, &curves, weights, tolerance);
+    let (data, stats) = merge(stack, fractions, &curves, weights, tolerance);
     let layout = if ch == 3 {
         ChannelLayout::CameraRgb {
             camera: stack.camera.clone(),
@@ -972,7 +1055,7 @@ fn merge_aligned(
 
 impl Node for HdrMerge {
     const TYPE: &'static str = "hdr_merge";
-    const VERSION: u32 = 5;
+    const VERSION: u32 = 6;
     const DOC: &'static str = DOC;
 
     fn inputs() -> Vec<PortSpec> {
@@ -1049,18 +1132,22 @@ impl Node for HdrMerge {
                 "aligned (Ward's MTB) onto {}: shift (dx, dy) per exposure: {}",
                 name(pivot),
                 report
-                    .shifts
+                    .subpixel
                     .iter()
                     .enumerate()
-                    .map(|(j, (x, y))| format!("{} ({x}, {y})", name(j)))
+                    .map(|(j, &(x, y))| if x.fract() == 0.0 && y.fract() == 0.0 {
+                        format!("{} ({x}, {y})", name(j))
+                    } else {
+                        format!("{} ({x:.2}, {y:.2})", name(j))
+                    })
                     .collect::<Vec<_>>()
                     .join(", ")
             ));
             if !report.unaligned.is_empty() {
                 ctx.warn(format!(
                     "align: {} kept in place: too dark or too bright to align (fewer than 5 % \
-                     of the pixels clearly on each side of the median); a tripod frame is \
-                     unaffected, a handheld one may ghost",
+                     of the pixels clearly on a side of the median), or no shift clearly better \
+                     than none; a tripod frame is unaffected, a handheld one may ghost",
                     report
                         .unaligned
                         .iter()
@@ -1502,6 +1589,23 @@ mod tests {
             assert!(r.shifts.iter().all(|s| *s == (0, 0)), "{:?}", r.shifts);
             assert!(again.data == still.data && r.stats == still_report.stats);
         }
+        // With sub-pixel refinement the whole-pixel parts of the shifts stay exact, and the
+        // unmoved bracket keeps whole-pixel shift zero (what its fractions are, the run prints).
+        let fine = HdrMerge {
+            response: Response::Csv("true.csv".into()),
+            align: Align::Mtb {
+                max_bits: 6,
+                exclude: 4,
+                subpixel: true,
+            },
+            ..Default::default()
+        };
+        let (_, _, r) = fine.run(&moved, dir.path()).unwrap();
+        let expect: Vec<(i64, i64)> = moves.iter().map(|m| (-m.0, -m.1)).collect();
+        assert_eq!(r.shifts, expect, "sub-pixel: {:?}", r.subpixel);
+        let (_, _, r) = fine.run(&stack, dir.path()).unwrap();
+        eprintln!("sub-pixel shifts of the unmoved bracket: {:?}", r.subpixel);
+        assert!(r.shifts.iter().all(|s| *s == (0, 0)), "{:?}", r.subpixel);
         // Without alignment the moved bracket is far off on the same overlap: the check can fail.
         let (blur, _, _) = HdrMerge {
             response: Response::Csv("true.csv".into()),
