@@ -458,10 +458,13 @@ fn a_run_over_the_cache_cap_evicts_least_recently_used_entries_and_stays_valid()
     assert!(st.iter().all(|(_, s)| s == "computed"));
     let (n, bytes, cap) = cache_stats(p.path(), &["--cache-size", &cap_arg]);
     assert!(n < 5, "some entries were evicted");
+    assert!(n >= 1, "not all: the cap holds some of them");
     assert_eq!(cap, cap_bytes);
     assert!(bytes <= cap, "{bytes} > {cap}");
     // What is left is whole: the next run reads it without a warning and gives the same table.
-    let (r, st) = run_stats(p.path(), &["--cache-size", &cap_arg]);
+    // (That run has the default cap: under the small one its own first writes would evict the
+    // oldest survivors before it reads them, as LRU does with a working set above its cap.)
+    let (r, st) = run_stats(p.path(), &[]);
     r.ok();
     assert!(!r.stderr.contains("corrupt"), "{}", r.stderr);
     assert!(st.iter().any(|(_, s)| s == "cached"), "{st:?}");

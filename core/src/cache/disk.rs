@@ -19,6 +19,9 @@ use std::time::{Duration, SystemTime};
 pub use super::CacheError;
 use super::{entry::MAX_ENTRY_BYTES, CacheStats, Key, Store};
 
+/// Serialises [`DiskCache::evict_to_cap`] within a process.
+static EVICTION: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 /// A file of the cache folder with its metadata.
 type FileMeta = (PathBuf, std::fs::Metadata);
 
@@ -122,6 +125,11 @@ impl DiskCache {
     /// Delete least recently used entries until the cache is within its cap: (entries, bytes)
     /// removed. Each deletion removes a whole file, so the cache stays valid at every step.
     pub fn evict_to_cap(&self) -> (u64, u64) {
+        // One eviction at a time in a process: two threads that put at once would each list
+        // the same entries and each delete down to the cap, together far below it (the cache
+        // stayed valid, but a 60 % cap once lost every entry). A poisoned lock only means a
+        // panic elsewhere; the listing below is taken afresh either way.
+        let _one = EVICTION.lock().unwrap_or_else(|e| e.into_inner());
         let mut entries = self.entries();
         let mut total: u64 = entries.iter().map(|(_, m)| m.len()).sum();
         if total <= self.cap {
@@ -133,10 +141,15 @@ impl DiskCache {
             if total <= self.cap {
                 break;
             }
-            if std::fs::remove_file(&p).is_ok() {
-                total -= m.len();
-                n += 1;
-                freed += m.len();
+            match std::fs::remove_file(&p) {
+                Ok(()) => {
+                    total -= m.len();
+                    n += 1;
+                    freed += m.len();
+                }
+                // Another process evicted it first: it is gone all the same.
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => total -= m.len(),
+                Err(_) => {}
             }
         }
         (n, freed)
