@@ -21,9 +21,10 @@ cluster_setup() {
     # ---- Garage ----
     export PATH="$HOME/.cargo/bin:$PATH"
     if ! command -v garage >/dev/null; then
-        # A test server: opt-level 1 and many codegen units build it in about half the time of
-        # garage's own release profile, and it serves a test bucket as well.
-        echo "ci: cargo install garage 2.5.0 --locked (about 8 min on 2 cores, once)"
+        # A test server: opt-level 1 spares LLVM work and serves a test bucket as well (measured:
+        # 17.5 min on 2 cores with another job running; the default profile took about 15 min
+        # on a quiet machine, so the saving is not established).
+        echo "ci: cargo install garage 2.5.0 --locked (about 15-18 min on 2 cores, once)"
         CARGO_PROFILE_RELEASE_OPT_LEVEL=1 CARGO_PROFILE_RELEASE_CODEGEN_UNITS=16 \
             CARGO_PROFILE_RELEASE_LTO=false CARGO_PROFILE_RELEASE_DEBUG=false \
             ci_quiet cargo install garage --version 2.5.0 --locked || return 1
