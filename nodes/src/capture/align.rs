@@ -217,11 +217,13 @@ const MAX_COST_RATIO: f64 = 0.95;
 
 /// Whether `l`'s threshold bitmap has structure ([`MIN_SIDE_SHARE`]).
 fn alignable(l: &Level, exclude: u8) -> bool {
-    let (tb, eb) = bitmaps(l, exclude);
-    let above = tb.iter().zip(&eb).filter(|&(&t, &e)| t && e).count();
-    let below = tb.iter().zip(&eb).filter(|&(&t, &e)| !t && e).count();
-    let min = MIN_SIDE_SHARE * l.px.len() as f64;
+    // The pixels `bitmaps` would mark clearly above and clearly below the median, counted
+    // without building the bitmaps.
     let median = median_of(&l.px);
+    let clear = |v: u8| v.abs_diff(median) > exclude;
+    let above = l.px.iter().filter(|&&v| clear(v) && v > median).count();
+    let below = l.px.iter().filter(|&&v| clear(v) && v < median).count();
+    let min = MIN_SIDE_SHARE * l.px.len() as f64;
     // Sides the median leaves no room for are not asked for.
     let below_possible = median > exclude;
     let above_possible = u16::from(median) + u16::from(exclude) < 255;

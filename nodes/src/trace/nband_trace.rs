@@ -390,10 +390,10 @@ impl NBandTrace {
         image
             .attrs
             .insert("nband_trace.max_depth".into(), self.max_depth.to_string());
-        image.attrs.insert(
-            "nband_trace.mean_spp".into(),
-            mean_spp(&rendered.spp.iter().map(|&s| s as f32).collect::<Vec<_>>()),
-        );
+        let spp: Vec<f32> = rendered.spp.iter().map(|&s| s as f32).collect();
+        image
+            .attrs
+            .insert("nband_trace.mean_spp".into(), mean_spp(&spp));
         image
             .attrs
             .insert("nband_trace.passes".into(), rendered.passes.to_string());
@@ -401,12 +401,7 @@ impl NBandTrace {
             image.attrs.insert("nband_trace.crn".into(), "true".into());
         }
         let mask = Image::new(w, h, ChannelLayout::Mask, rendered.mask);
-        let spp = Image::new(
-            w,
-            h,
-            ChannelLayout::Named(vec!["spp".into()]),
-            rendered.spp.iter().map(|&s| s as f32).collect(),
-        );
+        let spp = Image::new(w, h, ChannelLayout::Named(vec!["spp".into()]), spp);
         Ok(Outputs::one("image", Value::Image(image))
             .with("mask", Value::Image(mask))
             .with("spp", Value::Image(spp)))
