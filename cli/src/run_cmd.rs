@@ -348,21 +348,21 @@ pub fn validate(args: &GraphArgs) -> u8 {
 pub fn check_files(g: &Graph) -> Result<(), graph::LoadError> {
     let mut diagnostics = Vec::new();
     for node in &g.nodes {
-        for f in node.instance.file_dependencies(&g.base_dir) {
-            let path = specgraph_core::node::resolve_path(&g.base_dir, &f);
+        // Declared files are resolved already (specgraph_core::files): checked as they are.
+        for path in node.instance.file_dependencies(&g.base_dir) {
             let problem = match std::fs::File::open(&path) {
                 Ok(file) => match file.metadata() {
                     Ok(m) if m.is_dir() => Some("is a folder, not a file".to_string()),
                     Ok(_) => None,
                     Err(e) => Some(e.to_string()),
                 },
-                Err(_) if f.to_string_lossy().contains(['*', '?', '[']) => {
+                Err(_) if path.to_string_lossy().contains(['*', '?', '[']) => {
                     Some("no file matches this pattern".to_string())
                 }
                 Err(e) => Some(e.to_string()),
             };
             let Some(problem) = problem else { continue };
-            let span = name_span(&g.source, node.span.clone(), &f);
+            let span = name_span(&g.source, node.span.clone(), &path, &g.base_dir);
             let (line, col) = line_col(&g.source, span.start);
             diagnostics.push(graph::Diagnostic {
                 code: "missing-file",
@@ -390,16 +390,27 @@ pub fn check_files(g: &Graph) -> Result<(), graph::LoadError> {
 
 /// The span of the string literal in `within` that names `file` (its whole text, else its
 /// file name), or `within` itself.
-fn name_span(text: &str, within: std::ops::Range<usize>, file: &Path) -> std::ops::Range<usize> {
+fn name_span(
+    text: &str,
+    within: std::ops::Range<usize>,
+    file: &Path,
+    base: &Path,
+) -> std::ops::Range<usize> {
     let Some(entry) = text.get(within.clone()) else {
         return within;
     };
+    // The declared path is resolved; the params hold it as written: absolute, relative to
+    // the graph's folder, or (a mesh in a scene file, a glob's match) only its file name.
     let whole = file.to_string_lossy();
+    let relative = file
+        .strip_prefix(base)
+        .map(|r| r.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let name = file
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    for needle in [whole.as_ref(), name.as_str()] {
+    for needle in [whole.as_ref(), relative.as_str(), name.as_str()] {
         if needle.is_empty() {
             continue;
         }

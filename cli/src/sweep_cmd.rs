@@ -7,8 +7,8 @@
 use std::path::{Path, PathBuf};
 
 use specgraph_core::exec::Engine;
+use specgraph_core::files::resolve;
 use specgraph_core::graph::{self, Graph, Override};
-use specgraph_core::node::resolve_path;
 use specgraph_core::Registry;
 
 use crate::diagnostics::print_load_error;
@@ -168,7 +168,7 @@ pub fn sweep(args: &RunArgs, reg: &Registry, spec: &str) -> u8 {
         };
         worst = worst.max(code);
         for (_, p, tiles) in &mut sheets {
-            let file = resolve_path(&g.base_dir, &with_suffix(p, &tag));
+            let file = resolve(&g.base_dir, &with_suffix(p, &tag));
             if file.exists() {
                 tiles.push((value.trim_matches('"').to_string(), file));
             }
@@ -178,7 +178,7 @@ pub fn sweep(args: &RunArgs, reg: &Registry, spec: &str) -> u8 {
         if tiles.is_empty() {
             continue;
         }
-        let out = resolve_path(&plain.base_dir, &with_suffix(p, "sweep"));
+        let out = resolve(&plain.base_dir, &with_suffix(p, "sweep"));
         match specgraph_nodes::display::contact_sheet::contact_sheet(tiles, 0) {
             Ok(png) => {
                 if let Err(e) = specgraph_core::atomic::write_atomic(&out, &png) {

@@ -21,5 +21,6 @@ pub mod atomic;
 pub mod cache;
 pub mod exec;
 pub mod feed;
+pub mod files;
 pub mod graph;
 pub mod plugin;

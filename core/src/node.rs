@@ -166,7 +166,8 @@ impl NodeError {
 pub struct EvalContext {
     pub node_id: String,
     pub grid: SpectralGrid,
-    /// The graph file's folder: relative paths in params resolve against it.
+    /// The graph file's folder, absolute ([`crate::files::graph_dir`]): relative paths in
+    /// params resolve against it, once, through [`EvalContext::resolve`].
     pub base_dir: PathBuf,
     cancel: Arc<AtomicBool>,
     warnings: Mutex<Vec<String>>,
@@ -202,7 +203,7 @@ impl EvalContext {
 
     /// Resolve a path from the params against the graph's folder.
     pub fn resolve(&self, p: impl AsRef<Path>) -> PathBuf {
-        resolve_path(&self.base_dir, p.as_ref())
+        crate::files::resolve(&self.base_dir, p.as_ref())
     }
 
     /// A warning the CLI prints after the run (e.g. "12 pixels saturated in every exposure").
@@ -244,15 +245,6 @@ impl EvalContext {
         } else {
             Ok(())
         }
-    }
-}
-
-/// `base/p` unless `p` is absolute.
-pub fn resolve_path(base: &Path, p: &Path) -> PathBuf {
-    if p.is_absolute() {
-        p.to_path_buf()
-    } else {
-        base.join(p)
     }
 }
 
@@ -387,9 +379,11 @@ impl std::fmt::Display for Shard {
 pub trait NodeInstance: Send + Sync {
     /// The params re-serialized with every default filled in: the cache key's view of them.
     fn canonical_params(&self) -> String;
-    /// Files (relative to `base_dir`, the graph folder, or absolute) whose *content* the result
-    /// depends on; the scheduler hashes them into the cache key. A node may read small files
-    /// here to find the files they name (a scene file's meshes, a glob's matches).
+    /// Files whose *content* the result depends on, resolved ([`crate::files::resolve`]) against
+    /// `base_dir` (the graph's absolute folder) or the folder of the file that names them: the
+    /// scheduler hashes their content into the cache key and `validate` checks they exist, and
+    /// neither joins them to a folder again. A node may read small files here to find the
+    /// files they name (a scene file's meshes, a glob's matches).
     fn file_dependencies(&self, _base_dir: &Path) -> Vec<PathBuf> {
         Vec::new()
     }

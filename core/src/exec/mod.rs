@@ -20,8 +20,9 @@ use std::time::Instant;
 
 use crate::cache::disk::DiskCache;
 use crate::cache::{encode, Hash, Key, Layers, MemoryCache, NodeResult, Output, Store};
+use crate::files::{digest, FileDigest};
 use crate::graph::Graph;
-use crate::node::{resolve_path, EvalContext, Inputs, NodeOrigin, Outputs, Shard};
+use crate::node::{EvalContext, Inputs, NodeOrigin, Outputs, Shard};
 use crate::value::{Cell, Table, Value};
 
 pub use report::{NodeReport, NodeStatus, RunReport};
@@ -218,6 +219,7 @@ impl Engine {
                     checked: opts.checked,
                     shard: opts.shard,
                     cancel: cancel.clone(),
+                    files: Vec::new(),
                 };
                 let tx = tx.clone();
                 in_flight += 1;
@@ -287,11 +289,12 @@ impl Engine {
     }
 
     /// Look a job up in the caches; hand back either a finished result or the work to do.
-    fn prepare(&self, job: Job) -> Prepared {
+    fn prepare(&self, mut job: Job) -> Prepared {
+        let t0 = Instant::now();
+        let (key, files) = job.graph_node.key(&job.inputs);
+        job.files = files;
         let node = &job.graph_node;
         let mut rep = NodeReport::blank(&node.id, &node.type_name);
-        let t0 = Instant::now();
-        let key = node.key(&job.inputs);
         let shardable = node.instance.max_shards().is_some();
         if let (ShardMode::Only(shard), true) = (job.shard, shardable) {
             let skey = shard_key(&key, shard);
@@ -428,7 +431,7 @@ impl Engine {
     /// Put a freshly computed result into the caches.
     fn store(&self, r: &Arc<NodeResult>, rep: &mut NodeReport) {
         let Some(key) = rep.key else { return };
-        if rep.status != NodeStatus::Computed {
+        if rep.status != NodeStatus::Computed || !rep.cacheable {
             return;
         }
         self.put(&key, r.clone(), &mut rep.warnings);
@@ -510,8 +513,9 @@ impl NodeRef {
     }
 
     /// The cache key: blake3 of type, version, origin, canonical params, grid, input content
-    /// hashes and declared file contents. See [`crate::cache`].
-    fn key(&self, inputs: &[JobInput]) -> Key {
+    /// hashes and declared file contents (see [`crate::cache`] and [`crate::files`]), with the
+    /// digests of the declared files, so the evaluation can tell whether one changed under it.
+    fn key(&self, inputs: &[JobInput]) -> (Key, Vec<(PathBuf, FileDigest)>) {
         let mut h = blake3::Hasher::new();
         let mut field = |tag: &str, bytes: &[u8]| {
             h.update(tag.as_bytes());
@@ -544,15 +548,34 @@ impl NodeRef {
                 None => field("absent", b""),
             }
         }
-        for f in self.instance.file_dependencies(&self.base_dir) {
-            let p = resolve_path(&self.base_dir, &f);
-            field("file", p.to_string_lossy().as_bytes());
-            match std::fs::read(&p) {
-                Ok(b) => field("content", blake3::hash(&b).as_bytes()),
-                Err(_) => field("missing", b""),
+        // Declared files are already resolved (crate::files): they enter by content alone,
+        // so every way of naming the graph gives one key. The path as the user wrote it is in
+        // the params above.
+        let files: Vec<(PathBuf, FileDigest)> = self
+            .instance
+            .file_dependencies(&self.base_dir)
+            .into_iter()
+            .map(|f| {
+                let d = digest(&f);
+                (f, d)
+            })
+            .collect();
+        for (_, d) in &files {
+            match d {
+                FileDigest::Content(c) => field("file-content", &c.0),
+                FileDigest::Unreadable => field("file-unreadable", b""),
             }
         }
-        Key::from_hasher(h)
+        // A sink's result is the files it wrote, and relative output paths land in the graph's
+        // folder: two graphs with the same text in two folders must not share a sink's entry
+        // (the second would never write its files). The folder enters as its canonical path,
+        // which is the same for every way of naming the graph, symlinks included.
+        if self.sink {
+            let dir =
+                std::fs::canonicalize(&self.base_dir).unwrap_or_else(|_| self.base_dir.clone());
+            field("sink-folder", dir.to_string_lossy().as_bytes());
+        }
+        (Key::from_hasher(h), files)
     }
 
     /// A cached sink result is only good while the files it wrote are still there, unchanged.
@@ -585,6 +608,8 @@ struct Job {
     checked: bool,
     shard: ShardMode,
     cancel: Arc<AtomicBool>,
+    /// The declared files and the digests the key was made of.
+    files: Vec<(PathBuf, FileDigest)>,
 }
 
 enum Prepared {
@@ -670,6 +695,24 @@ impl Work {
         };
         report.ms = t0.elapsed().as_secs_f64() * 1e3;
         report.key = Some(key);
+        if result.is_ok() {
+            // The key holds the files as they were before the node read them. One that
+            // changed since (an editor saving during a render) may have been read either way:
+            // the result is used by this run but never cached under a key it does not match.
+            let changed: Vec<String> = job
+                .files
+                .iter()
+                .filter(|(p, d)| digest(p) != *d)
+                .map(|(p, _)| p.display().to_string())
+                .collect();
+            if !changed.is_empty() {
+                report.cacheable = false;
+                report.warnings.push(format!(
+                    "{} changed while the node ran: its result is not cached; run again",
+                    changed.join(", ")
+                ));
+            }
+        }
         let result = match (result, kind) {
             (Ok(fresh), Kind::Check(cached)) => {
                 let same = fresh.outputs.len() == cached.outputs.len()
@@ -821,7 +864,7 @@ mod tests {
 
     #[test]
     fn a_plugin_nodes_key_includes_plugin_name_and_version_but_not_its_path() {
-        let k = |o| node(o).key(&[]);
+        let k = |o| node(o).key(&[]).0;
         let base = k(plugin("filmic", "0.1.0", "/a/libfilmic.so"));
         assert_eq!(base, k(plugin("filmic", "0.1.0", "/elsewhere/copy.so")));
         assert_ne!(base, k(plugin("filmic", "0.1.1", "/a/libfilmic.so")));

@@ -43,6 +43,9 @@ pub struct NodeReport {
     pub notes: Vec<String>,
     /// For a cache hit from a persistent store: which one (a folder, an `s3://` URL).
     pub cache_from: Option<String>,
+    /// False when a computed result must not be cached (a file it declared changed while it
+    /// ran).
+    pub cacheable: bool,
 }
 
 impl NodeReport {
@@ -57,6 +60,7 @@ impl NodeReport {
             warnings: Vec::new(),
             notes: Vec::new(),
             cache_from: None,
+            cacheable: true,
         }
     }
     pub fn new(node: &GraphNode, status: NodeStatus) -> Self {

@@ -82,13 +82,11 @@ pub fn load_str(
     let mut diagnostics = loader.diagnostics;
     match result {
         Some((grid, nodes)) if diagnostics.is_empty() => {
-            let base_dir = match path.parent() {
-                Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-                _ => Path::new(".").to_path_buf(),
-            };
             Ok(Graph {
                 path: path.to_path_buf(),
-                base_dir,
+                // Resolved once, here: every path a node reads is joined to this absolute
+                // folder and to nothing else (crate::files).
+                base_dir: crate::files::graph_dir(path),
                 source: text.to_string(),
                 grid,
                 nodes,

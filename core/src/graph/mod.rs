@@ -23,7 +23,8 @@ pub use load::{load_file, load_str};
 pub struct Graph {
     /// The graph file (or a label such as `<stdin>`).
     pub path: PathBuf,
-    /// Folder that relative paths in params resolve against.
+    /// The graph file's folder, absolute ([`crate::files::graph_dir`]): relative paths in
+    /// params resolve against it.
     pub base_dir: PathBuf,
     pub source: String,
     pub grid: SpectralGrid,

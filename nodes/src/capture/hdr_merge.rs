@@ -991,9 +991,7 @@ fn merge_aligned(
             }
             g.into_iter().map(|g| expand_levels(&g, bit)).collect()
         }
-        Response::Csv(p) => {
-            read_response_csv(&specgraph_core::node::resolve_path(base, p), ch, max)?
-        }
+        Response::Csv(p) => read_response_csv(&specgraph_core::files::resolve(base, p), ch, max)?,
         Response::Gamma(gamma) if !(gamma.is_finite() && *gamma > 0.0) => {
             return Err(NodeError::invalid(format!(
                 "Gamma must be positive, got {gamma}"
@@ -1109,9 +1107,9 @@ impl Node for HdrMerge {
         }
         self.white.check()
     }
-    fn files(&self, _base_dir: &std::path::Path) -> Vec<PathBuf> {
+    fn files(&self, base_dir: &std::path::Path) -> Vec<PathBuf> {
         match &self.response {
-            Response::Csv(p) => vec![p.clone()],
+            Response::Csv(p) => vec![specgraph_core::files::resolve(base_dir, p)],
             _ => Vec::new(),
         }
     }

@@ -64,7 +64,7 @@ impl LoadExposures {
     pub fn expand_in(&self, base: &std::path::Path) -> Result<Vec<PathBuf>, NodeError> {
         let mut out = Vec::new();
         for p in &self.paths {
-            let full = specgraph_core::node::resolve_path(base, std::path::Path::new(p));
+            let full = specgraph_core::files::resolve(base, std::path::Path::new(p));
             if is_pattern(p) {
                 let pattern = full.to_string_lossy().to_string();
                 let mut matches: Vec<PathBuf> = glob::glob(&pattern)
@@ -118,7 +118,10 @@ impl Node for LoadExposures {
         let mut out = Vec::new();
         for p in &self.paths {
             if !is_pattern(p) {
-                out.push(PathBuf::from(p));
+                out.push(specgraph_core::files::resolve(
+                    base_dir,
+                    std::path::Path::new(p),
+                ));
                 continue;
             }
             let one = LoadExposures {
@@ -126,15 +129,12 @@ impl Node for LoadExposures {
                 ..Default::default()
             };
             match one.expand_in(base_dir) {
-                // The engine resolves declared files against the graph folder itself, so a
-                // match is handed back relative to it (an absolute pattern stays absolute).
-                Ok(files) => {
-                    out.extend(files.into_iter().map(|f| match f.strip_prefix(base_dir) {
-                        Ok(rel) => rel.to_path_buf(),
-                        Err(_) => f,
-                    }))
-                }
-                Err(_) => out.push(PathBuf::from(p)),
+                // Matches are resolved already (expand_in joins the pattern to the folder).
+                Ok(files) => out.extend(files),
+                Err(_) => out.push(specgraph_core::files::resolve(
+                    base_dir,
+                    std::path::Path::new(p),
+                )),
             }
         }
         out
@@ -352,14 +352,15 @@ mod tests {
             .map(|f| f.file_name().unwrap().to_str().unwrap().to_string())
             .collect();
         assert_eq!(names, ["b1.png", "b2.png", "b3.png", "extra.png"]);
-        // Relative to the graph folder, as the engine joins them to it (core::exec): a path
-        // that already carried the folder would be joined twice and always read as missing.
-        assert_eq!(files[0], PathBuf::from("b1.png"));
+        // Resolved against the graph folder, once (core::files): the engine uses them as they
+        // are, never joining the folder again.
+        assert_eq!(files[0], dir.path().join("b1.png"));
+        assert_eq!(files[3], dir.path().join("extra.png"));
         let none = LoadExposures {
             paths: vec!["zz*.png".into()],
             ..Default::default()
         };
-        assert_eq!(none.files(dir.path()), vec![PathBuf::from("zz*.png")]);
+        assert_eq!(none.files(dir.path()), vec![dir.path().join("zz*.png")]);
     }
 
     #[test]

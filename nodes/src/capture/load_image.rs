@@ -99,8 +99,8 @@ impl Node for LoadImage {
         }
         Ok(())
     }
-    fn files(&self, _base_dir: &std::path::Path) -> Vec<PathBuf> {
-        vec![self.path.clone()]
+    fn files(&self, base_dir: &std::path::Path) -> Vec<PathBuf> {
+        vec![specgraph_core::files::resolve(base_dir, &self.path)]
     }
 
     fn evaluate(&self, ctx: &EvalContext, _inputs: &Inputs) -> Result<Outputs, NodeError> {

@@ -306,10 +306,10 @@ impl Node for ChromaticityPlot {
         }
         Ok(())
     }
-    fn files(&self, _base_dir: &std::path::Path) -> Vec<PathBuf> {
+    fn files(&self, base_dir: &std::path::Path) -> Vec<PathBuf> {
         self.profiles
             .iter()
-            .flat_map(|p| DisplayProfile::files(p, ""))
+            .flat_map(|p| DisplayProfile::files(p, "", base_dir))
             .collect()
     }
 

@@ -187,7 +187,7 @@ impl Transfer {
                 })?;
             Ok(Transfer::Bt1886 { gamma, lw, lb })
         } else if let Some(p) = s.strip_prefix("lut:") {
-            let path = specgraph_core::node::resolve_path(base, Path::new(p));
+            let path = specgraph_core::files::resolve(base, Path::new(p));
             Ok(Transfer::Lut(Arc::new(ResponseLut::read(&path)?)))
         } else {
             Err(ProfileError::UnknownTransfer(spec.to_string()))
@@ -428,7 +428,7 @@ impl DisplayProfile {
     /// Parse a profile spec (module doc) with an optional transfer override ("" = default).
     pub fn parse(spec: &str, transfer: &str, base: &Path) -> Result<DisplayProfile, ProfileError> {
         let mut p = if let Some(path) = spec.trim().strip_prefix("primaries:") {
-            let path = specgraph_core::node::resolve_path(base, Path::new(path));
+            let path = specgraph_core::files::resolve(base, Path::new(path));
             let t = SpectralTable::read(&path)?;
             let tr = if transfer.trim().is_empty() {
                 Transfer::Srgb
@@ -456,8 +456,8 @@ impl DisplayProfile {
         Ok(())
     }
 
-    /// Files a spec pair reads (for the cache key).
-    pub fn files(spec: &str, transfer: &str) -> Vec<PathBuf> {
+    /// Files a spec pair reads (for the cache key), resolved against `base`.
+    pub fn files(spec: &str, transfer: &str, base: &Path) -> Vec<PathBuf> {
         let mut v: Vec<PathBuf> = spec
             .trim()
             .strip_prefix("primaries:")
@@ -465,7 +465,9 @@ impl DisplayProfile {
             .into_iter()
             .collect();
         v.extend(Transfer::file(transfer));
-        v
+        v.into_iter()
+            .map(|p| specgraph_core::files::resolve(base, &p))
+            .collect()
     }
 
     /// XYZ of the display white, Y = 1.

@@ -256,8 +256,8 @@ impl Node for Display {
         }
         Ok(())
     }
-    fn files(&self, _base_dir: &std::path::Path) -> Vec<std::path::PathBuf> {
-        DisplayProfile::files(&self.profile, &self.transfer)
+    fn files(&self, base_dir: &std::path::Path) -> Vec<std::path::PathBuf> {
+        DisplayProfile::files(&self.profile, &self.transfer, base_dir)
     }
 
     fn evaluate(&self, ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError> {

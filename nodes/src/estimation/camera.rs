@@ -277,7 +277,7 @@ impl CameraSpec {
             }
             CameraSpec::DisplayReferred { name } => display_referred(name, grid),
             CameraSpec::Csv { path } => {
-                let p = specgraph_core::node::resolve_path(base, path);
+                let p = specgraph_core::files::resolve(base, path);
                 let t = SpectralTable::read(&p).map_err(|e| e.to_string())?;
                 t.check_overlap(grid).map_err(|e| e.to_string())?;
                 let stem = p

@@ -56,10 +56,13 @@ impl Node for SensitivityNode {
     fn check(&self) -> Result<(), String> {
         CameraSpec::parse(&self.camera).map(|_| ())
     }
-    fn files(&self, _base_dir: &std::path::Path) -> Vec<PathBuf> {
+    fn files(&self, base_dir: &std::path::Path) -> Vec<PathBuf> {
         CameraSpec::parse(&self.camera)
             .ok()
-            .and_then(|s| s.file().map(|p| p.to_path_buf()))
+            .and_then(|s| {
+                s.file()
+                    .map(|p| specgraph_core::files::resolve(base_dir, p))
+            })
             .into_iter()
             .collect()
     }
@@ -92,10 +95,8 @@ mod tests {
         let node = SensitivityNode {
             camera: "csv:cam.csv".into(),
         };
-        assert_eq!(
-            node.files(std::path::Path::new(".")),
-            vec![PathBuf::from("cam.csv")]
-        );
+        // Declared resolved against the graph folder (core::files).
+        assert_eq!(node.files(dir.path()), vec![dir.path().join("cam.csv")]);
         let mut out = node.evaluate(&ctx, &Inputs::new()).unwrap();
         let Some(Value::Sensitivity(s)) = out.take("out") else {
             panic!()

@@ -8,7 +8,7 @@
 //! Output `out`: the relative SPD on the graph's grid (tables interpolated linearly, as CIE 015
 //! §7.2.2 recommends for SPDs). See `spectral::illuminants` for the grammar.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 use specgraph_core::{
@@ -66,10 +66,10 @@ impl Node for Illuminant {
             .map(|_| ())
             .map_err(|e| e.to_string())
     }
-    fn files(&self, _base_dir: &std::path::Path) -> Vec<PathBuf> {
+    fn files(&self, base_dir: &std::path::Path) -> Vec<PathBuf> {
         IlluminantSpec::parse(&self.spec)
             .ok()
-            .and_then(|s| s.file(Path::new("")))
+            .and_then(|s| s.file(base_dir))
             .into_iter()
             .collect()
     }

@@ -174,9 +174,7 @@ impl IlluminantSpec {
     /// The file a CSV spec reads, resolved against `base`.
     pub fn file(&self, base: &Path) -> Option<PathBuf> {
         match self {
-            IlluminantSpec::Csv { path, .. } => {
-                Some(specgraph_core::node::resolve_path(base, path))
-            }
+            IlluminantSpec::Csv { path, .. } => Some(specgraph_core::files::resolve(base, path)),
             _ => None,
         }
     }
@@ -193,7 +191,7 @@ impl IlluminantSpec {
             IlluminantSpec::Daylight { cct, round } => Ok(daylight_spd(*cct, grid, *round)),
             IlluminantSpec::Blackbody { cct } => Ok(blackbody_spd(*cct, grid)),
             IlluminantSpec::Csv { path, column } => {
-                let path = specgraph_core::node::resolve_path(base, path);
+                let path = specgraph_core::files::resolve(base, path);
                 let t = SpectralTable::read(&path)?;
                 t.check_overlap(grid)?;
                 let col = match column {
@@ -222,7 +220,7 @@ impl IlluminantSpec {
             )),
             IlluminantSpec::Equal | IlluminantSpec::Blackbody { .. } => Ok(None),
             IlluminantSpec::Csv { path, .. } => {
-                let path = specgraph_core::node::resolve_path(base, path);
+                let path = specgraph_core::files::resolve(base, path);
                 Ok(Some(SpectralTable::read(&path)?.wavelengths))
             }
         }

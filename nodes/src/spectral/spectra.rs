@@ -91,9 +91,9 @@ impl Node for Spectra {
     fn check(&self) -> Result<(), String> {
         parse_source(&self.source).map(|_| ())
     }
-    fn files(&self, _base_dir: &std::path::Path) -> Vec<PathBuf> {
+    fn files(&self, base_dir: &std::path::Path) -> Vec<PathBuf> {
         match parse_source(&self.source) {
-            Ok(Source::Csv(p)) => vec![p],
+            Ok(Source::Csv(p)) => vec![specgraph_core::files::resolve(base_dir, &p)],
             _ => Vec::new(),
         }
     }

@@ -214,7 +214,7 @@ outputs: image (N-band, env's layout), mask (object coverage), spp (samples per 
             d.objects
                 .iter()
                 .filter_map(|o| o.shape.file())
-                .map(|p| specgraph_core::node::resolve_path(dir, std::path::Path::new(p)))
+                .map(|p| specgraph_core::files::resolve(dir, std::path::Path::new(p)))
                 .collect()
         };
         match &self.scene {
@@ -222,7 +222,10 @@ outputs: image (N-band, env's layout), mask (object coverage), spp (samples per 
             // folder). A scene file that cannot be read or parsed here lists only itself: the
             // evaluation then reports the error with the file's name.
             SceneSource::File(p) => {
-                let mut out = vec![PathBuf::from(p)];
+                let mut out = vec![specgraph_core::files::resolve(
+                    base_dir,
+                    std::path::Path::new(p),
+                )];
                 if let Ok((desc, dir)) = load_scene(&self.scene, base_dir) {
                     out.extend(meshes(&desc, &dir));
                 }

@@ -29,7 +29,7 @@ pub fn load_scene(
     match source {
         SceneSource::Inline(d) => Ok(((**d).clone(), graph_dir.to_path_buf())),
         SceneSource::File(p) => {
-            let path = specgraph_core::node::resolve_path(graph_dir, Path::new(p));
+            let path = specgraph_core::files::resolve(graph_dir, Path::new(p));
             let meta = std::fs::metadata(&path).map_err(|e| NodeError::file(&path, e))?;
             if meta.len() > MAX_SCENE_FILE_BYTES {
                 return Err(NodeError::file(&path, "scene file is larger than 64 MiB"));
@@ -155,7 +155,7 @@ pub fn prepare(
     let mut meshes = Vec::with_capacity(desc.objects.len());
     for (i, o) in desc.objects.iter().enumerate() {
         let mesh = match o.shape.file() {
-            Some(p) => load_mesh(&specgraph_core::node::resolve_path(mesh_dir, Path::new(p)))?,
+            Some(p) => load_mesh(&specgraph_core::files::resolve(mesh_dir, Path::new(p)))?,
             None => o
                 .shape
                 .build()

@@ -1,0 +1,117 @@
+//! A file's identity (issue 21): how a path written in a graph becomes the file a node reads,
+//! and how that file enters a cache key.
+//!
+//! A graph names files relative to its own folder (design.md §3.1). Whether the user typed
+//! `specgraph run graphs/x.ron`, an absolute path, `cd graphs; specgraph run x.ron` or went
+//! through a symlinked folder must not change which file is read nor the key it gives: once
+//! that depended on how the path was typed, an edited mesh was served from the cache.
+//!
+//! **Architecture Invariant:** a path a node reads is resolved exactly once, by
+//! [`resolve`], against the graph's folder made absolute when the graph is loaded
+//! ([`graph_dir`]), or against the folder of the file that names it (a scene file's meshes).
+//! What a node declares ([`crate::node::NodeInstance::file_dependencies`]) is therefore
+//! absolute, and nothing downstream (the scheduler, `validate`) joins it to a folder again.
+//!
+//! **Architecture Invariant:** a file enters a cache key by its *content* ([`digest`]) and,
+//! through the params, by the path as the user wrote it; never by the working directory, the
+//! absolute path or how the graph's path was typed.
+
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+use crate::cache::Hash;
+
+/// The absolute folder of the graph file at `graph_path` (its parent, made absolute against
+/// the working directory once, at load time). A label such as `<stdin>` has the working
+/// directory as its folder. Symlinks are kept as written: the file a path names is the same
+/// either way, and its content is what the key sees.
+pub fn graph_dir(graph_path: &Path) -> PathBuf {
+    let parent = match graph_path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    absolute(parent)
+}
+
+/// `p` made absolute against the working directory, lexically (`.` components dropped);
+/// unchanged if that fails (no working directory), so messages still name something.
+pub fn absolute(p: &Path) -> PathBuf {
+    std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf())
+}
+
+/// The one join of the project: `base/p`, or `p` itself when absolute. `base` is a graph's
+/// folder from [`graph_dir`] (or a scene file's folder), so the result is absolute.
+pub fn resolve(base: &Path, p: &Path) -> PathBuf {
+    if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        base.join(p)
+    }
+}
+
+/// What a declared file contributes to a cache key.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FileDigest {
+    /// blake3 of the file's bytes.
+    Content(Hash),
+    /// Missing, a folder, or unreadable: the node's evaluation reports why.
+    Unreadable,
+}
+
+/// The digest of the file at `path` (already resolved), hashed as it streams so a large mesh
+/// is never held whole for its key.
+pub fn digest(path: &Path) -> FileDigest {
+    let Ok(mut f) = std::fs::File::open(path) else {
+        return FileDigest::Unreadable;
+    };
+    if !f.metadata().is_ok_and(|m| m.is_file()) {
+        return FileDigest::Unreadable;
+    }
+    let mut h = blake3::Hasher::new();
+    let mut buf = vec![0u8; 1 << 16];
+    loop {
+        match f.read(&mut buf) {
+            Ok(0) => break,
+            Ok(n) => {
+                h.update(&buf[..n]);
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(_) => return FileDigest::Unreadable,
+        }
+    }
+    FileDigest::Content(Hash(*h.finalize().as_bytes()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_way_of_naming_a_graph_gives_one_absolute_folder() {
+        let cwd = std::env::current_dir().unwrap();
+        assert_eq!(graph_dir(Path::new("x.ron")), cwd);
+        assert_eq!(graph_dir(Path::new("graphs/x.ron")), cwd.join("graphs"));
+        assert_eq!(graph_dir(Path::new("./graphs/x.ron")), cwd.join("graphs"));
+        assert_eq!(graph_dir(Path::new("/a/b/x.ron")), PathBuf::from("/a/b"));
+        assert_eq!(graph_dir(Path::new("<stdin>")), cwd);
+        // Resolving an already resolved path is the identity: no second join can happen.
+        let once = resolve(
+            &graph_dir(Path::new("graphs/x.ron")),
+            Path::new("scene/a.obj"),
+        );
+        assert!(once.is_absolute());
+        assert_eq!(resolve(&cwd.join("graphs"), &once), once);
+    }
+
+    #[test]
+    fn a_digest_is_the_content_hash_and_missing_or_a_folder_is_unreadable() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("a.csv");
+        // Larger than one read buffer, so the streaming path is exercised.
+        let bytes: Vec<u8> = (0..200_000u32).map(|i| (i % 251) as u8).collect();
+        std::fs::write(&p, &bytes).unwrap();
+        assert_eq!(digest(&p), FileDigest::Content(Hash::of(&bytes)));
+        assert_eq!(digest(&dir.path().join("none")), FileDigest::Unreadable);
+        assert_eq!(digest(dir.path()), FileDigest::Unreadable);
+    }
+}
