@@ -1,5 +1,5 @@
 //! Step A beyond one machine (issue 12), end to end with the real binary: a shared S3 cache on
-//! a real Garage server, sharded renders (three processes, two at once, one killed with
+//! a real S3 server (SeaweedFS under CI), sharded renders (three processes, two at once, one killed with
 //! SIGKILL mid-render), and the `deploy/slurm` recipe submitted to a real single-node Slurm
 //! cluster. The reference each time is a plain single-process run of the same graph: the
 //! outputs must be the same bytes.
@@ -132,9 +132,9 @@ fn service(what: &str, needed: &[&str]) -> Option<HashMap<String, String>> {
 
 /// The AWS variables that point the binary at the test bucket (or with `tweak`, at a wrong
 /// one), and a fresh `s3://` URL: every test gets its own prefix.
-fn garage() -> Option<(HashMap<String, String>, String, String)> {
+fn s3_bucket() -> Option<(HashMap<String, String>, String, String)> {
     let s = service(
-        "Garage (the S3 server of these tests)",
+        "An S3 server (SeaweedFS in CI; any S3-compatible store will do)",
         &[
             "SPECGRAPH_TEST_S3_ENDPOINT",
             "SPECGRAPH_TEST_S3_REGION",
@@ -167,7 +167,7 @@ fn dir_arg(p: &Path) -> &str {
 
 #[test]
 fn a_second_machine_computes_no_step_a_node_and_writes_the_same_bytes() {
-    let Some((env, url, _)) = garage() else {
+    let Some((env, url, _)) = s3_bucket() else {
         return;
     };
     let want = reference();
@@ -245,7 +245,7 @@ fn a_second_machine_computes_no_step_a_node_and_writes_the_same_bytes() {
 #[cfg(feature = "remote")]
 #[test]
 fn a_corrupt_remote_entry_is_reported_recomputed_and_replaced() {
-    let Some((env, url, _)) = garage() else {
+    let Some((env, url, _)) = s3_bucket() else {
         return;
     };
     let want = reference();
@@ -315,7 +315,7 @@ fn a_bad_remote_is_a_clear_error_and_leaves_the_local_cache_valid() {
         // Port 9 (discard) on loopback: nothing listens there.
         [
             ("AWS_ENDPOINT_URL", "http://127.0.0.1:9"),
-            ("AWS_REGION", "garage"),
+            ("AWS_REGION", "us-east-1"),
             ("AWS_ACCESS_KEY_ID", "GK0"),
             ("AWS_SECRET_ACCESS_KEY", "x"),
         ]
@@ -325,7 +325,7 @@ fn a_bad_remote_is_a_clear_error_and_leaves_the_local_cache_valid() {
         "s3://specgraph-test/x".into(),
         "cannot reach",
     )];
-    if let Some((env, url, _)) = garage() {
+    if let Some((env, url, _)) = s3_bucket() {
         let mut wrong = env.clone();
         wrong.insert("AWS_SECRET_ACCESS_KEY".into(), "not-the-secret".into());
         cases.push((wrong, url.clone(), "credentials refused"));
@@ -568,9 +568,9 @@ fn the_slurm_recipe_runs_under_slurm_and_gives_the_local_bytes() {
         return;
     };
     let p = project();
-    // The bucket when Garage runs (always under CI); else a folder, which the jobs of this
+    // The bucket when the S3 server runs (always under CI); else a folder, which the jobs of this
     // one-node cluster share as well.
-    let (mut env, url) = match garage() {
+    let (mut env, url) = match s3_bucket() {
         Some((env, url, _)) => (env, url),
         None => {
             eprintln!("!!!!!!!! the Slurm test shares a cache folder instead of a bucket !!!!!!!!");

@@ -51,7 +51,7 @@ fn remote_throughput() {
     ) else {
         println!(
             "remote-cache throughput: SKIPPED, no S3 server (SPECGRAPH_TEST_S3_* unset; `source \
-             .ci/lib.sh; source .ci/setup-cluster.sh` starts Garage)"
+             .ci/lib.sh; source .ci/setup-cluster.sh` starts SeaweedFS)"
         );
         return;
     };
@@ -61,7 +61,7 @@ fn remote_throughput() {
         ("AWS_SECRET_ACCESS_KEY", secret),
         (
             "AWS_REGION",
-            var("SPECGRAPH_TEST_S3_REGION").unwrap_or_else(|| "garage".into()),
+            var("SPECGRAPH_TEST_S3_REGION").unwrap_or_else(|| "us-east-1".into()),
         ),
         ("HOME", "/nonexistent".into()),
     ]
@@ -98,7 +98,7 @@ fn remote_throughput() {
     };
     let (l, r) = (med(l), med(r));
     println!(
-        "remote-cache read of a {mb:.1} MB entry (GET from Garage at {endpoint} + checksum + \
+        "remote-cache read of a {mb:.1} MB entry (GET from the S3 server at {endpoint} + checksum + \
          decode): {r:.1} ms = {:.0} MB/s; local disk cache: {l:.1} ms = {:.0} MB/s; remote/local \
          time ratio {:.2} (throughput {:.2} of local); one PUT {put_ms:.0} ms",
         mb / r * 1e3,

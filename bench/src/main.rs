@@ -7,7 +7,7 @@
 //! Mitsuba 3 into bench/.venv), `relight`, `view` (the viewer's frame time in headless
 //! Chromium), `plugin`, `exr` (EXR write speed against OpenImageIO, installed into bench/.venv);
 //! default: all of these. `cluster` (issue 12: remote cache, sharded render) is not in `all`:
-//! it starts many processes and needs Garage for one figure. `evaluate` regenerates the colour
+//! it starts many processes and needs an S3 server for one figure. `evaluate` regenerates the colour
 //! evaluation and its docs, `evaluate --check` compares a fresh run with the docs; it is not
 //! part of `all` because it rewrites files. `python` (issue 13) builds the Python package into
 //! target/pyvenv and measures it; not part of `all` either.
@@ -83,7 +83,7 @@ fn main() {
         python::run();
         ran = true;
     }
-    // Not in `all`: it starts many processes and, for the S3 figure, needs Garage.
+    // Not in `all`: it starts many processes and, for the S3 figure, needs an S3 server.
     if sections.iter().any(|a| *a == "cluster") {
         cluster::run();
         ran = true;
