@@ -1,6 +1,7 @@
 # Step A of graphs/paper.ron as a Kubernetes Indexed Job: 4 pods, pod I renders tile set I of 4
 # of every nband_trace into the bucket (`--shard auto/4` reads JOB_COMPLETION_INDEX). Then
-# assemble.yaml. The image holds the specgraph binary and the project (graphs/, nodes/data).
+# assemble.yaml. The image (deploy/build-image.sh, deploy/Containerfile) holds the specgraph
+# binary and graphs/ in /project (the data tables are compiled into the binary).
 #
 #   kubectl create secret generic specgraph-s3 --from-literal=AWS_ACCESS_KEY_ID=… \
 #       --from-literal=AWS_SECRET_ACCESS_KEY=… --from-literal=AWS_ENDPOINT_URL=https://… \
