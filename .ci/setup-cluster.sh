@@ -88,17 +88,21 @@ JSON
         -s3.config="$w/s3.json" -s3.iam=false -s3.port.iceberg=0 -s3.port.lance=0 \
         >"$w/server.log" 2>&1 &
     local wpid=$!
+    # Its gRPC sockets go to /tmp whatever the flags (not those of -filer/-s3.localSocket).
+    ci_on_exit "rm -f /tmp/seaweedfs-master-grpc-3942.sock /tmp/seaweedfs-volume-grpc-3944.sock /tmp/seaweedfs-filer-grpc-3946.sock /tmp/seaweedfs-s3-grpc-3947.sock"
     # A throwaway server: SIGTERM, and SIGKILL if it is not gone in 5 s (its graceful stop
     # takes about 15 s).
     ci_on_exit "kill $wpid 2>/dev/null; for _ in 1 2 3 4 5 6 7 8 9 10; do kill -0 $wpid 2>/dev/null || break; sleep 0.5; done; kill -9 $wpid 2>/dev/null; wait $wpid 2>/dev/null"
     # The bucket, through the filer once the master and the filer answer (weed shell wants
     # the gRPC ports as host:port.grpcport).
-    local i made=""
+    local i made="" out wsh=(timeout 20 "$weed" -logdir="$w/log" shell
+        -master=127.0.0.1:3941.3942 -filer=127.0.0.1:3945.3946)
     for i in $(seq 1 120); do
         kill -0 "$wpid" 2>/dev/null || break
-        if echo "s3.bucket.create -name specgraph-test" |
-            timeout 20 "$weed" shell -master=127.0.0.1:3941.3942 -filer=127.0.0.1:3945.3946 \
-                2>&1 | grep -q "created bucket specgraph-test"; then
+        echo "s3.bucket.create -name specgraph-test" | "${wsh[@]}" >>"$w/shell.log" 2>&1 || true
+        out=$(echo "s3.bucket.list" | "${wsh[@]}" 2>&1) || true
+        echo "$out" >>"$w/shell.log"
+        if grep -q "^ *specgraph-test[[:space:]]" <<<"$out"; then
             made=1
             break
         fi
@@ -118,7 +122,7 @@ JSON
     fi
     if [ -z "$ok" ]; then
         echo "ci: seaweedfs did not come up (bucket made: ${made:-no}):" >&2
-        tail -n 30 "$w/server.log" >&2
+        tail -n 30 "$w/server.log" "$w/shell.log" >&2
         return 1
     fi
     export SPECGRAPH_TEST_S3_ENDPOINT="http://127.0.0.1:3940"

@@ -382,7 +382,7 @@ mod tests {
     use super::*;
 
     /// `object_store`'s in-memory backend: the same trait the S3 client implements, so this
-    /// exercises every request this cache makes (Garage itself is in tests/cluster.rs).
+    /// exercises every request this cache makes (a real S3 server is in tests/cluster.rs).
     fn memory() -> (ObjectCache, Arc<dyn ObjectStore>) {
         let store: Arc<dyn ObjectStore> = Arc::new(object_store::memory::InMemory::new());
         let c = ObjectCache::with_store("s3://mem/pre", "pre", store.clone()).unwrap();
