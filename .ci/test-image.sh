@@ -4,7 +4,8 @@
 # `specgraph --version` inside it; an https S3 endpoint is tried (the CA bundle loads); shard 0/2 of a small graphs/paper.ron inside and outside it,
 # each with its own cache folder (the container's mounted at /cache), must leave the same cache
 # entries, byte for byte; then shard 1/2 and `--assemble` inside (out/ mounted) must write the
-# bytes of a plain run outside.
+# bytes of a plain run outside; with the S3 bucket of .ci/setup-cluster.sh (always in CI), both
+# shards in containers on the bucket, assembled outside from it alone, give those bytes too.
 #
 # Running a container here: podman's default runtime crun (1.8) refuses this kind of machine's
 # hybrid cgroups ("cgroups in hybrid mode not supported": cgroup v1 controllers plus hugetlb on
@@ -80,6 +81,47 @@ for f in paper.png paper_bands.exr paper_chromaticity.png; do
         exit 1
     fi
 done
+# The Kubernetes recipe's way: both shards in containers on the S3 bucket of
+# .ci/setup-cluster.sh (host network, to reach it on 127.0.0.1), assembled outside from the
+# bucket alone, computing nothing: a plain run's bytes.
+s3="no S3 bucket"
+if [ -n "${SPECGRAPH_TEST_S3_ENDPOINT:-}" ]; then
+    url="s3://$SPECGRAPH_TEST_S3_BUCKET/image-test-$$-$(date +%s)"
+    aws=(AWS_ENDPOINT_URL="$SPECGRAPH_TEST_S3_ENDPOINT" AWS_REGION="$SPECGRAPH_TEST_S3_REGION"
+        AWS_ACCESS_KEY_ID="$SPECGRAPH_TEST_S3_KEY_ID"
+        AWS_SECRET_ACCESS_KEY="$SPECGRAPH_TEST_S3_SECRET")
+    for i in 0 1; do
+        ci_quiet podman --runtime runc run --rm --network host \
+            --ulimit "nofile=$nofile:$nofile" --ulimit "nproc=$nproc:$nproc" \
+            "${aws[@]/#/--env=}" "$tag" specgraph run graphs/paper.ron "${small[@]}" \
+            --shard "$i/2" --cache "$url" --local-cache /tmp/cache
+    done
+    mkdir -p "$work/s3/graphs"
+    cp graphs/paper.ron "$work/s3/graphs/"
+    log=$(cd "$work/s3" && env -u AWS_PROFILE "${aws[@]}" "$bin" run graphs/paper.ron \
+        "${small[@]}" --assemble --cache "$url" --local-cache "$work/s3/local" 2>&1) || {
+        echo "image: assembling the containers' shards from $url failed: $log" >&2
+        exit 1
+    }
+    case "$log" in
+    *"assembled from 2 shards: 2 from the cache, 0 computed"*) ;;
+    *) echo "image: the assemble did not find both shards in $url: $log" >&2; exit 1 ;;
+    esac
+    for f in paper.png paper_bands.exr paper_chromaticity.png; do
+        cmp "$work/host/out/$f" "$work/s3/out/$f" || {
+            echo "image: out/$f assembled from the containers' shards in $url differs" >&2
+            exit 1
+        }
+    done
+    env "${aws[@]}" "$bin" cache clear --cache "$url" >/dev/null 2>&1 || true
+    s3="both shards on $url, assembled outside = a plain run"
+elif [ "${CI:-}" = true ]; then
+    echo "image: CI=true but no S3 bucket (SPECGRAPH_TEST_S3_* unset: .ci/setup-cluster.sh)" >&2
+    exit 1
+else
+    echo "!!!!!!!! image: the S3 check SKIPPED (no SPECGRAPH_TEST_S3_*; source .ci/lib.sh; source .ci/setup-cluster.sh) !!!!!!!!" >&2
+fi
+
 echo "image: $tag: --version, https client, shard 0/2 ($n cache entries, the same bytes inside and outside)," \
-    "shard 1/2 + assemble inside = a plain run outside (3 files); build $((t1 - t0)) s," \
+    "shard 1/2 + assemble inside = a plain run outside (3 files), $s3; build $((t1 - t0)) s," \
     "runs $(($(date +%s) - t1)) s"
