@@ -1,8 +1,8 @@
 //! Step A beyond one machine (issue 12), end to end with the real binary: a shared S3 cache on
-//! a real S3 server (SeaweedFS under CI), sharded renders (three processes, two at once, one killed with
-//! SIGKILL mid-render), and the `deploy/slurm` recipe submitted to a real single-node Slurm
-//! cluster. The reference each time is a plain single-process run of the same graph: the
-//! outputs must be the same bytes.
+//! a real S3 server (SeaweedFS under CI), sharded renders (three processes, two at once, one
+//! killed with SIGKILL mid-render), and the `deploy/slurm` recipe submitted to a real
+//! single-node Slurm cluster. The reference each time is a plain single-process run of the
+//! same graph: the outputs must be the same bytes.
 //!
 //! The services come from `.ci/setup-cluster.sh`, which exports SPECGRAPH_TEST_S3_* and
 //! SPECGRAPH_TEST_SLURM. Without them the tests that need them say so loudly and pass on a

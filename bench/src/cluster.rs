@@ -98,8 +98,8 @@ fn remote_throughput() {
     };
     let (l, r) = (med(l), med(r));
     println!(
-        "remote-cache read of a {mb:.1} MB entry (GET from the S3 server at {endpoint} + checksum + \
-         decode): {r:.1} ms = {:.0} MB/s; local disk cache: {l:.1} ms = {:.0} MB/s; remote/local \
+        "remote-cache read of a {mb:.1} MB entry (GET from the S3 server at {endpoint} + \
+         checksum + decode): {r:.1} ms = {:.0} MB/s; local disk cache: {l:.1} ms = {:.0} MB/s; remote/local \
          time ratio {:.2} (throughput {:.2} of local); one PUT {put_ms:.0} ms",
         mb / r * 1e3,
         mb / l * 1e3,

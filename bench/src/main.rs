@@ -7,9 +7,9 @@
 //! Mitsuba 3 into bench/.venv), `relight`, `view` (the viewer's frame time in headless
 //! Chromium), `plugin`, `exr` (EXR write speed against OpenImageIO, installed into bench/.venv);
 //! default: all of these. `cluster` (issue 12: remote cache, sharded render) is not in `all`:
-//! it starts many processes and needs an S3 server for one figure. `evaluate` regenerates the colour
-//! evaluation and its docs, `evaluate --check` compares a fresh run with the docs; it is not
-//! part of `all` because it rewrites files. `python` (issue 13) builds the Python package into
+//! it starts many processes and needs an S3 server for one figure. `evaluate` regenerates the
+//! colour evaluation and its docs, `evaluate --check` compares a fresh run with the docs; it is
+//! not part of `all` because it rewrites files. `python` (issue 13) builds the Python package into
 //! target/pyvenv and measures it; not part of `all` either.
 //!
 //! Run with `cargo run --release -p specgraph-bench -- [SECTION…]`.
