@@ -94,23 +94,6 @@ fn every_command_piped_into_head_ends_quietly() {
     }
 }
 
-fn files_under(dir: &Path) -> Vec<PathBuf> {
-    let mut out = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap().flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                out.push(p);
-            }
-        }
-    }
-    out.sort();
-    out
-}
-
 /// Under umask 022 and 027 every output and cache entry gets 0644 and 0640: the mode
 /// `0o666 & !umask` that `touch` (and `cp`, image tools) give a new file, not the temporary
 /// file's 0600.

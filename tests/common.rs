@@ -157,3 +157,40 @@ const TOY_RELIGHT_TAIL: &str = r#"        (id: "relightable", type: "write_image
          inputs: {"image": "reconstruct", "illuminant": "illuminant"}),
         (id: "xyz", type: "to_xyz", inputs: {"spectra": "radiance", "illuminant": "illuminant"}),
 "#;
+
+/// Every file below `dir` (full paths), sorted.
+pub fn files_under(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                out.push(p);
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// The render nodes of graphs/evaluate.ron (the tests set their size).
+pub const EVALUATE_TRACES: &[&str] = &[
+    "trace_reference",
+    "trace_reference_seed1",
+    "trace_estimated_env",
+    "trace_n3",
+    "trace_n6",
+    "trace_n9",
+    "trace_n12",
+    "trace_n16",
+    "trace_opt4",
+    "trace_opt6",
+    "trace_opt8",
+    "trace_rgb",
+];
+
+/// The optimised virtual cameras of graphs/evaluate.ron.
+pub const EVALUATE_OPTIMISED: &[&str] = &["opt_n4", "opt_n6", "opt_n8"];

@@ -24,23 +24,8 @@ use specgraph_nodes::evaluation::{
     TABLE_2X_END, TABLE_BEGIN, TABLE_END,
 };
 
-const TRACES: &[&str] = &[
-    "trace_reference",
-    "trace_reference_seed1",
-    "trace_estimated_env",
-    "trace_n3",
-    "trace_n6",
-    "trace_n9",
-    "trace_n12",
-    "trace_n16",
-    "trace_opt4",
-    "trace_opt6",
-    "trace_opt8",
-    "trace_rgb",
-];
-
-/// The optimised virtual cameras of the graph.
-const OPTIMISED: &[&str] = &["opt_n4", "opt_n6", "opt_n8"];
+const TRACES: &[&str] = common::EVALUATE_TRACES;
+const OPTIMISED: &[&str] = common::EVALUATE_OPTIMISED;
 
 /// A temporary project holding the shipped evaluation graph and its scene.
 fn project() -> tempfile::TempDir {

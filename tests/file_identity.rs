@@ -353,3 +353,30 @@ fn validate_resolves_each_declared_file_once_and_locates_a_missing_one() {
         assert!(v.stderr.contains("trace"), "{label}: {}", v.stderr);
     }
 }
+
+#[test]
+fn the_same_graph_in_two_folders_shares_every_entry_but_each_writes_its_own_files() {
+    // Content keys make a copy of the project a cache hit everywhere, but a sink's result is
+    // where its files are: the copy must write its own, not trust the first folder's.
+    let (a, proj_a) = project();
+    let (b, proj_b) = project();
+    let cache = a.path().join("shared-cache");
+    let c = cache.to_str().unwrap();
+    let stats = a.path().join("stats.json");
+    let s = stats.to_str().unwrap();
+    specgraph(&proj_a, &["run", "graphs/x.ron", "--cache", c]).ok();
+    specgraph(
+        &proj_b,
+        &["run", "graphs/x.ron", "--cache", c, "--stats-json", s],
+    )
+    .ok();
+    let computed: Vec<String> = statuses(&stats)
+        .into_iter()
+        .filter(|(_, st)| st == "computed")
+        .map(|(id, _)| id)
+        .collect();
+    assert_eq!(computed, ["out"]);
+    let out = |p: &Path| std::fs::read(p.join("graphs/out/x.exr")).unwrap();
+    assert_eq!(out(&proj_a), out(&proj_b));
+    drop(b);
+}

@@ -38,27 +38,14 @@ fn cases() -> Vec<(&'static str, Vec<String>)> {
         ("capture.height", "32"),
     ]);
     let mut evaluate = Vec::new();
-    for t in [
-        "trace_reference",
-        "trace_reference_seed1",
-        "trace_estimated_env",
-        "trace_n3",
-        "trace_n6",
-        "trace_n9",
-        "trace_n12",
-        "trace_n16",
-        "trace_opt4",
-        "trace_opt6",
-        "trace_opt8",
-        "trace_rgb",
-    ] {
+    for t in common::EVALUATE_TRACES {
         evaluate.extend(sets(&[
             (&format!("{t}.width"), "16"),
             (&format!("{t}.height"), "12"),
             (&format!("{t}.spp"), "4"),
         ]));
     }
-    for o in ["opt_n4", "opt_n6", "opt_n8"] {
+    for o in common::EVALUATE_OPTIMISED {
         evaluate.extend(sets(&[
             (&format!("{o}.max_iters"), "20"),
             (&format!("{o}.restarts"), "0"),
@@ -78,20 +65,10 @@ fn cases() -> Vec<(&'static str, Vec<String>)> {
 
 /// Every file below `dir`, relative to it.
 fn files_below(dir: &Path) -> Vec<PathBuf> {
-    let mut out = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap().flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                out.push(p.strip_prefix(dir).unwrap().to_path_buf());
-            }
-        }
-    }
-    out.sort();
-    out
+    common::files_under(dir)
+        .into_iter()
+        .map(|p| p.strip_prefix(dir).unwrap().to_path_buf())
+        .collect()
 }
 
 fn copy_tree(from: &Path, to: &Path) {

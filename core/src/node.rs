@@ -395,6 +395,12 @@ pub trait NodeInstance: Send + Sync {
     fn max_shards(&self) -> Option<usize> {
         None
     }
+    /// Whether a sink writes files with these params (a sink such as `synthetic_capture` writes
+    /// only when asked to). The key of one that does holds the graph's folder: where its files
+    /// land is part of its result. Only asked of sinks.
+    fn writes_files(&self) -> bool {
+        true
+    }
     fn evaluate_shard(
         &self,
         _ctx: &EvalContext,
@@ -431,6 +437,10 @@ pub trait Node: Serialize + DeserializeOwned + Default + Send + Sync + 'static {
     /// See [`NodeInstance::max_shards`].
     fn max_shards(&self) -> Option<usize> {
         None
+    }
+    /// See [`NodeInstance::writes_files`].
+    fn writes_files(&self) -> bool {
+        Self::SINK
     }
     /// See [`NodeInstance::evaluate_shard`].
     fn evaluate_shard(
@@ -604,6 +614,9 @@ impl<N: Node> NodeInstance for TypedInstance<N> {
     }
     fn max_shards(&self) -> Option<usize> {
         self.0.max_shards()
+    }
+    fn writes_files(&self) -> bool {
+        self.0.writes_files()
     }
     fn evaluate_shard(
         &self,

@@ -570,7 +570,7 @@ impl NodeRef {
         // folder: two graphs with the same text in two folders must not share a sink's entry
         // (the second would never write its files). The folder enters as its canonical path,
         // which is the same for every way of naming the graph, symlinks included.
-        if self.sink {
+        if self.sink && self.instance.writes_files() {
             let dir =
                 std::fs::canonicalize(&self.base_dir).unwrap_or_else(|_| self.base_dir.clone());
             field("sink-folder", dir.to_string_lossy().as_bytes());

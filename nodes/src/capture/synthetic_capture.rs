@@ -312,6 +312,11 @@ impl Node for SyntheticCapture {
     const VERSION: u32 = 1;
     const DOC: &'static str = DOC;
     const SINK: bool = true;
+    fn writes_files(&self) -> bool {
+        // Without a folder it writes nothing: its result does not depend on where the graph
+        // is, so two machines share it (tests/cluster.rs).
+        !self.folder.as_os_str().is_empty()
+    }
 
     fn inputs() -> Vec<PortSpec> {
         Vec::new()
