@@ -44,7 +44,10 @@ pub struct RunOptions {
 ///
 /// Shard `I/N` of a node with key `k` is cached under `k.derive("shard", [I, N])`, and every
 /// shard run also records `N` under `k.derive("shard-plan")`, so an assembly finds them. The
-/// assembled result is the node's whole result, cached under `k` itself.
+/// assembled result is the node's whole result, cached under `k` itself; once it is stored in
+/// a persistent store, the shards and the plan are removed from that store, so Step A is held
+/// once. A shard run that finds neither its shard nor a plan's shards looks for `k` too: after
+/// an assembly, a re-run shard is a cache hit of the whole result.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum ShardMode {
     /// Reuse the whole result or a plan's cached shards (computing the missing ones), else
@@ -169,7 +172,7 @@ impl Engine {
         let mut reports: Vec<Option<NodeReport>> = vec![None; n];
         let mut ready: VecDeque<usize> = (0..n).filter(|&i| needed[i] && waiting[i] == 0).collect();
         let mut in_flight = 0usize;
-        let (tx, rx) = mpsc::channel::<(usize, Result<Arc<NodeResult>, String>, NodeReport)>();
+        let (tx, rx) = mpsc::channel::<Finished>();
         let cancel = Arc::new(AtomicBool::new(false));
 
         // `in_place_scope` runs this coordinating closure on the calling thread (not a pool
@@ -223,7 +226,12 @@ impl Engine {
                 in_flight += 1;
                 scope.spawn(move |_| {
                     let out = match self.prepare(job) {
-                        Prepared::Done(res, rep) => (i, res, *rep),
+                        Prepared::Done(res, rep) => Finished {
+                            index: i,
+                            result: res,
+                            report: *rep,
+                            superseded: Vec::new(),
+                        },
                         Prepared::Evaluate(work) => work.evaluate(self),
                     };
                     let _ = tx.send(out);
@@ -232,13 +240,19 @@ impl Engine {
             if in_flight == 0 {
                 break;
             }
-            let Ok((i, res, mut rep)) = rx.recv() else {
+            let Ok(Finished {
+                index: i,
+                result: res,
+                report: mut rep,
+                superseded,
+            }) = rx.recv()
+            else {
                 break;
             };
             in_flight -= 1;
             match res {
                 Ok(r) => {
-                    self.store(&r, &mut rep);
+                    self.store(&r, &mut rep, &superseded);
                     rep.bytes = r.bytes();
                     results[i] = Some(r);
                 }
@@ -286,6 +300,17 @@ impl Engine {
         Some(r)
     }
 
+    /// As [`Engine::lookup`], but a persistent hit is not copied into the memory cache: for a
+    /// shard about to be assembled, which nothing needs after its assembly.
+    fn lookup_part(&self, key: &Key, rep: &mut NodeReport) -> Option<Arc<NodeResult>> {
+        if let Some(hit) = self.memory.get(key) {
+            return Some(hit);
+        }
+        self.layers
+            .get(key, &mut rep.warnings)
+            .map(|hit| Arc::new(hit.result))
+    }
+
     /// Look a job up in the caches; hand back either a finished result or the work to do.
     fn prepare(&self, job: Job) -> Prepared {
         let node = &job.graph_node;
@@ -300,6 +325,20 @@ impl Engine {
             if let Some(hit) = self.lookup(&skey, &mut rep) {
                 rep.status = NodeStatus::Cached;
                 rep.key = Some(skey);
+                rep.ms = t0.elapsed().as_secs_f64() * 1e3;
+                return Prepared::Done(Ok(hit), Box::new(rep));
+            }
+            // The shard is gone once an assembly stored the whole result (which it does
+            // before removing the shards, so a shard found missing here means the whole is
+            // already there): nothing to render. Nothing downstream runs in a shard run, so
+            // the whole result stands in for the shard.
+            if let Some(hit) = self.lookup(&key, &mut rep) {
+                rep.notes.push(format!(
+                    "the whole result (key {}) is cached: shard {shard} is not needed",
+                    key.hex()
+                ));
+                rep.status = NodeStatus::Cached;
+                rep.key = Some(key);
                 rep.ms = t0.elapsed().as_secs_f64() * 1e3;
                 return Prepared::Done(Ok(hit), Box::new(rep));
             }
@@ -335,7 +374,9 @@ impl Engine {
         let count = self.plan(&key, &mut rep);
         let parts: Vec<Option<Arc<NodeResult>>> = match count {
             Some(n) => (0..n)
-                .map(|index| self.lookup(&shard_key(&key, Shard { index, count: n }), &mut rep))
+                .map(|index| {
+                    self.lookup_part(&shard_key(&key, Shard { index, count: n }), &mut rep)
+                })
                 .collect(),
             None => Vec::new(),
         };
@@ -386,7 +427,7 @@ impl Engine {
 
     /// The shard count a shard run recorded for `key`.
     fn plan(&self, key: &Key, rep: &mut NodeReport) -> Option<usize> {
-        let r = self.lookup(&key.derive("shard-plan", &[]), rep)?;
+        let r = self.lookup(&plan_key(key), rep)?;
         let v = r.outputs.get("shards")?.value().ok()?;
         match v.as_ref() {
             Value::Table(t) => match t.rows.first()?.first()? {
@@ -408,7 +449,7 @@ impl Engine {
                 let mut r = NodeResult::default();
                 r.outputs
                     .insert("shards".into(), Output::new(Arc::new(v), Hash::of(&bytes)));
-                self.put(&key.derive("shard-plan", &[]), Arc::new(r), warnings);
+                self.put(&plan_key(key), Arc::new(r), warnings);
             }
             Err(e) => warnings.push(format!("could not encode the shard plan: {e}")),
         }
@@ -416,28 +457,84 @@ impl Engine {
 
     /// Put a result into the memory cache and every persistent layer.
     fn put(&self, key: &Key, r: Arc<NodeResult>, warnings: &mut Vec<String>) {
-        if !self.layers.is_empty() {
-            match r.to_entry(key) {
-                Ok(entry) => self.layers.put(key, &entry, warnings),
-                Err(e) => warnings.push(format!("could not encode for the cache: {e}")),
-            }
-        }
+        self.put_persistent(key, &r, warnings);
         self.memory.put(*key, r);
     }
 
-    /// Put a freshly computed result into the caches.
-    fn store(&self, r: &Arc<NodeResult>, rep: &mut NodeReport) {
+    /// Put a result into every persistent layer; per layer, whether it holds the entry now.
+    fn put_persistent(&self, key: &Key, r: &NodeResult, warnings: &mut Vec<String>) -> Vec<bool> {
+        let stores = self.layers.stores();
+        if stores.is_empty() {
+            return Vec::new();
+        }
+        let entry = match r.to_entry(key) {
+            Ok(entry) => entry,
+            Err(e) => {
+                warnings.push(format!("could not encode for the cache: {e}"));
+                return vec![false; stores.len()];
+            }
+        };
+        // Store by store rather than through `Layers::put`: a store may only drop the shards
+        // an assembly replaces if it took the assembled entry.
+        stores
+            .iter()
+            .map(|store| match store.put(key, &entry) {
+                Ok(()) => true,
+                Err(e) => {
+                    warnings.push(format!("could not write the cache: {e}"));
+                    false
+                }
+            })
+            .collect()
+    }
+
+    /// Put a freshly computed result into the caches; then remove `superseded` (an
+    /// assembly's shards and plan) from each persistent store that took it, so that Step A is
+    /// held once. A store that could not take the whole result keeps its shards, so whatever
+    /// reads it next still finds Step A there.
+    fn store(&self, r: &Arc<NodeResult>, rep: &mut NodeReport, superseded: &[Key]) {
         let Some(key) = rep.key else { return };
         if rep.status != NodeStatus::Computed {
             return;
         }
-        self.put(&key, r.clone(), &mut rep.warnings);
+        let stored = self.put_persistent(&key, r, &mut rep.warnings);
+        self.memory.put(key, r.clone());
+        if superseded.is_empty() {
+            return;
+        }
+        let mut cleaned = false;
+        for (store, ok) in self.layers.stores().iter().zip(stored) {
+            if !ok {
+                continue;
+            }
+            cleaned = true;
+            for k in superseded {
+                if let Err(e) = store.remove(k) {
+                    rep.warnings.push(format!(
+                        "could not remove shard entry {} after the assembly: {e}",
+                        store.location_of(k)
+                    ));
+                }
+            }
+        }
+        if cleaned {
+            rep.notes.push(format!(
+                "the shards and their plan are removed from the cache: the assembled result \
+                 replaces them (key {})",
+                key.hex()
+            ));
+        }
     }
 }
 
 /// The cache key of one shard of the node with key `key`.
 fn shard_key(key: &Key, shard: Shard) -> Key {
     key.derive("shard", &[shard.index as u64, shard.count as u64])
+}
+
+/// The cache key of the shard count a shard run recorded for the node with key `key`.
+fn plan_key(key: &Key) -> Key {
+    key.derive("shard-plan", &[])
 }
 
 /// Which nodes the targets need: the targets and all their ancestors.
@@ -587,6 +684,16 @@ struct Job {
     cancel: Arc<AtomicBool>,
 }
 
+/// A job's outcome, sent back to the coordinating thread.
+struct Finished {
+    index: usize,
+    result: Result<Arc<NodeResult>, String>,
+    report: NodeReport,
+    /// Cache entries the result replaces (an assembly's shards and plan): removed once the
+    /// result is stored.
+    superseded: Vec<Key>,
+}
+
 enum Prepared {
     Done(Result<Arc<NodeResult>, String>, Box<NodeReport>),
     Evaluate(Box<Work>),
@@ -620,7 +727,7 @@ impl Work {
         }
     }
 
-    fn evaluate(self, engine: &Engine) -> (usize, Result<Arc<NodeResult>, String>, NodeReport) {
+    fn evaluate(self, engine: &Engine) -> Finished {
         let Work {
             job,
             key,
@@ -670,6 +777,7 @@ impl Work {
         };
         report.ms = t0.elapsed().as_secs_f64() * 1e3;
         report.key = Some(key);
+        let mut superseded = Vec::new();
         let result = match (result, kind) {
             (Ok(fresh), Kind::Check(cached)) => {
                 let same = fresh.outputs.len() == cached.outputs.len()
@@ -695,13 +803,25 @@ impl Work {
                 engine.write_plan(&node_key, shard.count, &mut report.warnings);
                 Ok(fresh)
             }
+            (Ok(fresh), Kind::Assemble(parts)) => {
+                report.status = NodeStatus::Computed;
+                let count = parts.len();
+                superseded.extend((0..count).map(|index| shard_key(&key, Shard { index, count })));
+                superseded.push(plan_key(&key));
+                Ok(fresh)
+            }
             (Ok(fresh), _) => {
                 report.status = NodeStatus::Computed;
                 Ok(fresh)
             }
             (Err(e), _) => Err(e),
         };
-        (job.index, result, report)
+        Finished {
+            index: job.index,
+            result,
+            report,
+            superseded,
+        }
     }
 }
 
@@ -720,8 +840,10 @@ fn into_result(
     Ok(Arc::new(r))
 }
 
-/// Assemble a shardable node's whole result from its shards, computing (and caching) the
-/// missing ones; the note says how many came from where.
+/// Assemble a shardable node's whole result from its shards, computing the missing ones (each
+/// written to the persistent stores as it is done, so an interrupted run keeps its progress;
+/// removed with the others once the whole result is stored); the note says how many came
+/// from where.
 fn assemble(
     engine: &Engine,
     key: &Key,
@@ -740,7 +862,7 @@ fn assemble(
                 let shard = Shard { index, count };
                 let r = into_result(node.instance.evaluate_shard(ctx, inputs, shard))?;
                 let mut w = Vec::new();
-                engine.put(&shard_key(key, shard), r.clone(), &mut w);
+                engine.put_persistent(&shard_key(key, shard), &r, &mut w);
                 for w in w {
                     ctx.warn(w);
                 }

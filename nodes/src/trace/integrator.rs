@@ -194,7 +194,7 @@ impl Convergence {
     }
 }
 
-/// Tile side in pixels; a shard of `nband_trace` is a run of whole tile rows.
+/// Tile side in pixels; a shard of `nband_trace` is a set of whole tile rows.
 pub const TILE: u32 = 16;
 
 /// Relative ray-origin offset (× (1 + |p|∞)): far above f32 error at the hit point, far below
@@ -408,6 +408,8 @@ impl<const C: usize> Tracer<'_, C> {
 struct TileState {
     x0: u32,
     y0: u32,
+    /// The tile's first row in the rendered (possibly partial) image.
+    out_y0: u32,
     w: u32,
     /// Per pixel: Σ L (n bands), camera-ray hits, samples taken.
     sum: Vec<f32>,
@@ -425,12 +427,21 @@ impl TileState {
     }
 }
 
-/// The tiles of image rows `rows` (whole tile rows), row-major (TILE × TILE, clipped at the
-/// right and bottom edges).
-fn tiles(width: u32, rows: std::ops::Range<u32>) -> Vec<(u32, u32)> {
-    rows.step_by(TILE as usize)
-        .flat_map(|y| (0..width).step_by(TILE as usize).map(move |x| (x, y)))
-        .collect()
+/// The tiles of tile rows `tile_rows` (in that order; each tile row left to right), TILE × TILE
+/// clipped at the right and bottom edges: (x0, y0, the tile's first row in the output).
+/// Tile rows past the image's height are left out.
+fn tiles(width: u32, height: u32, tile_rows: &[u32]) -> Vec<(u32, u32, u32)> {
+    let mut out = Vec::new();
+    let mut out_y0 = 0u32;
+    for &t in tile_rows {
+        let y0 = t.saturating_mul(TILE);
+        if y0 >= height {
+            continue;
+        }
+        out.extend((0..width).step_by(TILE as usize).map(|x0| (x0, y0, out_y0)));
+        out_y0 += (y0 + TILE).min(height) - y0;
+    }
+    out
 }
 
 /// The progress bar: samples done of the most the render can take, with a remaining-time
@@ -497,7 +508,7 @@ pub fn remaining_seconds(elapsed_s: f64, done: u64, total: u64) -> f64 {
 fn render_with<const C: usize>(
     scene: &PreparedScene,
     settings: RenderSettings,
-    rows: std::ops::Range<u32>,
+    tile_rows: &[u32],
     cancelled: &(dyn Fn() -> bool + Sync),
 ) -> Option<Rendered> {
     let tracer = Tracer::<C> {
@@ -510,24 +521,27 @@ fn render_with<const C: usize>(
         settings,
         eps: RAY_OFFSET,
     };
-    // Only rows `rows` of the image (a shard), widened to whole tile rows.
-    let end = rows
-        .end
-        .div_ceil(TILE)
-        .saturating_mul(TILE)
-        .min(settings.height);
-    let rows = (rows.start / TILE * TILE).min(end)..end;
-    let (w, h, n) = (settings.width as usize, rows.len(), scene.n);
+    // Only tile rows `tile_rows` of the image (a shard), laid one after the other.
+    let tiles = tiles(settings.width, settings.height, tile_rows);
+    let h: usize = tile_rows
+        .iter()
+        .map(|&t| {
+            let y0 = t.saturating_mul(TILE).min(settings.height);
+            ((y0 + TILE).min(settings.height) - y0) as usize
+        })
+        .sum();
+    let (w, n) = (settings.width as usize, scene.n);
     let adaptive = settings.noise_threshold > 0.0;
-    let mut states: Vec<TileState> = tiles(settings.width, rows.clone())
+    let mut states: Vec<TileState> = tiles
         .into_iter()
-        .map(|(x0, y0)| {
+        .map(|(x0, y0, out_y0)| {
             let tw = (x0 + TILE).min(settings.width) - x0;
             let th = (y0 + TILE).min(settings.height) - y0;
             let px = (tw * th) as usize;
             TileState {
                 x0,
                 y0,
+                out_y0,
                 w: tw,
                 sum: vec![0.0; px * n],
                 hits: vec![0; px],
@@ -601,7 +615,7 @@ fn render_with<const C: usize>(
         for k in 0..tile.taken.len() {
             let (x, y) = (
                 (tile.x0 + k as u32 % tile.w) as usize,
-                (tile.y0 - rows.start + k as u32 / tile.w) as usize,
+                (tile.out_y0 + k as u32 / tile.w) as usize,
             );
             let p = y * w + x;
             let taken = tile.taken[k].max(1);
@@ -630,25 +644,28 @@ pub fn render(
     settings: RenderSettings,
     cancelled: &(dyn Fn() -> bool + Sync),
 ) -> Option<Rendered> {
-    render_rows(scene, settings, 0..settings.height, cancelled)
+    let all: Vec<u32> = (0..settings.height.div_ceil(TILE)).collect();
+    render_tile_rows(scene, settings, &all, cancelled)
 }
 
-/// Render only the tile rows that cover image rows `rows` (a shard): those rows of the whole
-/// image's render, bit for bit, because every pixel depends only on its own samples (with a
-/// time budget the pass count depends on the clock, so a budgeted render is not shardable).
-pub fn render_rows(
+/// Render only tile rows `tile_rows` (tile row t = image rows 16t..16t+16; a shard), their
+/// pixel rows laid one after the other in the order given: those rows of the whole image's
+/// render, bit for bit, because every pixel depends only on its own samples (its sampler is
+/// seeded by its place in the whole image; with a time budget the pass count depends on the
+/// clock, so a budgeted render is not shardable).
+pub fn render_tile_rows(
     scene: &PreparedScene,
     settings: RenderSettings,
-    rows: std::ops::Range<u32>,
+    tile_rows: &[u32],
     cancelled: &(dyn Fn() -> bool + Sync),
 ) -> Option<Rendered> {
     match scene.n {
-        0..=4 => render_with::<4>(scene, settings, rows, cancelled),
-        5..=8 => render_with::<8>(scene, settings, rows, cancelled),
-        9..=16 => render_with::<16>(scene, settings, rows, cancelled),
-        17..=32 => render_with::<32>(scene, settings, rows, cancelled),
-        33..=64 => render_with::<64>(scene, settings, rows, cancelled),
-        _ => render_with::<128>(scene, settings, rows, cancelled),
+        0..=4 => render_with::<4>(scene, settings, tile_rows, cancelled),
+        5..=8 => render_with::<8>(scene, settings, tile_rows, cancelled),
+        9..=16 => render_with::<16>(scene, settings, tile_rows, cancelled),
+        17..=32 => render_with::<32>(scene, settings, tile_rows, cancelled),
+        33..=64 => render_with::<64>(scene, settings, tile_rows, cancelled),
+        _ => render_with::<128>(scene, settings, tile_rows, cancelled),
     }
 }
 

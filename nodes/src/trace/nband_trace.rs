@@ -52,7 +52,7 @@ use specgraph_core::{
 };
 
 use super::accel::BvhLayout;
-use super::integrator::{render_rows, RenderSettings, Strategy, DEFAULT_MIN_SPP, TILE};
+use super::integrator::{render_tile_rows, RenderSettings, Strategy, DEFAULT_MIN_SPP, TILE};
 use super::prepare::{load_scene, prepare};
 use super::scene::SceneSource;
 use super::standard::standard_scene;
@@ -233,15 +233,20 @@ outputs: image (N-band, env's layout), mask (object coverage), spp (samples per 
     }
 
     fn evaluate(&self, ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError> {
-        self.render_rows(ctx, inputs, 0..self.height)
+        let all: Vec<u32> = (0..self.tile_rows()).collect();
+        self.render_tiles(ctx, inputs, &all)
     }
 
-    // Sharding (issue 12): a shard is a run of whole tile rows. Every pixel depends only on
-    // its own samples, so the rows of a shard are the same bits as those rows of the whole
-    // render, and the shards' rows laid one after the other are the whole image. A render
-    // with a time budget is not shardable: its pass count depends on the clock.
+    // Sharding (issue 12, balanced in issue 21): shard I/N is tile rows I, I+N, I+2N, … A
+    // scene's cost is not spread evenly down the image (paper.ron: sky above, the plate and
+    // the chrome sphere below), so contiguous runs of rows left one shard with most of the
+    // work; interleaved rows give every shard a sample of every band of the image, and their
+    // counts differ by at most one tile row. Every pixel depends only on its own samples, so
+    // a shard's rows are the same bits as those rows of the whole render, and `assemble` puts
+    // them back in place. A render with a time budget is not shardable: its pass count
+    // depends on the clock.
     fn max_shards(&self) -> Option<usize> {
-        (self.time_budget_s == 0.0).then(|| self.height.div_ceil(TILE) as usize)
+        (self.time_budget_s == 0.0).then(|| self.tile_rows() as usize)
     }
 
     fn evaluate_shard(
@@ -250,56 +255,74 @@ outputs: image (N-band, env's layout), mask (object coverage), spp (samples per 
         inputs: &Inputs,
         shard: Shard,
     ) -> Result<Outputs, NodeError> {
-        let tile_rows = self.height.div_ceil(TILE) as usize;
-        if shard.count == 0 || shard.index >= shard.count || shard.count > tile_rows {
-            return Err(NodeError::invalid(format!(
-                "shard {shard}: a {}-pixel-high image splits into 1..={tile_rows} shards",
-                self.height
-            )));
-        }
-        let row = |i: usize| ((i * tile_rows / shard.count) as u32 * TILE).min(self.height);
-        self.render_rows(ctx, inputs, row(shard.index)..row(shard.index + 1))
+        let rows = self.shard_rows(shard)?;
+        self.render_tiles(ctx, inputs, &rows)
     }
 
     fn assemble(&self, parts: Vec<Outputs>) -> Result<Outputs, NodeError> {
+        let count = parts.len();
+        if count == 0 {
+            return Err(NodeError::invalid("no shards to assemble"));
+        }
+        let (w, h) = (self.width as usize, self.height as usize);
+        // Each shard's tile rows, in the order its image holds them, as (first, last) image
+        // rows.
+        let mut shard_rows = Vec::with_capacity(count);
+        for index in 0..count {
+            let rows = self.shard_rows(Shard { index, count })?;
+            let spans: Vec<(usize, usize)> = rows
+                .iter()
+                .map(|&t| {
+                    let y0 = (t * TILE) as usize;
+                    (y0, (y0 + TILE as usize).min(h))
+                })
+                .collect();
+            shard_rows.push(spans);
+        }
         let mut out = Outputs::default();
         for port in ["image", "mask", "spp"] {
-            let mut images = Vec::with_capacity(parts.len());
+            let mut images = Vec::with_capacity(count);
             for (i, p) in parts.iter().enumerate() {
                 match p.map.get(port) {
                     Some(Value::Image(img)) => images.push(img),
                     _ => {
                         return Err(NodeError::invalid(format!(
-                            "shard {i}/{} has no `{port}` image",
-                            parts.len()
+                            "shard {i}/{count} has no `{port}` image"
                         )))
                     }
                 }
             }
-            let Some(first) = images.first() else {
-                return Err(NodeError::invalid("no shards to assemble"));
-            };
-            let height: usize = images.iter().map(|i| i.height).sum();
-            if height != self.height as usize
-                || images
-                    .iter()
-                    .any(|i| i.width != first.width || i.layout != first.layout)
-            {
+            let first = images[0];
+            let c = first.data.len() / (first.width * first.height).max(1);
+            let fits = images.iter().zip(&shard_rows).all(|(img, spans)| {
+                let rows: usize = spans.iter().map(|(a, b)| b - a).sum();
+                img.width == w
+                    && img.height == rows
+                    && img.layout == first.layout
+                    && img.data.len() == w * rows * c
+            });
+            if !fits || c == 0 {
                 return Err(NodeError::invalid(format!(
                     "the shards' `{port}` images do not tile a {}×{} image",
                     self.width, self.height
                 )));
             }
-            let mut data = Vec::with_capacity(images.iter().map(|i| i.data.len()).sum());
-            for img in &images {
-                data.extend_from_slice(&img.data);
+            let row = w * c;
+            let mut data = vec![0.0f32; h * row];
+            for (img, spans) in images.iter().zip(&shard_rows) {
+                let mut at = 0;
+                for &(y0, y1) in spans {
+                    let len = (y1 - y0) * row;
+                    data[y0 * row..y1 * row].copy_from_slice(&img.data[at..at + len]);
+                    at += len;
+                }
             }
-            let mut whole = (*first).clone();
-            whole.height = height;
+            let mut whole = first.clone();
+            whole.height = h;
             whole.data = std::sync::Arc::new(data);
             out.map.insert(port.into(), Value::Image(whole));
         }
-        // The whole image's mean spp, as `render_rows` writes it (an exact integer sum).
+        // The whole image's mean spp, as `render_tiles` writes it (an exact integer sum).
         if let (Some(Value::Image(spp)), Some(Value::Image(image))) =
             (out.map.get("spp").cloned(), out.map.get_mut("image"))
         {
@@ -312,12 +335,33 @@ outputs: image (N-band, env's layout), mask (object coverage), spp (samples per 
 }
 
 impl NBandTrace {
-    /// Render image rows `rows` (whole tile rows) into `image` and `mask` of that height.
-    fn render_rows(
+    /// How many tile rows the image has: the most shards it splits into.
+    fn tile_rows(&self) -> u32 {
+        self.height.div_ceil(TILE)
+    }
+
+    /// Shard I/N's tile rows: I, I+N, I+2N, … (see `max_shards`).
+    fn shard_rows(&self, shard: Shard) -> Result<Vec<u32>, NodeError> {
+        let tile_rows = self.tile_rows() as usize;
+        if shard.count == 0 || shard.index >= shard.count || shard.count > tile_rows {
+            return Err(NodeError::invalid(format!(
+                "shard {shard}: a {}-pixel-high image splits into 1..={tile_rows} shards",
+                self.height
+            )));
+        }
+        Ok((shard.index..tile_rows)
+            .step_by(shard.count)
+            .map(|t| t as u32)
+            .collect())
+    }
+
+    /// Render tile rows `tile_rows` into `image`, `mask` and `spp` images holding their pixel
+    /// rows one after the other.
+    fn render_tiles(
         &self,
         ctx: &EvalContext,
         inputs: &Inputs,
-        rows: std::ops::Range<u32>,
+        tile_rows: &[u32],
     ) -> Result<Outputs, NodeError> {
         self.check_settings().map_err(NodeError::invalid)?;
         let env = inputs.image("env")?;
@@ -378,8 +422,8 @@ impl NBandTrace {
             min_spp: self.min_spp,
             time_budget_s: self.time_budget_s,
         };
-        let rendered =
-            render_rows(&scene, settings, rows, &|| ctx.cancelled()).ok_or(NodeError::Cancelled)?;
+        let rendered = render_tile_rows(&scene, settings, tile_rows, &|| ctx.cancelled())
+            .ok_or(NodeError::Cancelled)?;
         let w = self.width as usize;
         let h = rendered.mask.len() / w.max(1);
         let mut image = Image::new(w, h, env.logical_layout().clone(), rendered.image);
@@ -1178,13 +1222,35 @@ mod tests {
             let whole = t.evaluate(&ctx, &inputs).unwrap();
             // 50 rows are 4 tile rows (16, 16, 16, 2).
             assert_eq!(t.max_shards(), Some(4));
+            let Value::Image(whole_image) = &whole.map["image"] else {
+                panic!("no image")
+            };
+            let row_len = 20 * 3;
             for count in 1..=4 {
-                let parts = (0..count)
+                let parts: Vec<Outputs> = (0..count)
                     .map(|index| {
                         t.evaluate_shard(&ctx, &inputs, Shard { index, count })
                             .unwrap()
                     })
                     .collect();
+                // Shard I/N holds tile rows I, I+N, … (rows 16t..16t+16, the last tile row
+                // 48..50), one after the other: those rows of the whole render.
+                for (index, part) in parts.iter().enumerate() {
+                    let Value::Image(img) = &part.map["image"] else {
+                        panic!("no image")
+                    };
+                    let want: Vec<u32> = (index..4)
+                        .step_by(count)
+                        .flat_map(|t| 16 * t..(16 * t + 16).min(50))
+                        .flat_map(|y| &whole_image.data[y * row_len..(y + 1) * row_len])
+                        .map(|v| v.to_bits())
+                        .collect();
+                    assert_eq!(img.height * row_len, want.len(), "shard {index}/{count}");
+                    assert!(
+                        img.data.iter().map(|v| v.to_bits()).eq(want),
+                        "{extra}: shard {index}/{count}'s rows"
+                    );
+                }
                 let got = t.assemble(parts).unwrap();
                 for port in ["image", "mask", "spp"] {
                     assert!(
