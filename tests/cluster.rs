@@ -480,6 +480,125 @@ fn a_plain_run_computes_the_missing_shards_and_assembles_the_same_bytes() {
     same_outputs(p.path(), &want, "plain run over one cached shard");
 }
 
+/// The entry files of a disk cache, by name, sorted.
+fn entry_names(cache: &Path) -> Vec<String> {
+    let mut names: Vec<String> = walk(&cache.join("v2"))
+        .iter()
+        .filter_map(|p| p.file_name()?.to_str().map(String::from))
+        .collect();
+    names.sort();
+    names
+}
+
+/// `specgraph cache stats` of a cache folder: its one line.
+fn cache_stats(dir: &Path, cache: &Path) -> String {
+    let o = command(
+        dir,
+        &HashMap::new(),
+        &["cache", "stats", "--cache", dir_arg(cache)],
+    )
+    .output()
+    .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    // Entries and size, without the folder and the ages.
+    text.split(": ")
+        .nth(1)
+        .and_then(|t| t.split(", oldest").next())
+        .unwrap_or_else(|| panic!("{text}"))
+        .to_string()
+}
+
+#[test]
+fn after_an_assembly_the_cache_holds_step_a_once_and_a_shard_rerun_is_a_hit() {
+    // The reference: a plain single-process run's cache, in the same project folder (the
+    // sinks' cached file records hold the output paths) and with the same settings.
+    let p = project();
+    let none = HashMap::new();
+    let plain = p.path().join("plain");
+    run(p.path(), &none, &["--cache", dir_arg(&plain)]).ok();
+    let want = outputs(p.path());
+    std::fs::remove_dir_all(p.path().join("out")).unwrap();
+
+    let shared = p.path().join("shared");
+    let c = dir_arg(&shared);
+    let mut shard_entries = Vec::new();
+    for s in ["0/2", "1/2"] {
+        let r = run(p.path(), &none, &["--shard", s, "--cache", c]).ok();
+        let hex = r
+            .stderr
+            .split(&format!("shard {s} (key "))
+            .nth(1)
+            .and_then(|t| t.get(..64))
+            .unwrap_or_else(|| panic!("{}", r.stderr))
+            .to_string();
+        shard_entries.push(format!("{hex}.entry"));
+    }
+    let before = entry_names(&shared);
+    assert!(
+        shard_entries.iter().all(|e| before.contains(e)),
+        "{before:?}"
+    );
+    let r = run(p.path(), &none, &["--assemble", "--cache", c]).ok();
+    assert!(
+        r.stderr
+            .contains("the shards and their plan are removed from the cache"),
+        "{}",
+        r.stderr
+    );
+    same_outputs(p.path(), &want, "assembled from 2 shards");
+    // The shards and the plan are gone: the cache holds what the single-process run's does,
+    // entry for entry, Step A once.
+    let after = entry_names(&shared);
+    assert!(
+        shard_entries.iter().all(|e| !after.contains(e)),
+        "{after:?}"
+    );
+    assert_eq!(after, entry_names(&plain));
+    assert_eq!(
+        cache_stats(p.path(), &shared),
+        cache_stats(p.path(), &plain)
+    );
+
+    // Re-running a shard after the assembly renders nothing: the whole result is a hit.
+    let stats = p.path().join("stats.json");
+    let r = run(
+        p.path(),
+        &none,
+        &[
+            "--shard",
+            "1/2",
+            "--cache",
+            c,
+            "--stats-json",
+            dir_arg(&stats),
+        ],
+    )
+    .ok();
+    assert!(
+        r.stderr.contains("is cached: shard 1/2 is not needed"),
+        "{}",
+        r.stderr
+    );
+    assert_eq!(status_of(&statuses(&stats), "trace"), "cached");
+    assert_eq!(entry_names(&shared), after, "no shard is written back");
+    // And assembling again finds the whole result.
+    std::fs::remove_dir_all(p.path().join("out")).unwrap();
+    let r = run(
+        p.path(),
+        &none,
+        &["--assemble", "--cache", c, "--stats-json", dir_arg(&stats)],
+    )
+    .ok();
+    assert_eq!(
+        status_of(&statuses(&stats), "trace"),
+        "cached",
+        "{}",
+        r.stderr
+    );
+    same_outputs(p.path(), &want, "assembled again");
+}
+
 #[test]
 fn a_shard_killed_mid_render_is_rerun_and_leaves_no_corrupt_entry() {
     // A longer render, so that the kill lands inside it.

@@ -2,7 +2,9 @@
 //! - remote-cache read throughput of a 49.8 MB entry (GET + checksum + decode, from an S3
 //!   server) as a ratio to the local disk cache's read of the same entry;
 //! - wall time of the sharded render of `graphs/paper.ron` by 2 worker processes (one core
-//!   each, as two machines) as a ratio to 1 worker process (goal ≤ 0.55 on 2 cores);
+//!   each, as two machines) as a ratio to 1 worker process (goal ≤ 0.55 on 2 cores); it needs
+//!   no S3 server (the workers share a local disk cache, as machines share a bucket), and
+//!   `cluster-shards` runs it alone;
 //! - the per-shard overhead (process start, reading the upstream entries, writing the shard,
 //!   and assembling) as a fraction of the render;
 //! - the relight run against the fully cached run, for this build and, when
@@ -18,11 +20,21 @@ use std::time::Instant;
 
 use crate::timing::repo;
 
+/// The sharded-render figure alone (`cluster-shards`): no S3 server, no relight runs; for this
+/// build and, when SPECGRAPH_BENCH_BASELINE_EXE names an older `specgraph`, for that one.
+pub fn run_shards() {
+    println!("== cluster: sharded render ==");
+    sharded_render(&repo().join("target/release/specgraph"), " (this build)");
+    if let Some(before) = std::env::var_os("SPECGRAPH_BENCH_BASELINE_EXE") {
+        sharded_render(Path::new(&before), " (SPECGRAPH_BENCH_BASELINE_EXE)");
+    }
+}
+
 pub fn run() {
     println!("== cluster ==");
     remote_throughput();
-    sharded_render();
     let exe = repo().join("target/release/specgraph");
+    sharded_render(&exe, "");
     crate::relight::cli_relight_with(&exe, " (this build)");
     if let Some(before) = std::env::var_os("SPECGRAPH_BENCH_BASELINE_EXE") {
         crate::relight::cli_relight_with(Path::new(&before), " (SPECGRAPH_BENCH_BASELINE_EXE)");
@@ -139,10 +151,12 @@ fn node_ms(stats: &Path, id: &str) -> f64 {
         .unwrap_or(f64::NAN)
 }
 
-fn sharded_render() {
-    let exe = repo().join("target/release/specgraph");
+fn sharded_render(exe: &Path, label: &str) {
     if !exe.is_file() {
-        println!("(build target/release/specgraph for the sharded render: cargo build --release)");
+        println!(
+            "({} is missing: build it for the sharded render with cargo build --release)",
+            exe.display()
+        );
         return;
     }
     let tmp = tempfile::tempdir().expect("temp dir");
@@ -157,7 +171,7 @@ fn sharded_render() {
     // of that cache, so its time is the render, its process and its cache traffic.
     let upstream_only = dir.join("upstream");
     wait_ok(spawn(
-        &exe,
+        exe,
         dir,
         &[
             "--cache",
@@ -174,16 +188,24 @@ fn sharded_render() {
         copy_dir(&upstream_only, &d);
         d
     };
-    let reps = 3;
-    let (mut one, mut two, mut seq_sum, mut assemble, mut render) =
-        (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    // Paired rounds: each round times the 1-worker run and the 2 workers back to back, so
+    // both see the same load; the ratio's spread over the rounds is printed with its median.
+    let reps = 5;
+    let (mut one, mut two, mut seq_sum, mut assemble, mut render, mut ratio) = (
+        Vec::new(),
+        Vec::new(),
+        Vec::new(),
+        Vec::new(),
+        Vec::new(),
+        Vec::new(),
+    );
     for i in 0..reps {
         // 1 worker: the whole render in one process on one core.
         let c1 = copy(&format!("one{i}"));
         let stats = dir.join(format!("one{i}.json"));
         let t = Instant::now();
         wait_ok(spawn(
-            &exe,
+            exe,
             dir,
             &[
                 "-j",
@@ -203,30 +225,33 @@ fn sharded_render() {
         let c2 = copy(&format!("two{i}"));
         let c = c2.to_str().unwrap_or_default();
         let t = Instant::now();
-        let a = spawn(&exe, dir, &["-j", "1", "--shard", "0/2", "--cache", c]);
-        let b = spawn(&exe, dir, &["-j", "1", "--shard", "1/2", "--cache", c]);
+        let a = spawn(exe, dir, &["-j", "1", "--shard", "0/2", "--cache", c]);
+        let b = spawn(exe, dir, &["-j", "1", "--shard", "1/2", "--cache", c]);
         wait_ok(a);
         wait_ok(b);
         two.push(t.elapsed().as_secs_f64() * 1e3);
+        if let (Some(a), Some(b)) = (one.last(), two.last()) {
+            ratio.push(b / a);
+        }
         // The same two shards one after the other: their total against the single worker is
         // the overhead of splitting, and the assembly's `trace` node is the joining.
         let c3 = copy(&format!("seq{i}"));
         let c = c3.to_str().unwrap_or_default();
         let t = Instant::now();
         wait_ok(spawn(
-            &exe,
+            exe,
             dir,
             &["-j", "1", "--shard", "0/2", "--cache", c],
         ));
         wait_ok(spawn(
-            &exe,
+            exe,
             dir,
             &["-j", "1", "--shard", "1/2", "--cache", c],
         ));
         seq_sum.push(t.elapsed().as_secs_f64() * 1e3);
         let stats = dir.join(format!("asm{i}.json"));
         wait_ok(spawn(
-            &exe,
+            exe,
             dir,
             &[
                 "-j",
@@ -244,14 +269,21 @@ fn sharded_render() {
         v.sort_by(|a, b| a.total_cmp(b));
         v[v.len() / 2]
     };
-    let (one, two, seq_sum, assemble, render) =
-        (med(one), med(two), med(seq_sum), med(assemble), med(render));
+    let lo = ratio.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = ratio.iter().copied().fold(0.0, f64::max);
+    let (one, two, seq_sum, assemble, render, ratio) = (
+        med(one),
+        med(two),
+        med(seq_sum),
+        med(assemble),
+        med(render),
+        med(ratio),
+    );
     let overhead = (seq_sum - one) + assemble;
     println!(
-        "sharded render of graphs/paper.ron (640x360, spp 32, median of {reps}): 2 worker \
-         processes at once {two:.0} ms vs 1 worker process {one:.0} ms (render alone {render:.0} \
-         ms): ratio {:.2} (goal <= 0.55)",
-        two / one
+        "sharded render of graphs/paper.ron{label} (640x360, spp 32, median of {reps} paired rounds): \
+         2 worker processes at once {two:.0} ms vs 1 worker process {one:.0} ms (render alone \
+         {render:.0} ms): ratio {ratio:.2}, range {lo:.2}-{hi:.2} (goal <= 0.55)"
     );
     println!(
         "  per-shard overhead: 2 shards one after the other {seq_sum:.0} ms - 1 worker {one:.0} \

@@ -7,7 +7,8 @@
 //! Mitsuba 3 into bench/.venv), `relight`, `view` (the viewer's frame time in headless
 //! Chromium), `plugin`, `exr` (EXR write speed against OpenImageIO, installed into bench/.venv);
 //! default: all of these. `cluster` (issue 12: remote cache, sharded render) is not in `all`:
-//! it starts many processes and needs Garage for one figure. `evaluate` regenerates the colour
+//! it starts many processes and needs Garage for one figure; `cluster-shards` is its sharded
+//! render alone, which needs no S3 server. `evaluate` regenerates the colour
 //! evaluation and its docs, `evaluate --check` compares a fresh run with the docs; it is not
 //! part of `all` because it rewrites files. `python` (issue 13) builds the Python package into
 //! target/pyvenv and measures it; not part of `all` either.
@@ -88,6 +89,11 @@ fn main() {
         cluster::run();
         ran = true;
     }
+    // The sharded-render figure of `cluster` alone: local disk caches, no S3 server.
+    if sections.iter().any(|a| *a == "cluster-shards") {
+        cluster::run_shards();
+        ran = true;
+    }
     if sections.iter().any(|a| *a == "evaluate") {
         evaluate::run(args.iter().any(|a| a == "--check"));
         ran = true;
@@ -101,7 +107,7 @@ fn main() {
         eprintln!(
             "unknown section(s) {args:?}; sections: engine, colour, exr, capture, trace \
              (= trace-peer + trace-adaptive + trace-scaling), relight, view, plugin, all; \
-             cluster; \
+             cluster, cluster-shards; \
              evaluate [--check]; python"
         );
         std::process::exit(2);
