@@ -46,8 +46,8 @@ pub struct RunOptions {
 /// shard run also records `N` under `k.derive("shard-plan")`, so an assembly finds them. The
 /// assembled result is the node's whole result, cached under `k` itself; once it is stored in
 /// a persistent store, the shards and the plan are removed from that store, so Step A is held
-/// once. A shard run that finds neither its shard nor a plan's shards looks for `k` too: after
-/// an assembly, a re-run shard is a cache hit of the whole result.
+/// once. A shard run that misses its shard looks for `k` too (an assembly stores `k` before it
+/// removes the shards): after an assembly, a re-run shard is a cache hit of the whole result.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum ShardMode {
     /// Reuse the whole result or a plan's cached shards (computing the missing ones), else
