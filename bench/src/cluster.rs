@@ -78,14 +78,16 @@ fn remote_throughput() {
     };
     let tmp = tempfile::tempdir().expect("temp dir");
     let local = DiskCache::open(tmp.path()).expect("disk cache");
-    let (key, entry) = image_entry(b"remote throughput");
-    let mb = entry.len() as f64 / 1e6;
-    local.put(&key, &entry).expect("local put");
-    let t = Instant::now();
-    remote.put(&key, &entry).expect("remote put");
-    let put_ms = t.elapsed().as_secs_f64() * 1e3;
+    let (key, entry, blobs) = image_entry(b"remote throughput");
+    let mb = (entry.len() as u64 + blobs.iter().map(|b| b.0.len).sum::<u64>()) as f64 / 1e6;
     let local = Layers::new(vec![Box::new(local)]);
     let remote = Layers::new(vec![Box::new(remote)]);
+    let mut w = Vec::new();
+    local.put(&key, &entry, &blobs, &mut w);
+    let t = Instant::now();
+    remote.put(&key, &entry, &blobs, &mut w);
+    let put_ms = t.elapsed().as_secs_f64() * 1e3;
+    assert!(w.is_empty(), "{w:?}");
     // Interleaved medians, so both see the same load.
     let (mut l, mut r) = (Vec::new(), Vec::new());
     for _ in 0..7 {

@@ -12,7 +12,8 @@ use std::process::Command;
 use std::sync::Arc;
 
 use specgraph_core::cache::disk::DiskCache;
-use specgraph_core::cache::{encode, entry, Hash, Layers, NodeResult, Output, Store};
+use specgraph_core::cache::blob::BlobData;
+use specgraph_core::cache::{Hash, Layers, NodeResult, Output, Store};
 use specgraph_core::exec::{Engine, Quiet, RunOptions};
 use specgraph_core::graph;
 use specgraph_core::{ChannelLayout, Image, Value};
@@ -71,29 +72,28 @@ pub fn run() {
         println!("(build target/release/specgraph for the CLI figure: cargo build --release)");
     }
 
-    // Disk-cache read throughput.
-    let (key, entry) = image_entry(b"throughput");
+    // Disk-cache read throughput: the entry and its pixel blob.
+    let (key, entry, blobs) = image_entry(b"throughput");
     let cache = DiskCache::open(&tmp.path().join("tp")).expect("cache");
-    cache.put(&key, &entry).expect("put");
-    let path = cache.entry_path(&key);
+    let path = cache.blob_path(&blobs[0].0.hash);
+    let mut w = Vec::new();
+    let layers = Layers::new(vec![Box::new(cache)]);
+    layers.put(&key, &entry, &blobs, &mut w);
+    assert!(w.is_empty(), "{w:?}");
     let mb = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0) as f64 / 1e6;
     let raw = median_ms(9, || std::fs::read(&path).expect("read"));
-    let layers = Layers::new(vec![Box::new(cache)]);
     let via_cache = median_ms(9, || read_and_decode(&layers, &key));
     println!(
-        "disk-cache read of a {mb:.1} MB image entry (read + checksum + decode): {via_cache:.2} ms = {:.0} MB/s; std::fs::read: {raw:.2} ms = {:.0} MB/s; ratio {:.2}",
+        "disk-cache read of a {mb:.1} MB image (entry + blob: read + checksum + blob hash + decode): {via_cache:.2} ms = {:.0} MB/s; std::fs::read of the blob: {raw:.2} ms = {:.0} MB/s; ratio {:.2}",
         mb / via_cache * 1e3,
         mb / raw * 1e3,
         via_cache / raw
     );
 
     // Durability: the same cache writes with and without fsync (file before the rename,
-    // folder after it). Each write goes to a fresh key, so every one really writes.
-    // The entry's encoded value, re-wrapped under a fresh key for each write (outside the
-    // timed part), so every write is a real 49.8 MB write.
-    let parsed = entry::parse(entry.clone(), &key).expect("the entry parses");
-    let out = &parsed.outputs[0];
-    let value = &parsed.bytes[out.range.clone()];
+    // folder after it). Each write is the image's blob under a fresh name, so every one
+    // really writes 49.8 MB.
+    let bytes = specgraph_core::cache::blob::le_bytes(&blobs[0].1).into_owned();
     let writer = DiskCache::open(&tmp.path().join("tp")).expect("cache");
     let mut n = 0u32;
     let mut put_ms = |durable: bool| {
@@ -101,18 +101,9 @@ pub fn run() {
         let mut times: Vec<f64> = (0..9)
             .map(|_| {
                 n += 1;
-                let key = Hash::of(format!("put-{n}").as_bytes());
-                let e = entry::encode(
-                    &key,
-                    &[entry::OutputRef {
-                        name: "out",
-                        hash: out.hash,
-                        byte_size: out.byte_size,
-                        bytes: value,
-                    }],
-                );
+                let name = Hash::of(format!("put-{n}").as_bytes());
                 let t = std::time::Instant::now();
-                writer.put(&key, &e).expect("put");
+                writer.put_blob(&name, &bytes).expect("put");
                 t.elapsed().as_secs_f64() * 1e3
             })
             .collect();
@@ -122,7 +113,7 @@ pub fn run() {
     };
     let (put_sync, put_nosync) = (put_ms(true), put_ms(false));
     println!(
-        "disk-cache write of the {mb:.1} MB image entry: {put_sync:.2} ms with fsync, {put_nosync:.2} ms without; ratio {:.2}",
+        "disk-cache write of the {mb:.1} MB image blob: {put_sync:.2} ms with fsync, {put_nosync:.2} ms without; ratio {:.2}",
         put_sync / put_nosync
     );
     let run_ms = |durable: bool| {
@@ -142,8 +133,9 @@ pub fn run() {
     );
 }
 
-/// A cache entry holding one 1920×1080×6 float image (49.8 MB), under a key made from `tag`.
-pub fn image_entry(tag: &[u8]) -> (Hash, Vec<u8>) {
+/// A cache entry of one 1920×1080×6 float image (its 49.8 MB of pixels one blob), under a key
+/// made from `tag`: (key, entry, blobs).
+pub fn image_entry(tag: &[u8]) -> (Hash, Vec<u8>, Vec<BlobData>) {
     let (w, h, c) = (1920, 1080, 6);
     let data: Vec<f32> = (0..w * h * c).map(|i| (i % 977) as f32 * 0.001).collect();
     let img = Value::Image(Image::new(
@@ -152,13 +144,14 @@ pub fn image_entry(tag: &[u8]) -> (Hash, Vec<u8>) {
         ChannelLayout::Named((0..c).map(|i| format!("b{i}")).collect()),
         data,
     ));
-    let bytes = encode(&img).expect("encode");
     let mut r = NodeResult::default();
-    r.outputs
-        .insert("out".into(), Output::new(Arc::new(img), Hash::of(&bytes)));
+    r.outputs.insert(
+        "out".into(),
+        Output::of(Arc::new(img)).expect("the image encodes"),
+    );
     let key = Hash::of(tag);
-    let entry = r.to_entry(&key).expect("entry");
-    (key, entry)
+    let (entry, blobs) = r.to_entry(&key).expect("entry");
+    (key, entry, blobs)
 }
 
 /// Read `key` through `layers` (verify the checksum) and decode its value.

@@ -9,7 +9,7 @@ use specgraph_core::cache::Store;
 
 #[derive(Subcommand)]
 pub enum CacheAction {
-    /// Entries, size (and the disk cache's cap), oldest and newest use.
+    /// Entries, pixel blobs, size (and the disk cache's cap), oldest and newest use.
     Stats {
         /// Cache folder or `s3://bucket/prefix` (default: `.specgraph-cache/` beside GRAPH, or
         /// in the current folder).
@@ -94,9 +94,11 @@ pub fn cache(action: &CacheAction) -> u8 {
                 None => format!("{} ({} bytes)", human(s.bytes), s.bytes),
             };
             println!(
-                "{}: {} entries, {size}, oldest used {}, newest used {}",
+                "{}: {} entries, {} blobs of {}, {size}, oldest used {}, newest used {}",
                 c.location(),
                 s.entries,
+                s.blobs,
+                human(s.blob_bytes),
                 age(s.oldest),
                 age(s.newest)
             );
@@ -118,8 +120,14 @@ pub fn cache(action: &CacheAction) -> u8 {
                 let Some(c) = open(cache, graph, None)? else {
                     return Ok(());
                 };
-                let (n, bytes) = c.clear(older).map_err(|e| e.to_string())?;
-                println!("{}: removed {n} entries, {}", c.location(), human(bytes));
+                let r = c.clear(older).map_err(|e| e.to_string())?;
+                println!(
+                    "{}: removed {} entries and {} blobs, {}",
+                    c.location(),
+                    r.entries,
+                    r.blobs,
+                    human(r.bytes)
+                );
                 Ok(())
             })
         }

@@ -11,7 +11,7 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use crate::cache::{encode, Hash};
+use crate::cache::{content_hash, Hash};
 use crate::graph::Graph;
 use crate::node::{
     EvalContext, Inputs, NodeDescriptor, NodeError, NodeInstance, NodeOrigin, NodeType, Outputs,
@@ -121,14 +121,15 @@ impl Graph {
                 });
             }
         }
-        let bytes = encode(&value).map_err(|e| FeedError::Encode {
+        // The same content hash the scheduler gives an output (no copy of the pixels).
+        let hash = content_hash(&value).map_err(|e| FeedError::Encode {
             node: id.to_string(),
             message: e.to_string(),
         })?;
         let instance = Arc::new(FedValue {
             port: first.name.clone(),
             value: Arc::new(value),
-            hash: Hash::of(&bytes),
+            hash,
         });
         let fed = FedType {
             descriptor: NodeDescriptor {

@@ -9,6 +9,10 @@ pub mod arc_f32 {
     use serde::{Deserializer, Serializer};
 
     pub fn serialize<S: Serializer>(data: &Arc<Vec<f32>>, s: S) -> Result<S::Ok, S::Error> {
+        // Encoding for the cache: tagged, a large buffer as a blob reference (cache::blob).
+        if let Some(bytes) = crate::cache::blob::serialize_hook(data) {
+            return s.serialize_bytes(&bytes);
+        }
         if cfg!(target_endian = "little") {
             s.serialize_bytes(bytemuck::cast_slice(data.as_slice()))
         } else {
@@ -19,21 +23,38 @@ pub mod arc_f32 {
 
     struct BytesVisitor;
 
+    /// Decodes a cache encoding's tagged buffer (cache::blob), or a plain one.
+    struct ArcVisitor;
+
+    impl<'de> Visitor<'de> for ArcVisitor {
+        type Value = Arc<Vec<f32>>;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("a byte string of little-endian f32 values")
+        }
+        fn visit_bytes<E: de::Error>(self, v: &[u8]) -> Result<Arc<Vec<f32>>, E> {
+            match crate::cache::blob::deserialize_hook(v) {
+                Some(r) => r.map_err(E::custom),
+                None => BytesVisitor.visit_bytes(v).map(Arc::new),
+            }
+        }
+        fn visit_borrowed_bytes<E: de::Error>(self, v: &'de [u8]) -> Result<Arc<Vec<f32>>, E> {
+            self.visit_bytes(v)
+        }
+        fn visit_byte_buf<E: de::Error>(self, v: Vec<u8>) -> Result<Arc<Vec<f32>>, E> {
+            self.visit_bytes(&v)
+        }
+        fn visit_seq<A: de::SeqAccess<'de>>(self, seq: A) -> Result<Arc<Vec<f32>>, A::Error> {
+            BytesVisitor.visit_seq(seq).map(Arc::new)
+        }
+    }
+
     impl<'de> Visitor<'de> for BytesVisitor {
         type Value = Vec<f32>;
         fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
             f.write_str("a byte string of little-endian f32 values")
         }
         fn visit_bytes<E: de::Error>(self, v: &[u8]) -> Result<Vec<f32>, E> {
-            if !v.len().is_multiple_of(4) {
-                return Err(E::custom(format!(
-                    "pixel buffer of {} bytes is not a whole number of f32 values",
-                    v.len()
-                )));
-            }
-            Ok(v.chunks_exact(4)
-                .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-                .collect())
+            super::f32_from_le(v).map_err(E::custom)
         }
         fn visit_borrowed_bytes<E: de::Error>(self, v: &'de [u8]) -> Result<Vec<f32>, E> {
             self.visit_bytes(v)
@@ -52,6 +73,19 @@ pub mod arc_f32 {
     }
 
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Arc<Vec<f32>>, D::Error> {
-        d.deserialize_bytes(BytesVisitor).map(Arc::new)
+        d.deserialize_bytes(ArcVisitor)
     }
+}
+
+/// Little-endian f32 values from their bytes; an error when the length is not a multiple of 4.
+pub fn f32_from_le(v: &[u8]) -> Result<Vec<f32>, String> {
+    if !v.len().is_multiple_of(4) {
+        return Err(format!(
+            "pixel buffer of {} bytes is not a whole number of f32 values",
+            v.len()
+        ));
+    }
+    Ok(v.chunks_exact(4)
+        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect())
 }

@@ -13,11 +13,37 @@
 //! last use; when a write takes the cache over its cap, the least recently used entries are
 //! deleted, whole, until it fits.
 
+//! The persistent, content-addressed cache on disk (default `.specgraph-cache/` beside the
+//! graph): a size-bounded LRU, as sccache's local cache.
+//!
+//! Layout: `<root>/v3/<kk>/<key>.entry`, where `<key>` is the node's cache key in hex and
+//! `<kk>` its first two digits; the file holds one [`super::entry`]. Pixel blobs
+//! ([`super::blob`]) are `<root>/v3/blobs/<hh>/<hash>.blob`, the raw bytes whose blake3 is
+//! `<hash>`. Folders of older formats (`v1/`, `v2/`) are ignored; `cache clear` removes them.
+//!
+//! **Architecture Invariant:** an entry is never trusted without its checksum, nor a blob
+//! without its hash. Writes go through [`crate::atomic::write_atomic`] (a temporary file beside
+//! the file, fsynced, renamed into place; [`DiskCache::write_file`] is the one place a cache
+//! file is written), so a reader sees a whole file or none, and two processes writing the same
+//! key at once each rename a complete, identical file. A blob is written before the entry that
+//! refers to it, so a killed process never leaves an entry whose blob is missing. A corrupt or
+//! truncated entry or blob is reported, deleted and recomputed by the scheduler.
+//!
+//! LRU: a read touches the entry's modification time, then its blobs'; a write touches its
+//! blobs after the entry. So a blob is never older than an entry that refers to it, and
+//! eviction — oldest first, entries before blobs on a tie — deletes a blob only after every
+//! entry that refers to it. The size of the folder is kept as a running total: scanned once, on
+//! the first write of the process (a run that only reads never scans), then kept up to date by
+//! the writes; when it passes the cap, an eviction re-scans the folder (other processes write
+//! too) and deletes down to a low-water mark of 90 % of the cap, so the scans are amortised
+//! over many writes and a write costs the same with 10 entries or 100 000.
+
 use std::path::{Path, PathBuf};
 use std::time::{Duration, SystemTime};
 
 pub use super::CacheError;
-use super::{entry::MAX_ENTRY_BYTES, CacheStats, Key, Store};
+use super::blob::BlobRef;
+use super::{entry::MAX_ENTRY_BYTES, CacheStats, Cleared, Hash, Key, Store};
 
 /// Serialises [`DiskCache::evict_to_cap`] within a process.
 static EVICTION: std::sync::Mutex<()> = std::sync::Mutex::new(());
@@ -28,9 +54,23 @@ type FileMeta = (PathBuf, std::fs::Metadata);
 /// The default size cap, as sccache's: 10 GiB.
 pub const DEFAULT_CAP: u64 = 10 << 30;
 
+/// An eviction deletes down to this fraction of the cap (in percent).
+const LOW_WATER_PERCENT: u64 = 90;
+
 pub struct DiskCache {
     root: PathBuf,
     cap: u64,
+    /// Bytes in the folder as last scanned plus what this process wrote since; `None` until
+    /// the first write.
+    size: std::sync::Mutex<Option<u64>>,
+}
+
+/// What a scan of the folder found.
+#[derive(Default)]
+struct Scan {
+    entries: Vec<FileMeta>,
+    blobs: Vec<FileMeta>,
+    temps: Vec<FileMeta>,
 }
 
 impl DiskCache {
@@ -44,6 +84,7 @@ impl DiskCache {
         let c = DiskCache {
             root: root.to_path_buf(),
             cap,
+            size: std::sync::Mutex::new(None),
         };
         let tmp = c.tmp_dir();
         std::fs::create_dir_all(&tmp).map_err(|source| CacheError::Io {
@@ -70,7 +111,7 @@ impl DiskCache {
     }
 
     fn version_dir(&self) -> PathBuf {
-        self.root.join("v2")
+        self.root.join("v3")
     }
 
     fn tmp_dir(&self) -> PathBuf {
@@ -85,74 +126,150 @@ impl DiskCache {
             .join(format!("{hex}.entry"))
     }
 
-    /// Write `bytes` to `path` through a temporary file and a rename: the only place an entry
-    /// file is written.
-    fn write_entry_file(&self, path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-        // The shared atomic writer: temp file in the entry's folder, fsync, rename, fsync the
+    /// The file holding blob `hash`.
+    pub fn blob_path(&self, hash: &Hash) -> PathBuf {
+        let hex = hash.hex();
+        self.version_dir()
+            .join("blobs")
+            .join(&hex[..2])
+            .join(format!("{hex}.blob"))
+    }
+
+    /// Write `bytes` to `path` through a temporary file and a rename: the only place a cache
+    /// file (entry or blob) is written.
+    fn write_file(&self, path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+        // The shared atomic writer: temp file in the file's folder, fsync, rename, fsync the
         // folder, the umask's mode (crate::atomic).
         crate::atomic::write_atomic(path, bytes)
     }
 
-    fn entries(&self) -> Vec<FileMeta> {
-        self.scan().0
-    }
-
-    /// Every entry file, and every temporary file (the atomic writer's, beside the entries, or
-    /// an older build's in `v2/tmp/`), with their metadata.
-    fn scan(&self) -> (Vec<FileMeta>, Vec<FileMeta>) {
-        let (mut entries, mut temps) = (Vec::new(), Vec::new());
+    /// Every entry, blob and temporary file (the atomic writer's, beside the others, or in
+    /// `v3/tmp/`), with their metadata.
+    fn scan(&self) -> Scan {
+        let mut s = Scan::default();
         let Ok(dirs) = std::fs::read_dir(self.version_dir()) else {
-            return (entries, temps);
+            return s;
         };
-        for d in dirs.flatten() {
-            let in_tmp = d.file_name() == "tmp";
-            let Ok(files) = std::fs::read_dir(d.path()) else {
-                continue;
+        let sub = |dir: &Path, in_tmp: bool, ext: &str, blobs: bool, s: &mut Scan| {
+            let Ok(files) = std::fs::read_dir(dir) else {
+                return;
             };
             for f in files.flatten() {
                 let p = f.path();
                 let Ok(m) = f.metadata() else { continue };
-                if !in_tmp && p.extension().is_some_and(|e| e == "entry") {
-                    entries.push((p, m));
+                if !m.is_file() {
+                    continue;
+                }
+                if !in_tmp && p.extension().is_some_and(|e| e == ext) {
+                    if blobs {
+                        s.blobs.push((p, m));
+                    } else {
+                        s.entries.push((p, m));
+                    }
                 } else if in_tmp || p.extension().is_some_and(|e| e == "tmp") {
-                    temps.push((p, m));
+                    s.temps.push((p, m));
                 }
             }
+        };
+        for d in dirs.flatten() {
+            let name = d.file_name();
+            if name == "blobs" {
+                for b in std::fs::read_dir(d.path()).into_iter().flatten().flatten() {
+                    sub(&b.path(), false, "blob", true, &mut s);
+                }
+            } else {
+                sub(&d.path(), name == "tmp", "entry", false, &mut s);
+            }
         }
-        (entries, temps)
+        s
     }
 
-    /// Delete least recently used entries until the cache is within its cap: (entries, bytes)
-    /// removed. Each deletion removes a whole file, so the cache stays valid at every step.
+    /// Count `bytes` just written into the running size, and evict when it passes the cap.
+    fn grew(&self, bytes: u64) {
+        let over = {
+            let mut size = self.size.lock().unwrap_or_else(|e| e.into_inner());
+            let now = match *size {
+                Some(s) => s + bytes,
+                // The one scan of a process that writes (it includes what was just written).
+                None => {
+                    let s = self.scan();
+                    s.entries.iter().chain(&s.blobs).map(|(_, m)| m.len()).sum()
+                }
+            };
+            *size = Some(now);
+            now > self.cap
+        };
+        if over {
+            self.evict_to_cap();
+        }
+    }
+
+    /// Delete least recently used entries and blobs until the cache is within its cap (down to
+    /// the low-water mark): (files, bytes) removed. Each deletion removes a whole file; an
+    /// entry goes before any blob it refers to (see the module doc), so the cache stays valid
+    /// at every step. Re-scans the folder: other processes may have written or evicted.
     pub fn evict_to_cap(&self) -> (u64, u64) {
         // One eviction at a time in a process: two threads that put at once would each list
         // the same entries and each delete down to the cap, together far below it (the cache
         // stayed valid, but a 60 % cap once lost every entry). A poisoned lock only means a
         // panic elsewhere; the listing below is taken afresh either way.
         let _one = EVICTION.lock().unwrap_or_else(|e| e.into_inner());
-        let mut entries = self.entries();
-        let mut total: u64 = entries.iter().map(|(_, m)| m.len()).sum();
-        if total <= self.cap {
-            return (0, 0);
-        }
-        entries.sort_by_key(|(_, m)| m.modified().unwrap_or(SystemTime::UNIX_EPOCH));
+        let scan = self.scan();
+        let mut files: Vec<(SystemTime, bool, PathBuf, u64)> = scan
+            .entries
+            .into_iter()
+            .map(|(p, m)| (m, false, p))
+            .chain(scan.blobs.into_iter().map(|(p, m)| (m, true, p)))
+            .map(|(m, blob, p)| {
+                let t = m.modified().unwrap_or(SystemTime::UNIX_EPOCH);
+                (t, blob, p, m.len())
+            })
+            .collect();
+        let mut total: u64 = files.iter().map(|f| f.3).sum();
         let (mut n, mut freed) = (0, 0);
-        for (p, m) in entries {
-            if total <= self.cap {
-                break;
-            }
-            match std::fs::remove_file(&p) {
-                Ok(()) => {
-                    total -= m.len();
-                    n += 1;
-                    freed += m.len();
+        if total > self.cap {
+            let low = (u128::from(self.cap) * u128::from(LOW_WATER_PERCENT) / 100) as u64;
+            // Oldest first; on a tie an entry (false) before a blob (true).
+            files.sort_by(|a, b| (a.0, a.1).cmp(&(b.0, b.1)));
+            for (_, _, p, len) in files {
+                if total <= low {
+                    break;
                 }
-                // Another process evicted it first: it is gone all the same.
-                Err(e) if e.kind() == std::io::ErrorKind::NotFound => total -= m.len(),
-                Err(_) => {}
+                match std::fs::remove_file(&p) {
+                    Ok(()) => {
+                        total -= len;
+                        n += 1;
+                        freed += len;
+                    }
+                    // Another process evicted it first: it is gone all the same.
+                    Err(e) if e.kind() == std::io::ErrorKind::NotFound => total -= len,
+                    Err(_) => {}
+                }
             }
         }
+        *self.size.lock().unwrap_or_else(|e| e.into_inner()) = Some(total);
         (n, freed)
+    }
+
+    /// Set a file's modification time to now (its last use); `Ok(false)` when it is absent.
+    fn touch(path: &Path) -> std::io::Result<bool> {
+        match std::fs::File::options().append(true).open(path) {
+            Ok(f) => {
+                f.set_modified(SystemTime::now())?;
+                Ok(true)
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(false),
+            Err(e) => Err(e),
+        }
+    }
+
+    /// The folders of older formats, which this build never reads.
+    fn old_version_dirs(&self) -> Vec<PathBuf> {
+        ["v1", "v2"]
+            .iter()
+            .map(|v| self.root.join(v))
+            .filter(|p| p.is_dir())
+            .collect()
     }
 }
 
@@ -163,6 +280,10 @@ impl Store for DiskCache {
 
     fn location_of(&self, key: &Key) -> String {
         self.entry_path(key).display().to_string()
+    }
+
+    fn blob_location(&self, hash: &Hash) -> String {
+        self.blob_path(hash).display().to_string()
     }
 
     fn get(&self, key: &Key) -> Result<Option<Vec<u8>>, CacheError> {
@@ -184,23 +305,29 @@ impl Store for DiskCache {
             Err(source) => return Err(CacheError::Io { path, source }),
         };
         // Touch the entry: its modification time is its last use, for the LRU and for
-        // `cache clear --older-than`.
-        if let Ok(f) = std::fs::File::options().append(true).open(&path) {
-            let _ = f.set_modified(SystemTime::now());
-        }
+        // `cache clear --older-than` (its blobs are touched after it, by Layers).
+        let _ = Self::touch(&path);
         Ok(Some(bytes))
     }
 
-    fn put(&self, key: &Key, entry: &[u8]) -> Result<(), CacheError> {
+    fn put(&self, key: &Key, entry: &[u8], blobs: &[BlobRef]) -> Result<(), CacheError> {
         let path = self.entry_path(key);
         // Put-if-absent: a present entry holds the same bytes (content addressing), and a
         // corrupt one was deleted by the read that found it.
-        if path.exists() {
-            return Ok(());
+        let written = if path.exists() {
+            0
+        } else {
+            self.write_file(&path, entry)
+                .map_err(|source| CacheError::Io { path, source })?;
+            entry.len() as u64
+        };
+        // The blobs' last use after the entry's, before any eviction looks at them.
+        for r in blobs {
+            let _ = Self::touch(&self.blob_path(&r.hash));
         }
-        self.write_entry_file(&path, entry)
-            .map_err(|source| CacheError::Io { path, source })?;
-        self.evict_to_cap();
+        if written > 0 {
+            self.grew(written);
+        }
         Ok(())
     }
 
@@ -215,12 +342,70 @@ impl Store for DiskCache {
         }
     }
 
+    fn get_blob(&self, hash: &Hash, out: &mut [u8]) -> Result<bool, CacheError> {
+        use std::io::Read;
+        let path = self.blob_path(hash);
+        let mut f = match std::fs::File::open(&path) {
+            Ok(f) => f,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(false),
+            Err(source) => return Err(CacheError::Io { path, source }),
+        };
+        let len = f
+            .metadata()
+            .map_err(|source| CacheError::Io {
+                path: path.clone(),
+                source,
+            })?
+            .len();
+        if len != out.len() as u64 {
+            return Err(CacheError::Corrupt {
+                location: path.display().to_string(),
+                reason: format!("blob holds {len} bytes, its entry says {}", out.len()),
+            });
+        }
+        // Straight into the caller's buffer: the pixels are copied once, from the page cache.
+        f.read_exact(out)
+            .map_err(|source| CacheError::Io { path, source })?;
+        Ok(true)
+    }
+
+    fn put_blob(&self, hash: &Hash, bytes: &[u8]) -> Result<(), CacheError> {
+        let path = self.blob_path(hash);
+        // Present: the same bytes (it is named by their hash; a corrupt one is caught when
+        // read). Touched, so an eviction the coming entry's write may start keeps it.
+        if Self::touch(&path).map_err(|source| CacheError::Io {
+            path: path.clone(),
+            source,
+        })? {
+            return Ok(());
+        }
+        self.write_file(&path, bytes)
+            .map_err(|source| CacheError::Io { path, source })?;
+        self.grew(bytes.len() as u64);
+        Ok(())
+    }
+
+    fn touch_blob(&self, hash: &Hash) -> Result<bool, CacheError> {
+        let path = self.blob_path(hash);
+        Self::touch(&path).map_err(|source| CacheError::Io { path, source })
+    }
+
+    fn remove_blob(&self, hash: &Hash) -> Result<(), CacheError> {
+        let path = self.blob_path(hash);
+        match std::fs::remove_file(&path) {
+            Ok(()) => Ok(()),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+            Err(source) => Err(CacheError::Io { path, source }),
+        }
+    }
+
     fn stats(&self) -> Result<CacheStats, CacheError> {
         let mut s = CacheStats {
             cap: Some(self.cap),
             ..CacheStats::default()
         };
-        for (_, m) in self.entries() {
+        let scan = self.scan();
+        for (_, m) in &scan.entries {
             s.entries += 1;
             s.bytes += m.len();
             if let Ok(t) = m.modified() {
@@ -228,10 +413,15 @@ impl Store for DiskCache {
                 s.newest = Some(s.newest.map_or(t, |n| n.max(t)));
             }
         }
+        for (_, m) in &scan.blobs {
+            s.blobs += 1;
+            s.blob_bytes += m.len();
+            s.bytes += m.len();
+        }
         Ok(s)
     }
 
-    fn clear(&self, older_than: Option<Duration>) -> Result<(u64, u64), CacheError> {
+    fn clear(&self, older_than: Option<Duration>) -> Result<Cleared, CacheError> {
         let now = SystemTime::now();
         let old = |m: &std::fs::Metadata| match older_than {
             None => true,
@@ -241,16 +431,25 @@ impl Store for DiskCache {
                 .and_then(|t| now.duration_since(t).ok())
                 .is_some_and(|age| age > d),
         };
-        let (mut n, mut bytes) = (0, 0);
-        for (p, m) in self.entries() {
-            if old(&m) && std::fs::remove_file(&p).is_ok() {
-                n += 1;
-                bytes += m.len();
+        let mut c = Cleared::default();
+        let scan = self.scan();
+        // Entries first: a blob is never older than an entry that refers to it, so every
+        // entry of an old blob is old too and goes before it.
+        for (p, m) in &scan.entries {
+            if old(m) && std::fs::remove_file(p).is_ok() {
+                c.entries += 1;
+                c.bytes += m.len();
+            }
+        }
+        for (p, m) in &scan.blobs {
+            if old(m) && std::fs::remove_file(p).is_ok() {
+                c.blobs += 1;
+                c.bytes += m.len();
             }
         }
         // Temporary files older than an hour belong to a process that died mid-write (a
         // killed shard): never an entry, only space.
-        for (p, m) in self.scan().1 {
+        for (p, m) in scan.temps {
             let stale = m
                 .modified()
                 .ok()
@@ -260,7 +459,13 @@ impl Store for DiskCache {
                 let _ = std::fs::remove_file(p);
             }
         }
-        Ok((n, bytes))
+        if older_than.is_none() {
+            for d in self.old_version_dirs() {
+                let _ = std::fs::remove_dir_all(d);
+            }
+        }
+        *self.size.lock().unwrap_or_else(|e| e.into_inner()) = None;
+        Ok(c)
     }
 }
 
@@ -277,6 +482,7 @@ mod tests {
                 name: "out",
                 hash: Hash::of(&v),
                 byte_size: len as u64,
+                blobs: &[],
                 bytes: &v,
             }],
         )
@@ -288,7 +494,7 @@ mod tests {
         let c = DiskCache::open(dir.path()).unwrap();
         let key = Hash::of(b"key");
         let full = entry_of(&key, 100);
-        c.put(&key, &full).unwrap();
+        c.put(&key, &full, &[]).unwrap();
         let layers = Layers::new(vec![Box::new(DiskCache::open(dir.path()).unwrap())]);
         let mut w = Vec::new();
         assert!(layers.get(&key, &mut w).is_some() && w.is_empty());
@@ -304,12 +510,14 @@ mod tests {
         let c = DiskCache::open(dir.path()).unwrap();
         for i in 0..5u8 {
             let k = Hash::of(&[i]);
-            c.put(&k, &entry_of(&k, 10)).unwrap();
+            c.put(&k, &entry_of(&k, 10), &[]).unwrap();
         }
         assert_eq!(c.stats().unwrap().entries, 5);
-        assert_eq!(c.clear(Some(Duration::from_secs(3600))).unwrap(), (0, 0));
-        let (n, _) = c.clear(None).unwrap();
-        assert_eq!(n, 5);
+        assert_eq!(
+            c.clear(Some(Duration::from_secs(3600))).unwrap(),
+            Cleared::default()
+        );
+        assert_eq!(c.clear(None).unwrap().entries, 5);
         assert_eq!(c.stats().unwrap().entries, 0);
     }
 
@@ -322,7 +530,7 @@ mod tests {
         let keys: Vec<Key> = (0..5u8).map(|i| Hash::of(&[i])).collect();
         let base = SystemTime::now() - Duration::from_secs(1000);
         for (i, k) in keys.iter().take(3).enumerate() {
-            c.put(k, &entry_of(k, 1000)).unwrap();
+            c.put(k, &entry_of(k, 1000), &[]).unwrap();
             // Distinct, ordered last-use times (file systems may have coarse clocks).
             let f = std::fs::File::options()
                 .append(true)
@@ -333,7 +541,7 @@ mod tests {
         }
         // Use key 0: it becomes the most recently used, so key 1 is now the oldest.
         assert!(c.get(&keys[0]).unwrap().is_some());
-        c.put(&keys[3], &entry_of(&keys[3], 1000)).unwrap();
+        c.put(&keys[3], &entry_of(&keys[3], 1000), &[]).unwrap();
         let present: Vec<bool> = keys.iter().map(|k| c.entry_path(k).exists()).collect();
         assert_eq!(present, [true, false, true, true, false]);
         let s = c.stats().unwrap();

@@ -1,19 +1,25 @@
 //! The bytes of one cache entry, the same in every store (disk, object store):
 //!
 //! ```text
-//! "SGCACHE2" | key (32) | n_outputs u32
-//!   | { name_len u32 | name | hash (32) | byte_size u64 | len u64 | encoded value }*
+//! "SGCACHE3" | key (32) | n_outputs u32
+//!   | { name_len u32 | name | hash (32) | byte_size u64
+//!       | n_blobs u32 | { blob hash (32) | blob len u64 }* | len u64 | encoded value }*
 //!   | blake3 of all before (32)
 //! ```
+//!
+//! The encoded value is the cache encoding of [`super::blob`]: pixel buffers of a real image
+//! are blobs, stored beside the entries, and each output lists the blobs it refers to, so a
+//! store can touch, check and evict them without decoding a value.
 //!
 //! **Architecture Invariant:** an entry is never trusted without its checksum and its key. The
 //! values stay encoded here; [`super::Output`] decodes one when it is first needed.
 
 use std::ops::Range;
 
+use super::blob::BlobRef;
 use super::{Hash, Key};
 
-pub const MAGIC: &[u8; 8] = b"SGCACHE2";
+pub const MAGIC: &[u8; 8] = b"SGCACHE3";
 /// Refuse entries larger than this before reading them (a corrupt length field or a foreign
 /// object must not make us allocate terabytes).
 pub const MAX_ENTRY_BYTES: u64 = 16 << 30;
@@ -23,6 +29,7 @@ pub struct OutputRef<'a> {
     pub name: &'a str,
     pub hash: Hash,
     pub byte_size: u64,
+    pub blobs: &'a [BlobRef],
     pub bytes: &'a [u8],
 }
 
@@ -36,14 +43,25 @@ pub struct EntryOutput {
     pub name: String,
     pub hash: Hash,
     pub byte_size: u64,
+    pub blobs: Vec<BlobRef>,
     pub range: Range<usize>,
+}
+
+impl Entry {
+    /// Every blob the entry refers to, once each.
+    pub fn blobs(&self) -> Vec<BlobRef> {
+        let mut all: Vec<BlobRef> = self.outputs.iter().flat_map(|o| o.blobs.clone()).collect();
+        all.sort();
+        all.dedup();
+        all
+    }
 }
 
 /// Encode an entry.
 pub fn encode(key: &Key, outputs: &[OutputRef]) -> Vec<u8> {
     let len: usize = outputs
         .iter()
-        .map(|o| 4 + o.name.len() + 32 + 16 + o.bytes.len())
+        .map(|o| 4 + o.name.len() + 32 + 8 + 4 + 40 * o.blobs.len() + 8 + o.bytes.len())
         .sum();
     let mut b = Vec::with_capacity(8 + 32 + 4 + len + 32);
     b.extend_from_slice(MAGIC);
@@ -54,6 +72,11 @@ pub fn encode(key: &Key, outputs: &[OutputRef]) -> Vec<u8> {
         b.extend_from_slice(o.name.as_bytes());
         b.extend_from_slice(&o.hash.0);
         b.extend_from_slice(&o.byte_size.to_le_bytes());
+        b.extend_from_slice(&(o.blobs.len() as u32).to_le_bytes());
+        for r in o.blobs {
+            b.extend_from_slice(&r.hash.0);
+            b.extend_from_slice(&r.len.to_le_bytes());
+        }
         b.extend_from_slice(&(o.bytes.len() as u64).to_le_bytes());
         b.extend_from_slice(o.bytes);
     }
@@ -102,6 +125,16 @@ pub fn parse(bytes: Vec<u8>, key: &Key) -> Result<Entry, String> {
         let mut hash = [0u8; 32];
         hash.copy_from_slice(r.take(32)?);
         let byte_size = r.u64()?;
+        let n_blobs = r.u32()? as usize;
+        let mut blobs = Vec::with_capacity(n_blobs.min(64));
+        for _ in 0..n_blobs {
+            let mut h = [0u8; 32];
+            h.copy_from_slice(r.take(32)?);
+            blobs.push(BlobRef {
+                hash: Hash(h),
+                len: r.u64()?,
+            });
+        }
         let len = usize::try_from(r.u64()?).map_err(|_| "truncated".to_string())?;
         let start = r.at;
         r.take(len)?;
@@ -109,6 +142,7 @@ pub fn parse(bytes: Vec<u8>, key: &Key) -> Result<Entry, String> {
             name,
             hash: Hash(hash),
             byte_size,
+            blobs,
             range: start..start + len,
         });
     }
@@ -154,17 +188,29 @@ mod tests {
         let key = Hash::of(b"key");
         let a = b"first value".to_vec();
         let b = vec![7u8; 300];
+        let blob_refs = [
+            BlobRef {
+                hash: Hash::of(b"pixels"),
+                len: 400_000,
+            },
+            BlobRef {
+                hash: Hash::of(b"more"),
+                len: 80_000,
+            },
+        ];
         let outs = [
             OutputRef {
                 name: "image",
                 hash: Hash::of(&a),
                 byte_size: 44,
+                blobs: &[],
                 bytes: &a,
             },
             OutputRef {
                 name: "mask",
                 hash: Hash::of(&b),
                 byte_size: 1200,
+                blobs: &blob_refs,
                 bytes: &b,
             },
         ];
@@ -175,6 +221,11 @@ mod tests {
         assert_eq!(&e.bytes[e.outputs[0].range.clone()], &a[..]);
         assert_eq!(&e.bytes[e.outputs[1].range.clone()], &b[..]);
         assert_eq!(e.outputs[1].byte_size, 1200);
+        assert!(e.outputs[0].blobs.is_empty());
+        assert_eq!(e.outputs[1].blobs, blob_refs);
+        let mut sorted = blob_refs.to_vec();
+        sorted.sort();
+        assert_eq!(e.blobs(), sorted);
         assert!(parse(full.clone(), &Hash::of(b"other")).is_err());
         // Brute force: every truncation and every single-bit flip must be refused.
         for cut in 0..full.len() {

@@ -1,9 +1,10 @@
 //! The remote cache: an S3-compatible object store (`--cache s3://bucket/prefix`), through the
 //! `object_store` crate, as sccache's and Bazel's remote caches share work between machines.
 //!
-//! Objects are `<prefix>/v2/<key hex>.entry`, each one whole [`super::entry`] (checksummed, so
+//! Objects are `<prefix>/v3/<key hex>.entry`, each one whole [`super::entry`] (checksummed, so
 //! a corrupt or truncated object is detected by [`super::Layers`], reported, deleted and
-//! recomputed). Writes are put-if-absent (`If-None-Match: *`): of two machines writing the
+//! recomputed), and `<prefix>/v3/blobs/<hash hex>.blob`, the pixel blobs ([`super::blob`]) the
+//! entries refer to, uploaded before them and verified by their hash when read. Writes are put-if-absent (`If-None-Match: *`): of two machines writing the
 //! same key, the second finds it there, which is harmless because the bytes are the same.
 //!
 //! Endpoint, region and credentials come from the standard AWS environment variables
@@ -30,7 +31,8 @@ use object_store::{
 };
 
 use super::entry::MAX_ENTRY_BYTES;
-use super::{CacheError, CacheStats, Key, Store};
+use super::blob::BlobRef;
+use super::{CacheError, CacheStats, Cleared, Hash, Key, Store};
 
 pub struct ObjectCache {
     url: String,
@@ -148,9 +150,9 @@ impl ObjectCache {
                 reason: format!("cannot start the I/O runtime: {e}"),
             })?;
         let base = if prefix.is_empty() {
-            "v2".to_string()
+            "v3".to_string()
         } else {
-            format!("{prefix}/v2")
+            format!("{prefix}/v3")
         };
         Ok(ObjectCache {
             url: url.to_string(),
@@ -164,25 +166,75 @@ impl ObjectCache {
         self.prefix.clone().join(format!("{}.entry", key.hex()))
     }
 
+    fn blob_path(&self, hash: &Hash) -> ObjPath {
+        self.prefix
+            .clone()
+            .join("blobs")
+            .join(format!("{}.blob", hash.hex()))
+    }
+
+    /// Put-if-absent of one object (see [`Store::put`]).
+    fn put_object(&self, path: &ObjPath, bytes: &[u8]) -> Result<(), CacheError> {
+        let opts = PutOptions {
+            mode: PutMode::Create,
+            ..PutOptions::default()
+        };
+        let payload = PutPayload::from(bytes.to_vec());
+        self.rt.block_on(async {
+            // Put-if-absent in two steps: some S3 servers (Garage 2.5) ignore If-None-Match on
+            // PUT, and a present object need not be uploaded again.
+            if self.store.head(path).await.is_ok() {
+                return Ok(());
+            }
+            match self.store.put_opts(path, payload.clone(), opts).await {
+                Ok(_) | Err(object_store::Error::AlreadyExists { .. }) => Ok(()),
+                // A server without conditional writes: the object is written whole either way,
+                // and an existing one holds the same bytes.
+                Err(object_store::Error::NotImplemented { .. })
+                | Err(object_store::Error::NotSupported { .. }) => self
+                    .store
+                    .put(path, payload)
+                    .await
+                    .map(|_| ())
+                    .map_err(|e| self.err("write", e)),
+                Err(e) => Err(self.err("write", e)),
+            }
+        })
+    }
+
+    fn delete(&self, path: &ObjPath) -> Result<(), CacheError> {
+        self.rt.block_on(async {
+            match self.store.delete(path).await {
+                Ok(()) | Err(object_store::Error::NotFound { .. }) => Ok(()),
+                Err(e) => Err(self.err("delete", e)),
+            }
+        })
+    }
+
+    /// Every entry object and every blob object.
+    fn all_objects(
+        &self,
+    ) -> Result<(Vec<object_store::ObjectMeta>, Vec<object_store::ObjectMeta>), CacheError> {
+        self.rt.block_on(async {
+            let (mut entries, mut blobs) = (Vec::new(), Vec::new());
+            let mut s = self.store.list(Some(&self.prefix));
+            while let Some(m) = s.next().await {
+                let m = m.map_err(|e| self.err("list", e))?;
+                if m.location.as_ref().ends_with(".entry") {
+                    entries.push(m);
+                } else if m.location.as_ref().ends_with(".blob") {
+                    blobs.push(m);
+                }
+            }
+            Ok((entries, blobs))
+        })
+    }
+
     fn err(&self, what: &str, e: object_store::Error) -> CacheError {
         CacheError::Remote {
             location: self.url.clone(),
             reason: format!("{what}: {e}"),
         }
-    }
-
-    fn all(&self) -> Result<Vec<object_store::ObjectMeta>, CacheError> {
-        self.rt.block_on(async {
-            let mut out = Vec::new();
-            let mut s = self.store.list(Some(&self.prefix));
-            while let Some(m) = s.next().await {
-                let m = m.map_err(|e| self.err("list", e))?;
-                if m.location.as_ref().ends_with(".entry") {
-                    out.push(m);
-                }
-            }
-            Ok(out)
-        })
     }
 }
 
@@ -302,33 +354,10 @@ impl Store for ObjectCache {
         })
     }
 
-    fn put(&self, key: &Key, entry: &[u8]) -> Result<(), CacheError> {
-        let path = self.path(key);
-        let opts = PutOptions {
-            mode: PutMode::Create,
-            ..PutOptions::default()
-        };
-        let payload = PutPayload::from(entry.to_vec());
-        self.rt.block_on(async {
-            // Put-if-absent in two steps: some S3 servers (Garage 2.5) ignore If-None-Match on
-            // PUT, and a present entry need not be uploaded again.
-            if self.store.head(&path).await.is_ok() {
-                return Ok(());
-            }
-            match self.store.put_opts(&path, payload.clone(), opts).await {
-                Ok(_) | Err(object_store::Error::AlreadyExists { .. }) => Ok(()),
-                // A server without conditional writes: the object is written whole either way,
-                // and an existing one holds the same bytes.
-                Err(object_store::Error::NotImplemented { .. })
-                | Err(object_store::Error::NotSupported { .. }) => self
-                    .store
-                    .put(&path, payload)
-                    .await
-                    .map(|_| ())
-                    .map_err(|e| self.err("write", e)),
-                Err(e) => Err(self.err("write", e)),
-            }
-        })
+    fn put(&self, key: &Key, entry: &[u8], _blobs: &[BlobRef]) -> Result<(), CacheError> {
+        // No LRU here (a bucket's lifecycle rules, or `cache clear`, expire objects): nothing
+        // to touch.
+        self.put_object(&self.path(key), entry)
     }
 
     fn remove(&self, key: &Key) -> Result<(), CacheError> {
@@ -343,36 +372,122 @@ impl Store for ObjectCache {
 
     fn stats(&self) -> Result<CacheStats, CacheError> {
         let mut s = CacheStats::default();
-        for m in self.all()? {
+        let (entries, blobs) = self.all_objects()?;
+        for m in entries {
             s.entries += 1;
             s.bytes += m.size;
             let t = SystemTime::from(m.last_modified);
             s.oldest = Some(s.oldest.map_or(t, |o| o.min(t)));
             s.newest = Some(s.newest.map_or(t, |n| n.max(t)));
         }
+        for m in blobs {
+            s.blobs += 1;
+            s.blob_bytes += m.size;
+            s.bytes += m.size;
+        }
         Ok(s)
     }
 
-    fn clear(&self, older_than: Option<Duration>) -> Result<(u64, u64), CacheError> {
+    fn clear(&self, older_than: Option<Duration>) -> Result<Cleared, CacheError> {
         let now = SystemTime::now();
-        let (mut n, mut bytes) = (0, 0);
-        for m in self.all()? {
+        let old = |m: &object_store::ObjectMeta| {
             let age = now
                 .duration_since(SystemTime::from(m.last_modified))
                 .unwrap_or_default();
-            if older_than.is_some_and(|d| age <= d) {
-                continue;
-            }
-            let r = self.rt.block_on(self.store.delete(&m.location));
-            match r {
-                Ok(()) | Err(object_store::Error::NotFound { .. }) => {
-                    n += 1;
-                    bytes += m.size;
+            older_than.is_none_or(|d| age > d)
+        };
+        let mut c = Cleared::default();
+        let (entries, blobs) = self.all_objects()?;
+        // Objects are not touched on use here, so an old blob may be referred to by a recent
+        // entry: the blobs the surviving entries list are kept.
+        let mut kept = std::collections::HashSet::new();
+        for m in &entries {
+            if old(m) {
+                self.delete(&m.location)?;
+                c.entries += 1;
+                c.bytes += m.size;
+            } else if let Some(key) = m
+                .location
+                .filename()
+                .and_then(|f| f.strip_suffix(".entry"))
+                .and_then(Hash::from_hex)
+            {
+                let Some(bytes) = self.get(&key)? else {
+                    continue;
+                };
+                // An entry that does not parse keeps nothing (it is a miss when read).
+                if let Ok(e) = super::entry::parse(bytes, &key) {
+                    kept.extend(e.blobs().into_iter().map(|r| r.hash));
                 }
-                Err(e) => return Err(self.err("delete", e)),
             }
         }
-        Ok((n, bytes))
+        for m in &blobs {
+            let hash = m
+                .location
+                .filename()
+                .and_then(|f| f.strip_suffix(".blob"))
+                .and_then(Hash::from_hex);
+            if old(m) && !hash.is_some_and(|h| kept.contains(&h)) {
+                self.delete(&m.location)?;
+                c.blobs += 1;
+                c.bytes += m.size;
+            }
+        }
+        Ok(c)
+    }
+
+    fn blob_location(&self, hash: &Hash) -> String {
+        format!("{} (object {})", self.url, self.blob_path(hash))
+    }
+
+    fn get_blob(&self, hash: &Hash, out: &mut [u8]) -> Result<bool, CacheError> {
+        let path = self.blob_path(hash);
+        self.rt.block_on(async {
+            let r = match self.store.get(&path).await {
+                Ok(r) => r,
+                Err(object_store::Error::NotFound { .. }) => return Ok(false),
+                Err(e) => return Err(self.err("read", e)),
+            };
+            if r.meta.size != out.len() as u64 {
+                return Err(CacheError::Corrupt {
+                    location: self.blob_location(hash),
+                    reason: format!(
+                        "blob holds {} bytes, its entry says {}",
+                        r.meta.size,
+                        out.len()
+                    ),
+                });
+            }
+            let bytes = r.bytes().await.map_err(|e| self.err("read", e))?;
+            if bytes.len() != out.len() {
+                return Err(CacheError::Corrupt {
+                    location: self.blob_location(hash),
+                    reason: "blob is truncated".into(),
+                });
+            }
+            out.copy_from_slice(&bytes);
+            Ok(true)
+        })
+    }
+
+    fn put_blob(&self, hash: &Hash, bytes: &[u8]) -> Result<(), CacheError> {
+        self.put_object(&self.blob_path(hash), bytes)
+    }
+
+    fn touch_blob(&self, hash: &Hash) -> Result<bool, CacheError> {
+        // No LRU to feed: only whether it is there.
+        let path = self.blob_path(hash);
+        self.rt.block_on(async {
+            match self.store.head(&path).await {
+                Ok(_) => Ok(true),
+                Err(object_store::Error::NotFound { .. }) => Ok(false),
+                Err(e) => Err(self.err("read", e)),
+            }
+        })
+    }
+
+    fn remove_blob(&self, hash: &Hash) -> Result<(), CacheError> {
+        self.delete(&self.blob_path(hash))
     }
 }
 
@@ -396,6 +511,7 @@ mod tests {
                 name: "out",
                 hash: Hash::of(v),
                 byte_size: v.len() as u64,
+                blobs: &[],
                 bytes: v,
             }],
         )
@@ -407,20 +523,23 @@ mod tests {
         let k = Hash::of(b"k");
         assert!(c.get(&k).unwrap().is_none());
         let e = entry_of(&k, b"value");
-        c.put(&k, &e).unwrap();
+        c.put(&k, &e, &[]).unwrap();
         assert_eq!(c.get(&k).unwrap().unwrap(), e);
         // A second writer of the key leaves the first object alone.
-        c.put(&k, &entry_of(&k, b"other")).unwrap();
+        c.put(&k, &entry_of(&k, b"other"), &[]).unwrap();
         assert_eq!(c.get(&k).unwrap().unwrap(), e);
-        let path = ObjPath::from(format!("pre/v2/{}.entry", k.hex()));
+        let path = ObjPath::from(format!("pre/v3/{}.entry", k.hex()));
         assert!(
             c.rt.block_on(store.head(&path)).is_ok(),
             "the documented layout"
         );
         let s = c.stats().unwrap();
         assert_eq!((s.entries, s.bytes), (1, e.len() as u64));
-        assert_eq!(c.clear(Some(Duration::from_secs(3600))).unwrap(), (0, 0));
-        assert_eq!(c.clear(None).unwrap(), (1, e.len() as u64));
+        assert_eq!(
+            c.clear(Some(Duration::from_secs(3600))).unwrap(),
+            Cleared::default()
+        );
+        assert_eq!(c.clear(None).unwrap().bytes, e.len() as u64);
         assert_eq!(c.stats().unwrap().entries, 0);
     }
 
@@ -429,7 +548,7 @@ mod tests {
         let (c, _) = memory();
         let k = Hash::of(b"k");
         let e = entry_of(&k, &[9u8; 1000]);
-        c.put(&k, &e[..e.len() - 10]).unwrap();
+        c.put(&k, &e[..e.len() - 10], &[]).unwrap();
         let layers = Layers::new(vec![Box::new(c)]);
         let mut w = Vec::new();
         assert!(layers.get(&k, &mut w).is_none());
@@ -438,7 +557,7 @@ mod tests {
             "{w:?}"
         );
         // Deleted: the recomputed entry can be written and is then read back whole.
-        layers.put(&k, &e, &mut w);
+        layers.put(&k, &e, &[], &mut w);
         assert!(layers.get(&k, &mut w).is_some());
         assert_eq!(w.len(), 1, "{w:?}");
     }
@@ -449,7 +568,7 @@ mod tests {
         let (c, _) = memory();
         let k = Hash::of(b"k");
         let e = entry_of(&k, b"shared");
-        c.put(&k, &e).unwrap();
+        c.put(&k, &e, &[]).unwrap();
         let local = super::super::disk::DiskCache::open(dir.path()).unwrap();
         let path = local.entry_path(&k);
         let layers = Layers::new(vec![Box::new(local), Box::new(c)]);

@@ -19,7 +19,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use crate::cache::disk::DiskCache;
-use crate::cache::{encode, Hash, Key, Layers, MemoryCache, NodeResult, Output, Store};
+use crate::cache::{Hash, Key, Layers, MemoryCache, NodeResult, Output, Store};
 use crate::graph::Graph;
 use crate::node::{resolve_path, EvalContext, Inputs, NodeOrigin, Outputs, Shard};
 use crate::value::{Cell, Table, Value};
@@ -169,7 +169,15 @@ impl Engine {
         let mut reports: Vec<Option<NodeReport>> = vec![None; n];
         let mut ready: VecDeque<usize> = (0..n).filter(|&i| needed[i] && waiting[i] == 0).collect();
         let mut in_flight = 0usize;
-        let (tx, rx) = mpsc::channel::<(usize, Result<Arc<NodeResult>, String>, NodeReport)>();
+        let (tx, rx) = mpsc::channel::<Finished>();
+        // A cached input whose value turns out not to decode (a blob found corrupt or gone
+        // when read, an entry of an incompatible build) is recomputed once: its entry is
+        // deleted, the node that produced it re-runs and the node that needed it runs after.
+        let mut retried = vec![false; n];
+        let mut redoing = vec![false; n];
+        let mut redo_waiters: Vec<Vec<usize>> = vec![Vec::new(); n];
+        let mut awaiting_redo = vec![0usize; n];
+        let mut redo_notes: Vec<Vec<String>> = vec![Vec::new(); n];
         let cancel = Arc::new(AtomicBool::new(false));
 
         // `in_place_scope` runs this coordinating closure on the calling thread (not a pool
@@ -208,7 +216,7 @@ impl Engine {
                         let out = results[e.from]
                             .as_ref()
                             .and_then(|r| r.outputs.get(&e.from_port).cloned());
-                        (e.port.clone(), e.index, out)
+                        (e.port.clone(), e.index, out, e.from)
                     })
                     .collect();
                 let job = Job {
@@ -223,7 +231,7 @@ impl Engine {
                 in_flight += 1;
                 scope.spawn(move |_| {
                     let out = match self.prepare(job) {
-                        Prepared::Done(res, rep) => (i, res, *rep),
+                        Prepared::Done(res, rep) => (i, res, *rep, Vec::new()),
                         Prepared::Evaluate(work) => work.evaluate(self),
                     };
                     let _ = tx.send(out);
@@ -232,10 +240,51 @@ impl Engine {
             if in_flight == 0 {
                 break;
             }
-            let Ok((i, res, mut rep)) = rx.recv() else {
+            let Ok((i, res, mut rep, undecodable)) = rx.recv() else {
                 break;
             };
             in_flight -= 1;
+            if !undecodable.is_empty() && !retried[i] {
+                retried[i] = true;
+                if let Err(msg) = &res {
+                    for &u in &undecodable {
+                        if let Some(k) = reports[u].as_ref().and_then(|r| r.key) {
+                            self.memory.remove(&k);
+                            self.layers.remove(&k, &mut redo_notes[u]);
+                        }
+                        redo_notes[u].push(format!(
+                            "its cached value could not be read ({msg}); deleted and recomputed"
+                        ));
+                        redo_waiters[u].push(i);
+                        awaiting_redo[i] += 1;
+                        if !std::mem::replace(&mut redoing[u], true) {
+                            ready.push_back(u);
+                        }
+                    }
+                }
+                continue;
+            }
+            if std::mem::replace(&mut redoing[i], false) {
+                // A recomputation of a node whose cached value did not decode: it replaces
+                // the cached result, and only the nodes waiting for it go on.
+                rep.warnings.append(&mut redo_notes[i]);
+                match res {
+                    Ok(r) => {
+                        self.store(&r, &mut rep);
+                        rep.bytes = r.bytes();
+                        results[i] = Some(r);
+                    }
+                    Err(msg) => rep.status = NodeStatus::Failed(msg),
+                }
+                reports[i] = Some(rep);
+                for w in std::mem::take(&mut redo_waiters[i]) {
+                    awaiting_redo[w] -= 1;
+                    if awaiting_redo[w] == 0 {
+                        ready.push_back(w);
+                    }
+                }
+                continue;
+            }
             match res {
                 Ok(r) => {
                     self.store(&r, &mut rep);
@@ -403,11 +452,10 @@ impl Engine {
             columns: vec!["shards".into()],
             rows: vec![vec![Cell::Num(count as f64)]],
         });
-        match encode(&v) {
-            Ok(bytes) => {
+        match Output::of(Arc::new(v)) {
+            Ok(out) => {
                 let mut r = NodeResult::default();
-                r.outputs
-                    .insert("shards".into(), Output::new(Arc::new(v), Hash::of(&bytes)));
+                r.outputs.insert("shards".into(), out);
                 self.put(&key.derive("shard-plan", &[]), Arc::new(r), warnings);
             }
             Err(e) => warnings.push(format!("could not encode the shard plan: {e}")),
@@ -418,7 +466,7 @@ impl Engine {
     fn put(&self, key: &Key, r: Arc<NodeResult>, warnings: &mut Vec<String>) {
         if !self.layers.is_empty() {
             match r.to_entry(key) {
-                Ok(entry) => self.layers.put(key, &entry, warnings),
+                Ok((entry, blobs)) => self.layers.put(key, &entry, &blobs, warnings),
                 Err(e) => warnings.push(format!("could not encode for the cache: {e}")),
             }
         }
@@ -532,7 +580,7 @@ impl NodeRef {
         for v in [self.grid.start, self.grid.end, self.grid.step] {
             field("grid", &v.to_le_bytes());
         }
-        for (port, index, out) in inputs {
+        for (port, index, out, _) in inputs {
             field("input", port.as_bytes());
             // A list element's place is part of the key (order matters); one-value ports
             // hash as before, so existing cache entries stay valid.
@@ -575,8 +623,13 @@ impl NodeRef {
     }
 }
 
-/// One input edge of a job: port, place in a list port (`None` for a one-value port), value.
-type JobInput = (String, Option<usize>, Option<Output>);
+/// One input edge of a job: port, place in a list port (`None` for a one-value port), value,
+/// the node it comes from.
+type JobInput = (String, Option<usize>, Option<Output>, usize);
+
+/// A finished job: node, result, report, and the input nodes whose cached values did not
+/// decode (to recompute).
+type Finished = (usize, Result<Arc<NodeResult>, String>, NodeReport, Vec<usize>);
 
 struct Job {
     index: usize,
@@ -620,7 +673,7 @@ impl Work {
         }
     }
 
-    fn evaluate(self, engine: &Engine) -> (usize, Result<Arc<NodeResult>, String>, NodeReport) {
+    fn evaluate(self, engine: &Engine) -> Finished {
         let Work {
             job,
             key,
@@ -632,17 +685,16 @@ impl Work {
         let ctx = EvalContext::new(&node.id, node.grid, &node.base_dir, job.cancel.clone());
         let mut inputs = Inputs::new();
         let mut bad_input = None;
-        for (port, index, out) in &job.inputs {
+        let mut undecodable = Vec::new();
+        for (port, index, out, from) in &job.inputs {
             if let Some(o) = out {
                 // Lazy decoding: a cached input is decoded here, by the node that needs it.
                 match o.value() {
                     Ok(v) if index.is_some() => inputs.push(port.clone(), v.clone()),
                     Ok(v) => inputs.insert(port.clone(), v.clone()),
                     Err(e) => {
-                        bad_input = Some(format!(
-                            "input `{port}`: {e} (written by an incompatible build?); run \
-                             `specgraph cache clear`"
-                        ))
+                        undecodable.push(*from);
+                        bad_input = Some(format!("input `{port}`: {e}"))
                     }
                 }
             }
@@ -701,21 +753,23 @@ impl Work {
             }
             (Err(e), _) => Err(e),
         };
-        (job.index, result, report)
+        (job.index, result, report, undecodable)
     }
 }
 
-/// A node's outputs as a result: each value encoded once for its content hash.
+/// A node's outputs as a result: each value encoded once (cache encoding) for its content hash.
 fn into_result(
     evaluated: Result<Outputs, crate::node::NodeError>,
 ) -> Result<Arc<NodeResult>, String> {
     let outputs = evaluated.map_err(|e| e.to_string())?;
     let mut r = NodeResult::default();
     for (port, value) in outputs.map {
-        let bytes =
-            encode(&value).map_err(|e| format!("output `{port}` cannot be encoded: {e}"))?;
-        r.outputs
-            .insert(port, Output::new(Arc::new(value), Hash::of(&bytes)));
+        // The cache encoding, once: its hash is the content hash, and it is kept for the
+        // entry. A large pixel buffer is hashed once per process (cache::blob), so a Step B
+        // node that shares its input's pixels costs its pending map here, not a copy.
+        let out = Output::of(Arc::new(value))
+            .map_err(|e| format!("output `{port}` cannot be encoded: {e}"))?;
+        r.outputs.insert(port, out);
     }
     Ok(Arc::new(r))
 }
