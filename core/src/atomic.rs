@@ -37,10 +37,27 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     write_atomic_with(path, |w| w.write_all(bytes))
 }
 
+/// Like [`write_atomic`], whole or nothing but without the fsyncs: only for files whose reader
+/// verifies them and treats a bad one as absent (the disk cache's small entries, checksummed:
+/// after a power loss such a file may be missing, empty or torn, and is then reported, deleted
+/// and recomputed, never trusted). A process killed at any moment still leaves the old file
+/// or the new one: the page cache outlives the process.
+pub fn write_atomic_unsynced(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    write_atomic_impl(path, false, |w| w.write_all(bytes))
+}
+
 /// Like [`write_atomic`], with the content produced by `fill` into a buffered writer (the disk
 /// cache streams an entry's parts instead of concatenating them first).
 pub fn write_atomic_with(
     path: &Path,
+    fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> std::io::Result<()> {
+    write_atomic_impl(path, durable(), fill)
+}
+
+fn write_atomic_impl(
+    path: &Path,
+    durable: bool,
     fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
 ) -> std::io::Result<()> {
     let dir = match path.parent() {
@@ -63,7 +80,6 @@ pub fn write_atomic_with(
         fill(&mut w)?;
         w.flush()?;
     }
-    let durable = durable();
     if durable {
         tmp.as_file().sync_all()?;
     }

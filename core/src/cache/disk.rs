@@ -1,21 +1,6 @@
 //! The persistent, content-addressed cache on disk (default `.specgraph-cache/` beside the
 //! graph): a size-bounded LRU, as sccache's local cache.
 //!
-//! Layout: `<root>/v2/<kk>/<key>.entry`, where `<key>` is the node's cache key in hex and
-//! `<kk>` its first two digits; the file holds one [`super::entry`].
-//!
-//! **Architecture Invariant:** an entry is never trusted without its checksum. Writes go through
-//! [`crate::atomic::write_atomic`] (a temporary file beside the entry, fsynced, renamed into
-//! place; [`DiskCache::write_entry_file`] is the one place an entry file is written), so a
-//! reader sees a whole entry or none, and two processes writing the same key at once each
-//! rename a complete, identical file. A corrupt or truncated entry is reported, deleted and
-//! recomputed by the scheduler. A read touches the file's modification time, so it records the
-//! last use; when a write takes the cache over its cap, the least recently used entries are
-//! deleted, whole, until it fits.
-
-//! The persistent, content-addressed cache on disk (default `.specgraph-cache/` beside the
-//! graph): a size-bounded LRU, as sccache's local cache.
-//!
 //! Layout: `<root>/v3/<kk>/<key>.entry`, where `<key>` is the node's cache key in hex and
 //! `<kk>` its first two digits; the file holds one [`super::entry`]. Pixel blobs
 //! ([`super::blob`]) are `<root>/v3/blobs/<hh>/<hash>.blob`, the raw bytes whose blake3 is
@@ -27,7 +12,8 @@
 //! file is written), so a reader sees a whole file or none, and two processes writing the same
 //! key at once each rename a complete, identical file. A blob is written before the entry that
 //! refers to it, so a killed process never leaves an entry whose blob is missing. A corrupt or
-//! truncated entry or blob is reported, deleted and recomputed by the scheduler.
+//! truncated entry or blob is reported, deleted and recomputed by the scheduler. Small
+//! entries are written without fsync (see [`DiskCache::write_file`] for why that is safe).
 //!
 //! LRU: a read touches the entry's modification time, then its blobs'; a write touches its
 //! blobs after the entry. So a blob is never older than an entry that refers to it, and
@@ -53,6 +39,9 @@ type FileMeta = (PathBuf, std::fs::Metadata);
 
 /// The default size cap, as sccache's: 10 GiB.
 pub const DEFAULT_CAP: u64 = 10 << 30;
+
+/// Entries at least this large are fsynced (see [`DiskCache::write_file`]).
+const SYNC_MIN_BYTES: usize = super::blob::BLOB_MIN_BYTES;
 
 /// An eviction deletes down to this fraction of the cap (in percent).
 const LOW_WATER_PERCENT: u64 = 90;
@@ -137,10 +126,22 @@ impl DiskCache {
 
     /// Write `bytes` to `path` through a temporary file and a rename: the only place a cache
     /// file (entry or blob) is written.
-    fn write_file(&self, path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-        // The shared atomic writer: temp file in the file's folder, fsync, rename, fsync the
-        // folder, the umask's mode (crate::atomic).
-        crate::atomic::write_atomic(path, bytes)
+    ///
+    /// Blobs and large entries are durable (the shared atomic writer: temp file in the file's
+    /// folder, fsync, rename, fsync the folder, the umask's mode; crate::atomic). A small
+    /// entry (under [`SYNC_MIN_BYTES`]: every entry whose pixels are blobs) skips the two
+    /// fsyncs, which cost milliseconds each on a real disk and were most of a relight run's
+    /// cache writes: it stays crash safe because it is checksummed — after a power loss it
+    /// may be missing, empty or torn, and is then a miss (reported, deleted, recomputed),
+    /// never a wrong result — and the blobs it refers to were made durable before it was
+    /// written, so a durable entry never outlives its blobs. A killed process (not a power
+    /// loss) loses nothing either way.
+    fn write_file(&self, path: &Path, bytes: &[u8], blob: bool) -> std::io::Result<()> {
+        if blob || bytes.len() >= SYNC_MIN_BYTES {
+            crate::atomic::write_atomic(path, bytes)
+        } else {
+            crate::atomic::write_atomic_unsynced(path, bytes)
+        }
     }
 
     /// Every entry, blob and temporary file (the atomic writer's, beside the others, or in
@@ -317,7 +318,7 @@ impl Store for DiskCache {
         let written = if path.exists() {
             0
         } else {
-            self.write_file(&path, entry)
+            self.write_file(&path, entry, false)
                 .map_err(|source| CacheError::Io { path, source })?;
             entry.len() as u64
         };
@@ -379,7 +380,7 @@ impl Store for DiskCache {
         })? {
             return Ok(());
         }
-        self.write_file(&path, bytes)
+        self.write_file(&path, bytes, true)
             .map_err(|source| CacheError::Io { path, source })?;
         self.grew(bytes.len() as u64);
         Ok(())

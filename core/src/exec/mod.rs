@@ -169,7 +169,7 @@ impl Engine {
         let mut reports: Vec<Option<NodeReport>> = vec![None; n];
         let mut ready: VecDeque<usize> = (0..n).filter(|&i| needed[i] && waiting[i] == 0).collect();
         let mut in_flight = 0usize;
-        let (tx, rx) = mpsc::channel::<Finished>();
+        let (tx, rx) = mpsc::channel::<Msg>();
         // A cached input whose value turns out not to decode (a blob found corrupt or gone
         // when read, an entry of an incompatible build) is recomputed once: its entry is
         // deleted, the node that produced it re-runs and the node that needed it runs after.
@@ -234,16 +234,46 @@ impl Engine {
                         Prepared::Done(res, rep) => (i, res, *rep, Vec::new()),
                         Prepared::Evaluate(work) => work.evaluate(self),
                     };
-                    let _ = tx.send(out);
+                    let _ = tx.send(Msg::Finished(out));
                 });
             }
             if in_flight == 0 {
                 break;
             }
-            let Ok((i, res, mut rep, undecodable)) = rx.recv() else {
-                break;
+            let (i, res, mut rep, undecodable) = match rx.recv() {
+                Ok(Msg::Finished(f)) => f,
+                Ok(Msg::Stored(i, warnings)) => {
+                    in_flight -= 1;
+                    if let Some(r) = reports[i].as_mut() {
+                        r.warnings.extend(warnings);
+                    }
+                    continue;
+                }
+                Err(_) => break,
             };
             in_flight -= 1;
+            // A computed result goes into the memory cache now and into the persistent stores
+            // on the pool, off the critical path: its dependents start at once instead of
+            // after the entry's fsyncs (milliseconds each on a real disk, once per node on the
+            // relight path). Its warnings join its report when the write is done; the run
+            // ends after every write.
+            let mut persist = |r: &Arc<NodeResult>, rep: &NodeReport| {
+                let Some(key) = rep.key else { return };
+                if rep.status != NodeStatus::Computed {
+                    return;
+                }
+                self.memory.put(key, r.clone());
+                if self.layers.is_empty() {
+                    return;
+                }
+                let (r, tx) = (r.clone(), tx.clone());
+                in_flight += 1;
+                scope.spawn(move |_| {
+                    let mut w = Vec::new();
+                    self.persist(&key, &r, &mut w);
+                    let _ = tx.send(Msg::Stored(i, w));
+                });
+            };
             if !undecodable.is_empty() && !retried[i] {
                 retried[i] = true;
                 if let Err(msg) = &res {
@@ -270,7 +300,7 @@ impl Engine {
                 rep.warnings.append(&mut redo_notes[i]);
                 match res {
                     Ok(r) => {
-                        self.store(&r, &mut rep);
+                        persist(&r, &rep);
                         rep.bytes = r.bytes();
                         results[i] = Some(r);
                     }
@@ -287,7 +317,7 @@ impl Engine {
             }
             match res {
                 Ok(r) => {
-                    self.store(&r, &mut rep);
+                    persist(&r, &rep);
                     rep.bytes = r.bytes();
                     results[i] = Some(r);
                 }
@@ -464,22 +494,19 @@ impl Engine {
 
     /// Put a result into the memory cache and every persistent layer.
     fn put(&self, key: &Key, r: Arc<NodeResult>, warnings: &mut Vec<String>) {
-        if !self.layers.is_empty() {
-            match r.to_entry(key) {
-                Ok((entry, blobs)) => self.layers.put(key, &entry, &blobs, warnings),
-                Err(e) => warnings.push(format!("could not encode for the cache: {e}")),
-            }
-        }
+        self.persist(key, &r, warnings);
         self.memory.put(*key, r);
     }
 
-    /// Put a freshly computed result into the caches.
-    fn store(&self, r: &Arc<NodeResult>, rep: &mut NodeReport) {
-        let Some(key) = rep.key else { return };
-        if rep.status != NodeStatus::Computed {
+    /// Put a result into every persistent layer (blobs, then the entry).
+    fn persist(&self, key: &Key, r: &NodeResult, warnings: &mut Vec<String>) {
+        if self.layers.is_empty() {
             return;
         }
-        self.put(&key, r.clone(), &mut rep.warnings);
+        match r.to_entry(key) {
+            Ok((entry, blobs)) => self.layers.put(key, &entry, &blobs, warnings),
+            Err(e) => warnings.push(format!("could not encode for the cache: {e}")),
+        }
     }
 }
 
@@ -630,6 +657,13 @@ type JobInput = (String, Option<usize>, Option<Output>, usize);
 /// A finished job: node, result, report, and the input nodes whose cached values did not
 /// decode (to recompute).
 type Finished = (usize, Result<Arc<NodeResult>, String>, NodeReport, Vec<usize>);
+
+/// What the pool tells the coordinating thread.
+enum Msg {
+    Finished(Finished),
+    /// Node `i`'s result is in the persistent stores; the warnings of writing it.
+    Stored(usize, Vec<String>),
+}
 
 struct Job {
     index: usize,
