@@ -222,9 +222,9 @@ fn one_and_two_threads_give_bit_identical_outputs() {
 
 fn cache_entries(dir: &Path) -> Vec<std::path::PathBuf> {
     let mut out = Vec::new();
-    let v1 = dir.join("graphs/.specgraph-cache/v2");
-    for d in std::fs::read_dir(&v1).unwrap().flatten() {
-        if d.file_name() == "tmp" {
+    let v3 = dir.join("graphs/.specgraph-cache/v3");
+    for d in std::fs::read_dir(&v3).unwrap().flatten() {
+        if d.file_name() == "tmp" || d.file_name() == "blobs" {
             continue;
         }
         for f in std::fs::read_dir(d.path()).unwrap().flatten() {
@@ -653,4 +653,220 @@ fn watch_reruns_only_what_a_saved_edit_changed() {
         second.as_deref(),
         Some("[run 2] re-ran: illuminant, xyz, table, plot")
     );
+}
+
+/// graphs/paper.ron at a test size whose render (64×48, 6 bands: 73 728 bytes) is a blob.
+const PAPER_SMALL: &[&str] = &[
+    "--set",
+    "trace.width=64",
+    "--set",
+    "trace.height=48",
+    "--set",
+    "trace.spp=8",
+];
+const RENDER_BYTES: u64 = 64 * 48 * 6 * 4;
+
+fn paper(dir: &Path, extra: &[&str]) -> Run {
+    let mut args = vec!["run", "graphs/paper.ron"];
+    args.extend_from_slice(PAPER_SMALL);
+    args.extend_from_slice(PAPER_SMALL_CAPTURE);
+    args.extend_from_slice(extra);
+    specgraph(dir, &args)
+}
+
+/// Every file under `dir` with extension `ext` (temporary files and `tmp/` excluded).
+fn walk(dir: &Path, ext: &str) -> Vec<std::path::PathBuf> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            if p.file_name().is_some_and(|n| n != "tmp") {
+                out.extend(walk(&p, ext));
+            }
+        } else if p.extension().is_some_and(|x| x == ext) {
+            out.push(p);
+        }
+    }
+    out.sort();
+    out
+}
+
+/// Check a cache folder from the outside: every entry passes its checksum and refers only to
+/// blobs that are there, and every blob's content has the hash it is named by. Returns
+/// (entries, blob hash → number of entries referring to it).
+fn validate_cache(cache: &Path) -> (usize, std::collections::BTreeMap<String, usize>) {
+    use specgraph_core::cache::{entry, Hash};
+    let mut refs = std::collections::BTreeMap::new();
+    for b in walk(cache, "blob") {
+        let name = b.file_stem().unwrap().to_str().unwrap().to_string();
+        let bytes = std::fs::read(&b).unwrap();
+        assert_eq!(Hash::of(&bytes).hex(), name, "blob {} is corrupt", b.display());
+        refs.insert(name, 0);
+    }
+    let entries = walk(cache, "entry");
+    for e in &entries {
+        let key = Hash::from_hex(e.file_stem().unwrap().to_str().unwrap()).unwrap();
+        let parsed = entry::parse(std::fs::read(e).unwrap(), &key)
+            .unwrap_or_else(|why| panic!("entry {} is corrupt: {why}", e.display()));
+        for r in parsed.blobs() {
+            let n = refs
+                .get_mut(&r.hash.hex())
+                .unwrap_or_else(|| panic!("entry {} refers to a missing blob", e.display()));
+            *n += 1;
+        }
+    }
+    (entries.len(), refs)
+}
+
+fn dir_bytes(dir: &Path) -> u64 {
+    walk(dir, "entry")
+        .iter()
+        .chain(&walk(dir, "blob"))
+        .map(|p| std::fs::metadata(p).unwrap().len())
+        .sum()
+}
+
+#[test]
+fn the_render_is_stored_once_and_a_relight_writes_no_pixels() {
+    let p = project_with("paper.ron");
+    let cache = p.path().join("graphs/.specgraph-cache");
+    paper(p.path(), &[]).ok();
+    let (_, refs) = validate_cache(&cache);
+    // The render's pixels: one blob, shared by the render and its four deferred Step B
+    // outputs (wiener_estimate, illuminant_multiply, to_xyz, display compose maps onto it).
+    let render: Vec<_> = walk(&cache, "blob")
+        .into_iter()
+        .filter(|b| std::fs::metadata(b).unwrap().len() == RENDER_BYTES)
+        .collect();
+    assert_eq!(render.len(), 1, "{render:?}");
+    let hex = render[0].file_stem().unwrap().to_str().unwrap();
+    assert_eq!(refs[hex], 5, "{refs:?}");
+
+    // `cache stats` counts the blobs apart from the entries.
+    let r = specgraph(p.path(), &["cache", "stats", "graphs/paper.ron"]);
+    r.ok();
+    let want = format!(
+        ": {} entries, {} blobs of ",
+        walk(&cache, "entry").len(),
+        walk(&cache, "blob").len()
+    );
+    assert!(r.stdout.contains(&want), "{want} in {}", r.stdout);
+
+    // A relight writes entries only, each far smaller than the pixels.
+    let blobs_before = walk(&cache, "blob");
+    let before = dir_bytes(&cache);
+    let entries_before = walk(&cache, "entry");
+    paper(p.path(), &["--set", "illuminant.spec=\"A\""]).ok();
+    assert_eq!(walk(&cache, "blob"), blobs_before, "no blob written");
+    let grown = dir_bytes(&cache) - before;
+    let new: Vec<_> = walk(&cache, "entry")
+        .into_iter()
+        .filter(|e| !entries_before.contains(e))
+        .collect();
+    let new_bytes: u64 = new.iter().map(|e| std::fs::metadata(e).unwrap().len()).sum();
+    assert_eq!(grown, new_bytes, "only new entries");
+    assert!(!new.is_empty());
+    for e in &new {
+        let len = std::fs::metadata(e).unwrap().len();
+        assert!(len < RENDER_BYTES / 2, "{}: {len} bytes", e.display());
+    }
+    validate_cache(&cache);
+}
+
+#[test]
+fn a_corrupt_or_missing_blob_is_reported_deleted_and_recomputed_to_the_same_bytes() {
+    let q = project_with("paper.ron");
+    paper(q.path(), &["--no-cache", "--set", "illuminant.spec=\"A\""]).ok();
+    let want_a = std::fs::read(q.path().join("out/paper.png")).unwrap();
+    paper(q.path(), &["--no-cache", "--set", "illuminant.spec=\"F2\""]).ok();
+    let want_f2 = std::fs::read(q.path().join("out/paper.png")).unwrap();
+
+    let p = project_with("paper.ron");
+    let cache = p.path().join("graphs/.specgraph-cache");
+    paper(p.path(), &[]).ok();
+    let render = walk(&cache, "blob")
+        .into_iter()
+        .find(|b| std::fs::metadata(b).unwrap().len() == RENDER_BYTES)
+        .unwrap();
+    // Corrupt: found when a relight decodes the render, reported, deleted and recomputed.
+    let mut b = std::fs::read(&render).unwrap();
+    b[100] ^= 0x10;
+    std::fs::write(&render, &b).unwrap();
+    let r = paper(p.path(), &["--set", "illuminant.spec=\"A\""]);
+    r.ok();
+    assert!(r.stderr.contains("corrupt cache blob"), "{}", r.stderr);
+    assert!(r.stderr.contains("deleted and recomputed"), "{}", r.stderr);
+    assert_eq!(std::fs::read(p.path().join("out/paper.png")).unwrap(), want_a);
+    validate_cache(&cache);
+
+    // Missing: every entry that refers to it is a miss, reported and recomputed.
+    std::fs::remove_file(&render).unwrap();
+    let r = paper(p.path(), &["--set", "illuminant.spec=\"F2\""]);
+    r.ok();
+    assert!(r.stderr.contains("is missing"), "{}", r.stderr);
+    assert_eq!(std::fs::read(p.path().join("out/paper.png")).unwrap(), want_f2);
+    validate_cache(&cache);
+
+    // Whole again: a new illuminant finds Step A cached, with nothing to report.
+    let stats = p.path().join("s.json");
+    let r = paper(
+        p.path(),
+        &[
+            "--set",
+            "illuminant.spec=\"A\"",
+            "--stats-json",
+            stats.to_str().unwrap(),
+        ],
+    );
+    r.ok();
+    assert!(!r.stderr.contains("warning"), "{}", r.stderr);
+    assert_eq!(status_of(&statuses(&stats), "trace"), "cached");
+    assert_eq!(std::fs::read(p.path().join("out/paper.png")).unwrap(), want_a);
+}
+
+#[test]
+fn a_run_killed_at_random_moments_while_it_writes_blobs_leaves_a_valid_cache() {
+    let p = project_with("paper.ron");
+    let cache = p.path().join("graphs/.specgraph-cache");
+    let q = project_with("paper.ron");
+    let t = std::time::Instant::now();
+    paper(q.path(), &["--no-cache"]).ok();
+    let full = t.elapsed();
+    let want = std::fs::read(q.path().join("out/paper.png")).unwrap();
+    let mut args = vec!["run", "graphs/paper.ron"];
+    args.extend_from_slice(PAPER_SMALL);
+    args.extend_from_slice(PAPER_SMALL_CAPTURE);
+    // Moments spread over a whole run (a fixed pseudo-random sequence, so a failure
+    // reproduces), each run going on from what the killed ones left.
+    let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+    let mut killed_running = 0;
+    for round in 0..8 {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        let at = full.mul_f64((x % 1000) as f64 / 1000.0);
+        // Every other round starts from an empty cache, so that blobs are being written.
+        if round % 2 == 0 {
+            let _ = std::fs::remove_dir_all(&cache);
+        }
+        let mut child = std::process::Command::new(bin())
+            .current_dir(p.path())
+            .args(&args)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(at);
+        killed_running += usize::from(child.try_wait().unwrap().is_none());
+        child.kill().unwrap(); // SIGKILL on Unix
+        child.wait().unwrap();
+        validate_cache(&cache);
+    }
+    assert!(killed_running >= 3, "only {killed_running} kills landed inside a run");
+    let r = specgraph(p.path(), &args);
+    r.ok();
+    assert!(!r.stderr.contains("corrupt"), "{}", r.stderr);
+    assert_eq!(std::fs::read(p.path().join("out/paper.png")).unwrap(), want);
+    let (entries, refs) = validate_cache(&cache);
+    assert!(entries >= 20 && refs.values().any(|&n| n == 5), "{entries} {refs:?}");
 }

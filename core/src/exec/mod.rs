@@ -400,6 +400,9 @@ impl Engine {
                     )));
                 }
                 rep.status = NodeStatus::Cached;
+                // The key of a hit, so a value of it that turns out not to decode can be
+                // deleted from the caches and recomputed (see `run`).
+                rep.key = Some(key);
                 rep.ms = t0.elapsed().as_secs_f64() * 1e3;
                 return Prepared::Done(Ok(hit), Box::new(rep));
             }
