@@ -259,7 +259,7 @@ fn a_corrupt_remote_entry_is_reported_recomputed_and_replaced() {
     .ok();
     // Truncate the bucket's copy of the largest entry (the render or the capture), through
     // the library's own client.
-    let entries = walk(&local.join("v2"));
+    let entries = walk(&local.join("v3"));
     let biggest = entries
         .iter()
         .max_by_key(|p| std::fs::metadata(p).map(|m| m.len()).unwrap_or(0))
@@ -501,7 +501,7 @@ fn a_shard_killed_mid_render_is_rerun_and_leaves_no_corrupt_entry() {
     // Wait until the 12 nodes upstream of the render are cached (the render has begun), then
     // SIGKILL.
     let t0 = Instant::now();
-    while walk(&cache.join("v2")).len() < 12 && t0.elapsed() < Duration::from_secs(120) {
+    while walk(&cache.join("v3")).len() < 12 && t0.elapsed() < Duration::from_secs(120) {
         std::thread::sleep(Duration::from_millis(20));
     }
     std::thread::sleep(Duration::from_millis(200));

@@ -23,9 +23,13 @@ pub fn run() {
     remote_throughput();
     sharded_render();
     let exe = repo().join("target/release/specgraph");
-    crate::relight::cli_relight_with(&exe, " (this build)");
+    crate::relight::cli_relight_with(&exe, " (this build)", 9);
     if let Some(before) = std::env::var_os("SPECGRAPH_BENCH_BASELINE_EXE") {
-        crate::relight::cli_relight_with(Path::new(&before), " (SPECGRAPH_BENCH_BASELINE_EXE)");
+        crate::relight::cli_relight_with(
+            Path::new(&before),
+            " (SPECGRAPH_BENCH_BASELINE_EXE)",
+            9,
+        );
     }
 }
 
@@ -40,7 +44,7 @@ fn remote_throughput() {
     use crate::timing::median_ms;
     use specgraph_core::cache::disk::DiskCache;
     use specgraph_core::cache::object::ObjectCache;
-    use specgraph_core::cache::{Layers, Store};
+    use specgraph_core::cache::Layers;
 
     let var = |k: &str| std::env::var(k).ok();
     let (Some(endpoint), Some(bucket), Some(id), Some(secret)) = (

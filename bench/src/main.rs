@@ -2,7 +2,9 @@
 //! baseline it is compared to, measured in the same run (the machines are shared and noisy, so
 //! a ratio is the figure that means something).
 //!
-//! Sections: `engine`, `colour`, `capture` (rewrites docs/capture_tables.md), `trace`
+//! Sections: `engine`, `cache-put` (issue 21: put time against the entries in the cache),
+//! `relight-cli` (issue 21: relight ÷ cached run and the bytes it writes, this build and
+//! SPECGRAPH_BENCH_BASELINE_EXE's), `colour`, `capture` (rewrites docs/capture_tables.md), `trace`
 //! (= `trace-peer` + `trace-adaptive` + `trace-scaling`; the peer needs python3 and installs
 //! Mitsuba 3 into bench/.venv), `relight`, `view` (the viewer's frame time in headless
 //! Chromium), `plugin`, `exr` (EXR write speed against OpenImageIO, installed into bench/.venv);
@@ -14,6 +16,7 @@
 //!
 //! Run with `cargo run --release -p specgraph-bench -- [SECTION…]`.
 
+mod cache_put;
 mod capture;
 mod cluster;
 mod colour;
@@ -70,6 +73,17 @@ fn main() {
         relight::run();
         ran = true;
     }
+    // Issue 21: the CLI relight against the fully cached run, and the bytes it writes to the
+    // cache (also part of `relight`), beside an older binary's when
+    // SPECGRAPH_BENCH_BASELINE_EXE names one.
+    if sections.iter().any(|a| *a == "relight-cli") {
+        relight::run_cli();
+        ran = true;
+    }
+    if want("cache-put") {
+        cache_put::run();
+        ran = true;
+    }
     if want("view") {
         view::run();
         ran = true;
@@ -99,7 +113,7 @@ fn main() {
     }
     if !ran {
         eprintln!(
-            "unknown section(s) {args:?}; sections: engine, colour, exr, capture, trace \
+            "unknown section(s) {args:?}; sections: engine, cache-put, relight-cli, colour, exr, capture, trace \
              (= trace-peer + trace-adaptive + trace-scaling), relight, view, plugin, all; \
              cluster; \
              evaluate [--check]; python"

@@ -251,11 +251,48 @@ pub fn run() {
 /// of the first. Each relight uses an illuminant not seen before (daylight at 3000 K, 3100 K, …)
 /// so that Step B really runs; its stats must show every Step A node `cached`.
 fn cli_relight() {
-    cli_relight_with(&super::timing::repo().join("target/release/specgraph"), "");
+    cli_relight_with(
+        &super::timing::repo().join("target/release/specgraph"),
+        "",
+        9,
+    );
 }
 
-/// The CLI relight figure for the binary `exe` (`label` names it in the line printed).
-pub fn cli_relight_with(exe: &std::path::Path, label: &str) {
+/// Issue 21's section `relight-cli`: the CLI relight figure in 3 paired rounds for this build
+/// and, when SPECGRAPH_BENCH_BASELINE_EXE names one, an older binary.
+pub fn run_cli() {
+    println!("== relight-cli (issue 21) ==");
+    let exe = super::timing::repo().join("target/release/specgraph");
+    cli_relight_with(&exe, " (this build)", 3);
+    if let Some(before) = std::env::var_os("SPECGRAPH_BENCH_BASELINE_EXE") {
+        cli_relight_with(
+            std::path::Path::new(&before),
+            " (SPECGRAPH_BENCH_BASELINE_EXE)",
+            3,
+        );
+    } else {
+        println!("(set SPECGRAPH_BENCH_BASELINE_EXE to an older specgraph for its figure)");
+    }
+}
+
+/// Bytes of every file under `dir` (a cache folder, whatever its layout).
+fn tree_bytes(dir: &Path) -> u64 {
+    let mut total = 0;
+    for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+        let p = e.path();
+        match e.metadata() {
+            Ok(m) if m.is_dir() => total += tree_bytes(&p),
+            Ok(m) => total += m.len(),
+            Err(_) => {}
+        }
+    }
+    total
+}
+
+/// The CLI relight figure for the binary `exe` (`label` names it in the line printed), in
+/// `reps` paired rounds (a fully cached run, then a relight): the medians, the median of the
+/// rounds' ratios, and the bytes each relight added to the cache beside the 6-band render's.
+pub fn cli_relight_with(exe: &std::path::Path, label: &str, reps: usize) {
     if !exe.is_file() {
         println!(
             "(build target/release/specgraph for the CLI relight figure: cargo build --release)"
@@ -271,6 +308,7 @@ pub fn cli_relight_with(exe: &std::path::Path, label: &str) {
         println!("CLI relight: cannot copy graphs/paper.ron: {e}");
         return;
     }
+    let cache = tmp.path().join("graphs/.specgraph-cache");
     let run = |extra: &[String]| -> (f64, bool) {
         let t = Instant::now();
         let ok = Command::new(exe)
@@ -291,9 +329,10 @@ pub fn cli_relight_with(exe: &std::path::Path, label: &str) {
         v.sort_by(|a, b| a.total_cmp(b));
         v[v.len() / 2]
     };
-    let reps = 9;
     let mut cached = Vec::new();
     let mut relit = Vec::new();
+    let mut ratios = Vec::new();
+    let mut written = Vec::new();
     let mut step_a_cached = true;
     let step_a = [
         "capture",
@@ -312,16 +351,20 @@ pub fn cli_relight_with(exe: &std::path::Path, label: &str) {
         "bands",
     ];
     for i in 0..reps {
-        // Interleaved, so both see the same load.
-        cached.push(run(&[]).0);
+        // Paired, so both see the same load.
+        let (c, _) = run(&[]);
+        cached.push(c);
         let stats = tmp.path().join(format!("relight_{i}.json"));
+        let before = tree_bytes(&cache);
         let (ms, ok) = run(&[
             "--set".into(),
             format!("illuminant.spec=\"daylight:{}\"", 3000 + 100 * i),
             "--stats-json".into(),
             stats.display().to_string(),
         ]);
+        written.push(tree_bytes(&cache).saturating_sub(before) as f64);
         relit.push(ms);
+        ratios.push(ms / c);
         let text = std::fs::read_to_string(&stats).unwrap_or_default();
         let v: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
         let nodes = v["nodes"].as_array().cloned().unwrap_or_default();
@@ -332,13 +375,17 @@ pub fn cli_relight_with(exe: &std::path::Path, label: &str) {
                     .any(|n| n["id"] == *id && n["status"] == "cached")
             });
     }
-    let (c, r) = (med(cached), med(relit));
+    let (c, r, ratio, bytes) = (med(cached), med(relit), med(ratios), med(written));
+    let image = (640 * 360 * 6 * 4) as f64;
     println!(
-        "CLI relight of graphs/paper.ron{label} (640x360, new process each): first run {:.1} s; fully \
-         cached run {c:.1} ms; --set illuminant.spec=daylight:<new K> {r:.1} ms; ratio {:.2} \
-         (must be <= 1.5); every Step A node cached in all {reps} relights: {step_a_cached}",
+        "CLI relight of graphs/paper.ron{label} (640x360, new process each, median of {reps} \
+         paired rounds): first run {:.1} s; fully cached run {c:.1} ms; --set \
+         illuminant.spec=daylight:<new K> {r:.1} ms; ratio {ratio:.2} (goal <= 1.2); bytes the \
+         relight wrote to the cache {bytes:.0} = {:.2} % of the 6-band image ({:.1} MB; goal < 1 \
+         %); every Step A node cached in all {reps} relights: {step_a_cached}",
         first / 1e3,
-        r / c
+        100.0 * bytes / image,
+        image / 1e6,
     );
 }
 
