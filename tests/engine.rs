@@ -700,7 +700,12 @@ fn validate_cache(cache: &Path) -> (usize, std::collections::BTreeMap<String, us
     for b in walk(cache, "blob") {
         let name = b.file_stem().unwrap().to_str().unwrap().to_string();
         let bytes = std::fs::read(&b).unwrap();
-        assert_eq!(Hash::of(&bytes).hex(), name, "blob {} is corrupt", b.display());
+        assert_eq!(
+            Hash::of(&bytes).hex(),
+            name,
+            "blob {} is corrupt",
+            b.display()
+        );
         refs.insert(name, 0);
     }
     let entries = walk(cache, "entry");
@@ -763,7 +768,10 @@ fn the_render_is_stored_once_and_a_relight_writes_no_pixels() {
         .into_iter()
         .filter(|e| !entries_before.contains(e))
         .collect();
-    let new_bytes: u64 = new.iter().map(|e| std::fs::metadata(e).unwrap().len()).sum();
+    let new_bytes: u64 = new
+        .iter()
+        .map(|e| std::fs::metadata(e).unwrap().len())
+        .sum();
     assert_eq!(grown, new_bytes, "only new entries");
     assert!(!new.is_empty());
     for e in &new {
@@ -796,7 +804,10 @@ fn a_corrupt_or_missing_blob_is_reported_deleted_and_recomputed_to_the_same_byte
     r.ok();
     assert!(r.stderr.contains("corrupt cache blob"), "{}", r.stderr);
     assert!(r.stderr.contains("deleted and recomputed"), "{}", r.stderr);
-    assert_eq!(std::fs::read(p.path().join("out/paper.png")).unwrap(), want_a);
+    assert_eq!(
+        std::fs::read(p.path().join("out/paper.png")).unwrap(),
+        want_a
+    );
     validate_cache(&cache);
 
     // Missing: every entry that refers to it is a miss, reported and recomputed.
@@ -804,7 +815,10 @@ fn a_corrupt_or_missing_blob_is_reported_deleted_and_recomputed_to_the_same_byte
     let r = paper(p.path(), &["--set", "illuminant.spec=\"F2\""]);
     r.ok();
     assert!(r.stderr.contains("is missing"), "{}", r.stderr);
-    assert_eq!(std::fs::read(p.path().join("out/paper.png")).unwrap(), want_f2);
+    assert_eq!(
+        std::fs::read(p.path().join("out/paper.png")).unwrap(),
+        want_f2
+    );
     validate_cache(&cache);
 
     // Whole again: a new illuminant finds Step A cached, with nothing to report.
@@ -821,7 +835,10 @@ fn a_corrupt_or_missing_blob_is_reported_deleted_and_recomputed_to_the_same_byte
     r.ok();
     assert!(!r.stderr.contains("warning"), "{}", r.stderr);
     assert_eq!(status_of(&statuses(&stats), "trace"), "cached");
-    assert_eq!(std::fs::read(p.path().join("out/paper.png")).unwrap(), want_a);
+    assert_eq!(
+        std::fs::read(p.path().join("out/paper.png")).unwrap(),
+        want_a
+    );
 }
 
 #[test]
@@ -862,11 +879,17 @@ fn a_run_killed_at_random_moments_while_it_writes_blobs_leaves_a_valid_cache() {
         child.wait().unwrap();
         validate_cache(&cache);
     }
-    assert!(killed_running >= 3, "only {killed_running} kills landed inside a run");
+    assert!(
+        killed_running >= 3,
+        "only {killed_running} kills landed inside a run"
+    );
     let r = specgraph(p.path(), &args);
     r.ok();
     assert!(!r.stderr.contains("corrupt"), "{}", r.stderr);
     assert_eq!(std::fs::read(p.path().join("out/paper.png")).unwrap(), want);
     let (entries, refs) = validate_cache(&cache);
-    assert!(entries >= 20 && refs.values().any(|&n| n == 5), "{entries} {refs:?}");
+    assert!(
+        entries >= 20 && refs.values().any(|&n| n == 5),
+        "{entries} {refs:?}"
+    );
 }

@@ -25,11 +25,7 @@ pub fn run() {
     let exe = repo().join("target/release/specgraph");
     crate::relight::cli_relight_with(&exe, " (this build)", 9);
     if let Some(before) = std::env::var_os("SPECGRAPH_BENCH_BASELINE_EXE") {
-        crate::relight::cli_relight_with(
-            Path::new(&before),
-            " (SPECGRAPH_BENCH_BASELINE_EXE)",
-            9,
-        );
+        crate::relight::cli_relight_with(Path::new(&before), " (SPECGRAPH_BENCH_BASELINE_EXE)", 9);
     }
 }
 

@@ -11,8 +11,8 @@
 use std::process::Command;
 use std::sync::Arc;
 
-use specgraph_core::cache::disk::DiskCache;
 use specgraph_core::cache::blob::BlobData;
+use specgraph_core::cache::disk::DiskCache;
 use specgraph_core::cache::{Hash, Layers, NodeResult, Output, Store};
 use specgraph_core::exec::{Engine, Quiet, RunOptions};
 use specgraph_core::graph;

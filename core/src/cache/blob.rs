@@ -183,10 +183,9 @@ pub(crate) fn deserialize_hook(bytes: &[u8]) -> Option<Result<Arc<Vec<f32>>, Str
             Some((&TAG_BLOB, r)) if r.len() == 40 => {
                 let mut h = [0u8; 32];
                 h.copy_from_slice(&r[..32]);
-                blobs
-                    .get(&Hash(h))
-                    .cloned()
-                    .ok_or_else(|| format!("refers to blob {} the entry does not list", Hash(h).hex()))
+                blobs.get(&Hash(h)).cloned().ok_or_else(|| {
+                    format!("refers to blob {} the entry does not list", Hash(h).hex())
+                })
             }
             _ => Err("pixel buffer reference is malformed".into()),
         })
@@ -198,10 +197,12 @@ pub fn encode_refs(value: &Value) -> Result<(Vec<u8>, Vec<BlobData>), postcard::
     MODE.with(|m| *m.borrow_mut() = Mode::Collect(Vec::new()));
     let _plain = ModeGuard;
     let bytes = postcard::to_allocvec(value)?;
-    let blobs = MODE.with(|m| match std::mem::replace(&mut *m.borrow_mut(), Mode::Plain) {
-        Mode::Collect(b) => b,
-        _ => Vec::new(),
-    });
+    let blobs = MODE.with(
+        |m| match std::mem::replace(&mut *m.borrow_mut(), Mode::Plain) {
+            Mode::Collect(b) => b,
+            _ => Vec::new(),
+        },
+    );
     Ok((bytes, blobs))
 }
 
@@ -256,7 +257,10 @@ mod tests {
         let (s, bs) = encode_refs(&Value::Image(small.clone())).unwrap();
         assert!(bs.is_empty());
         assert!(s.len() > 2400);
-        assert_eq!(decode_refs(&s, HashMap::new()).unwrap(), Value::Image(small));
+        assert_eq!(
+            decode_refs(&s, HashMap::new()).unwrap(),
+            Value::Image(small)
+        );
         // Outside the cache encoding, serde sees the plain raw bytes as before.
         assert!(super::super::encode(&Value::Image(big)).unwrap().len() > 240_000);
     }
@@ -271,14 +275,20 @@ mod tests {
     fn the_buffer_hash_is_memoized_per_allocation_and_a_new_buffer_is_hashed_afresh() {
         let a = Arc::new(vec![1.0f32; 100_000]);
         let h = buffer_hash(&a);
-        assert_eq!(h.0, *blake3::hash(bytemuck::cast_slice(a.as_slice())).as_bytes());
+        assert_eq!(
+            h.0,
+            *blake3::hash(bytemuck::cast_slice(a.as_slice())).as_bytes()
+        );
         assert_eq!(buffer_hash(&a.clone()), h);
         // make_mut on a buffer with a Weak (the memo's) moves it: the new one is hashed anew.
         let mut b = a.clone();
         drop(a);
         Arc::make_mut(&mut b)[0] = 2.0;
         let hb = buffer_hash(&b);
-        assert_eq!(hb.0, *blake3::hash(bytemuck::cast_slice(b.as_slice())).as_bytes());
+        assert_eq!(
+            hb.0,
+            *blake3::hash(bytemuck::cast_slice(b.as_slice())).as_bytes()
+        );
         assert_ne!(hb, h);
     }
 }

@@ -27,8 +27,8 @@
 use std::path::{Path, PathBuf};
 use std::time::{Duration, SystemTime};
 
-pub use super::CacheError;
 use super::blob::BlobRef;
+pub use super::CacheError;
 use super::{entry::MAX_ENTRY_BYTES, CacheStats, Cleared, Hash, Key, Store};
 
 /// Serialises [`DiskCache::evict_to_cap`] within a process.

@@ -180,11 +180,18 @@ impl Output {
                         let mut blobs = HashMap::with_capacity(enc.blobs.len());
                         for r in &enc.blobs {
                             // Held, or alive elsewhere in the process, or read (and verified).
-                            let data = match enc.held.get(&r.hash).cloned().or_else(|| blob::decoded(&r.hash)) {
+                            let data = match enc
+                                .held
+                                .get(&r.hash)
+                                .cloned()
+                                .or_else(|| blob::decoded(&r.hash))
+                            {
                                 Some(d) => d,
                                 None => match &enc.source {
                                     Some(store) => fetch_blob(store.as_ref(), r)?,
-                                    None => return Err(format!("blob {} has no store", r.hash.hex())),
+                                    None => {
+                                        return Err(format!("blob {} has no store", r.hash.hex()))
+                                    }
                                 },
                             };
                             blobs.insert(r.hash, data);
@@ -696,8 +703,14 @@ mod tests {
             std::fs::remove_file(b).unwrap();
         }
         assert!(layers.get(&key, &mut w).is_none());
-        assert!(w[0].contains("is missing") && w[0].contains("deleted"), "{w:?}");
-        assert!(files(dir.path(), "entry").is_empty(), "the entry is deleted");
+        assert!(
+            w[0].contains("is missing") && w[0].contains("deleted"),
+            "{w:?}"
+        );
+        assert!(
+            files(dir.path(), "entry").is_empty(),
+            "the entry is deleted"
+        );
         // Recomputed and written again: whole.
         layers.put(&key, &entry, &blobs, &mut w);
         assert!(layers.get(&key, &mut w).is_some());

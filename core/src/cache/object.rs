@@ -30,8 +30,8 @@ use object_store::{
     RetryConfig,
 };
 
-use super::entry::MAX_ENTRY_BYTES;
 use super::blob::BlobRef;
+use super::entry::MAX_ENTRY_BYTES;
 use super::{CacheError, CacheStats, Cleared, Hash, Key, Store};
 
 pub struct ObjectCache {

@@ -659,7 +659,12 @@ type JobInput = (String, Option<usize>, Option<Output>, usize);
 
 /// A finished job: node, result, report, and the input nodes whose cached values did not
 /// decode (to recompute).
-type Finished = (usize, Result<Arc<NodeResult>, String>, NodeReport, Vec<usize>);
+type Finished = (
+    usize,
+    Result<Arc<NodeResult>, String>,
+    NodeReport,
+    Vec<usize>,
+);
 
 /// What the pool tells the coordinating thread.
 enum Msg {
