@@ -275,7 +275,7 @@ fn a_corrupt_remote_entry_is_reported_recomputed_and_replaced() {
         .unwrap()
         .expect("the entry is in the bucket");
     remote.remove(&key).unwrap();
-    remote.put(&key, &good[..good.len() / 2]).unwrap();
+    remote.put(&key, &good[..good.len() / 2], &[]).unwrap();
 
     let b = project();
     let again = run(b.path(), &env, &["--cache", &url]).ok();

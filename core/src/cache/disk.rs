@@ -231,7 +231,7 @@ impl DiskCache {
         if total > self.cap {
             let low = (u128::from(self.cap) * u128::from(LOW_WATER_PERCENT) / 100) as u64;
             // Oldest first; on a tie an entry (false) before a blob (true).
-            files.sort_by(|a, b| (a.0, a.1).cmp(&(b.0, b.1)));
+            files.sort_by_key(|f| (f.0, f.1));
             for (_, _, p, len) in files {
                 if total <= low {
                     break;

@@ -319,7 +319,7 @@ pub fn content_hash(value: &Value) -> Result<Hash, postcard::Error> {
 /// Read blob `r` from `store` and verify it against its hash; a corrupt one is deleted.
 pub fn fetch_blob(store: &dyn Store, r: &BlobRef) -> Result<Arc<Vec<f32>>, String> {
     let at = || store.blob_location(&r.hash);
-    if r.len % 4 != 0 || r.len > entry::MAX_ENTRY_BYTES {
+    if !r.len.is_multiple_of(4) || r.len > entry::MAX_ENTRY_BYTES {
         return Err(format!("blob {} has an impossible length {}", at(), r.len));
     }
     let mut data = vec![0f32; (r.len / 4) as usize];

@@ -234,14 +234,14 @@ impl Engine {
                         Prepared::Done(res, rep) => (i, res, *rep, Vec::new()),
                         Prepared::Evaluate(work) => work.evaluate(self),
                     };
-                    let _ = tx.send(Msg::Finished(out));
+                    let _ = tx.send(Msg::Finished(Box::new(out)));
                 });
             }
             if in_flight == 0 {
                 break;
             }
             let (i, res, mut rep, undecodable) = match rx.recv() {
-                Ok(Msg::Finished(f)) => f,
+                Ok(Msg::Finished(f)) => *f,
                 Ok(Msg::Stored(i, warnings)) => {
                     in_flight -= 1;
                     if let Some(r) = reports[i].as_mut() {
@@ -668,7 +668,7 @@ type Finished = (
 
 /// What the pool tells the coordinating thread.
 enum Msg {
-    Finished(Finished),
+    Finished(Box<Finished>),
     /// Node `i`'s result is in the persistent stores; the warnings of writing it.
     Stored(usize, Vec<String>),
 }
