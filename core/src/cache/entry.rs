@@ -3,13 +3,18 @@
 //! ```text
 //! "SGCACHE3" | key (32) | n_outputs u32
 //!   | { name_len u32 | name | hash (32) | byte_size u64
-//!       | n_blobs u32 | { blob hash (32) | blob len u64 }* | len u64 | encoded value }*
+//!       | n_blobs u32 | { blob hash (32) | blob len u64 }*
+//!       | raw_len u64 (0: stored as is) | len u64 | encoded value }*
 //!   | blake3 of all before (32)
 //! ```
 //!
 //! The encoded value is the cache encoding of [`super::blob`]: pixel buffers of a real image
 //! are blobs, stored beside the entries, and each output lists the blobs it refers to, so a
-//! store can touch, check and evict them without decoding a value.
+//! store can touch, check and evict them without decoding a value. An encoded value of at least
+//! [`DEFLATE_MIN_BYTES`] is deflated when that makes it smaller (`raw_len` is then its length
+//! before): what is left in an entry once the pixels are blobs is mostly matrices, band sets
+//! and the JSON of the reconstruction matrix an image carries, repeated down Step B, which
+//! deflate halves.
 //!
 //! **Architecture Invariant:** an entry is never trusted without its checksum and its key. The
 //! values stay encoded here; [`super::Output`] decodes one when it is first needed.
@@ -23,6 +28,9 @@ pub const MAGIC: &[u8; 8] = b"SGCACHE3";
 /// Refuse entries larger than this before reading them (a corrupt length field or a foreign
 /// object must not make us allocate terabytes).
 pub const MAX_ENTRY_BYTES: u64 = 16 << 30;
+
+/// Encoded values at least this long are deflated when that makes them smaller.
+pub const DEFLATE_MIN_BYTES: usize = 2048;
 
 /// One output to encode.
 pub struct OutputRef<'a> {
@@ -45,6 +53,34 @@ pub struct EntryOutput {
     pub byte_size: u64,
     pub blobs: Vec<BlobRef>,
     pub range: Range<usize>,
+    /// `Some(length before)` when the bytes in `range` are deflated.
+    pub deflated: Option<u64>,
+}
+
+/// The encoded value of `o` in `bytes` (the entry's), inflated if it was deflated.
+pub fn value_bytes<'a>(
+    bytes: &'a [u8],
+    range: Range<usize>,
+    deflated: Option<u64>,
+) -> Result<std::borrow::Cow<'a, [u8]>, String> {
+    let stored = bytes
+        .get(range)
+        .ok_or_else(|| "value out of range".to_string())?;
+    match deflated {
+        None => Ok(std::borrow::Cow::Borrowed(stored)),
+        Some(n) => {
+            let limit = usize::try_from(n.min(MAX_ENTRY_BYTES)).unwrap_or(usize::MAX);
+            let v = miniz_oxide::inflate::decompress_to_vec_with_limit(stored, limit)
+                .map_err(|e| format!("deflated value does not inflate: {e:?}"))?;
+            if v.len() as u64 != n {
+                return Err(format!(
+                    "deflated value inflates to {} bytes, not {n}",
+                    v.len()
+                ));
+            }
+            Ok(std::borrow::Cow::Owned(v))
+        }
+    }
 }
 
 impl Entry {
@@ -64,10 +100,20 @@ pub fn encode(key: &Key, outputs: &[OutputRef]) -> Vec<u8> {
         .map(|o| 4 + o.name.len() + 32 + 8 + 4 + 40 * o.blobs.len() + 8 + o.bytes.len())
         .sum();
     let mut b = Vec::with_capacity(8 + 32 + 4 + len + 32);
+    // Level 1: the entries are written on the pool while the run goes on; the fastest level
+    // already finds the repeats.
+    let packed: Vec<Option<Vec<u8>>> = outputs
+        .iter()
+        .map(|o| {
+            (o.bytes.len() >= DEFLATE_MIN_BYTES)
+                .then(|| miniz_oxide::deflate::compress_to_vec(o.bytes, 1))
+                .filter(|c| c.len() < o.bytes.len())
+        })
+        .collect();
     b.extend_from_slice(MAGIC);
     b.extend_from_slice(&key.0);
     b.extend_from_slice(&(outputs.len() as u32).to_le_bytes());
-    for o in outputs {
+    for (o, packed) in outputs.iter().zip(&packed) {
         b.extend_from_slice(&(o.name.len() as u32).to_le_bytes());
         b.extend_from_slice(o.name.as_bytes());
         b.extend_from_slice(&o.hash.0);
@@ -77,8 +123,13 @@ pub fn encode(key: &Key, outputs: &[OutputRef]) -> Vec<u8> {
             b.extend_from_slice(&r.hash.0);
             b.extend_from_slice(&r.len.to_le_bytes());
         }
-        b.extend_from_slice(&(o.bytes.len() as u64).to_le_bytes());
-        b.extend_from_slice(o.bytes);
+        let (raw_len, stored) = match packed {
+            Some(c) => (o.bytes.len() as u64, c.as_slice()),
+            None => (0, o.bytes),
+        };
+        b.extend_from_slice(&raw_len.to_le_bytes());
+        b.extend_from_slice(&(stored.len() as u64).to_le_bytes());
+        b.extend_from_slice(stored);
     }
     let sum = checksum(&b);
     b.extend_from_slice(&sum);
@@ -135,6 +186,7 @@ pub fn parse(bytes: Vec<u8>, key: &Key) -> Result<Entry, String> {
                 len: r.u64()?,
             });
         }
+        let raw_len = r.u64()?;
         let len = usize::try_from(r.u64()?).map_err(|_| "truncated".to_string())?;
         let start = r.at;
         r.take(len)?;
@@ -144,6 +196,7 @@ pub fn parse(bytes: Vec<u8>, key: &Key) -> Result<Entry, String> {
             byte_size,
             blobs,
             range: start..start + len,
+            deflated: (raw_len > 0).then_some(raw_len),
         });
     }
     if r.at != body.len() {
@@ -187,7 +240,7 @@ mod tests {
     fn round_trip_and_every_truncation_and_flip_is_refused() {
         let key = Hash::of(b"key");
         let a = b"first value".to_vec();
-        let b = vec![7u8; 300];
+        let b = vec![7u8; 3000];
         let blob_refs = [
             BlobRef {
                 hash: Hash::of(b"pixels"),
@@ -209,7 +262,7 @@ mod tests {
             OutputRef {
                 name: "mask",
                 hash: Hash::of(&b),
-                byte_size: 1200,
+                byte_size: 12000,
                 blobs: &blob_refs,
                 bytes: &b,
             },
@@ -219,8 +272,13 @@ mod tests {
         assert_eq!(e.outputs.len(), 2);
         assert_eq!(e.outputs[0].name, "image");
         assert_eq!(&e.bytes[e.outputs[0].range.clone()], &a[..]);
-        assert_eq!(&e.bytes[e.outputs[1].range.clone()], &b[..]);
-        assert_eq!(e.outputs[1].byte_size, 1200);
+        // The second is long and repetitive: stored deflated, inflated to the same bytes.
+        assert_eq!(e.outputs[0].deflated, None);
+        assert_eq!(e.outputs[1].deflated, Some(3000));
+        assert!(full.len() < 1000, "{} bytes", full.len());
+        let v = value_bytes(&e.bytes, e.outputs[1].range.clone(), e.outputs[1].deflated);
+        assert_eq!(&v.unwrap()[..], &b[..]);
+        assert_eq!(e.outputs[1].byte_size, 12000);
         assert!(e.outputs[0].blobs.is_empty());
         assert_eq!(e.outputs[1].blobs, blob_refs);
         let mut sorted = blob_refs.to_vec();

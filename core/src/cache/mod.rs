@@ -105,6 +105,8 @@ struct LazyValue {
 struct Encoded {
     buf: Arc<Vec<u8>>,
     range: Range<usize>,
+    /// The length before deflate, when `buf[range]` is deflated.
+    deflated: Option<u64>,
     blobs: Vec<BlobRef>,
     /// Blobs already read (a hit copied into the faster stores read them to copy them).
     held: HashMap<Hash, Arc<Vec<f32>>>,
@@ -159,6 +161,7 @@ impl Output {
                 raw: Mutex::new(Some(Encoded {
                     buf,
                     range,
+                    deflated: None,
                     blobs,
                     held: HashMap::new(),
                     source,
@@ -196,7 +199,9 @@ impl Output {
                             };
                             blobs.insert(r.hash, data);
                         }
-                        blob::decode_refs(&enc.buf[enc.range], blobs)
+                        let bytes = entry::value_bytes(&enc.buf, enc.range, enc.deflated)
+                            .map_err(|e| format!("cached value does not decode: {e}"))?;
+                        blob::decode_refs(&bytes, blobs)
                             .map(Arc::new)
                             .map_err(|e| format!("cached value does not decode: {e}"))
                     }
@@ -288,6 +293,7 @@ impl NodeResult {
                 .and_then(|c| c.raw.get_mut().ok())
                 .and_then(|r| r.as_mut())
             {
+                enc.deflated = o.deflated;
                 for b in &enc.blobs {
                     if let Some(d) = held.get(&b.hash) {
                         enc.held.insert(b.hash, d.clone());
