@@ -35,9 +35,9 @@ pub fn run() {
     remote_throughput();
     let exe = repo().join("target/release/specgraph");
     sharded_render(&exe, "");
-    crate::relight::cli_relight_with(&exe, " (this build)");
+    crate::relight::cli_relight_with(&exe, " (this build)", 9);
     if let Some(before) = std::env::var_os("SPECGRAPH_BENCH_BASELINE_EXE") {
-        crate::relight::cli_relight_with(Path::new(&before), " (SPECGRAPH_BENCH_BASELINE_EXE)");
+        crate::relight::cli_relight_with(Path::new(&before), " (SPECGRAPH_BENCH_BASELINE_EXE)", 9);
     }
 }
 
@@ -52,7 +52,7 @@ fn remote_throughput() {
     use crate::timing::median_ms;
     use specgraph_core::cache::disk::DiskCache;
     use specgraph_core::cache::object::ObjectCache;
-    use specgraph_core::cache::{Layers, Store};
+    use specgraph_core::cache::Layers;
 
     let var = |k: &str| std::env::var(k).ok();
     let (Some(endpoint), Some(bucket), Some(id), Some(secret)) = (
@@ -90,14 +90,16 @@ fn remote_throughput() {
     };
     let tmp = tempfile::tempdir().expect("temp dir");
     let local = DiskCache::open(tmp.path()).expect("disk cache");
-    let (key, entry) = image_entry(b"remote throughput");
-    let mb = entry.len() as f64 / 1e6;
-    local.put(&key, &entry).expect("local put");
-    let t = Instant::now();
-    remote.put(&key, &entry).expect("remote put");
-    let put_ms = t.elapsed().as_secs_f64() * 1e3;
+    let (key, entry, blobs) = image_entry(b"remote throughput");
+    let mb = (entry.len() as u64 + blobs.iter().map(|b| b.0.len).sum::<u64>()) as f64 / 1e6;
     let local = Layers::new(vec![Box::new(local)]);
     let remote = Layers::new(vec![Box::new(remote)]);
+    let mut w = Vec::new();
+    local.put(&key, &entry, &blobs, &mut w);
+    let t = Instant::now();
+    remote.put(&key, &entry, &blobs, &mut w);
+    let put_ms = t.elapsed().as_secs_f64() * 1e3;
+    assert!(w.is_empty(), "{w:?}");
     // Interleaved medians, so both see the same load.
     let (mut l, mut r) = (Vec::new(), Vec::new());
     for _ in 0..7 {

@@ -19,7 +19,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use crate::cache::disk::DiskCache;
-use crate::cache::{encode, Hash, Key, Layers, MemoryCache, NodeResult, Output, Store};
+use crate::cache::{Hash, Key, Layers, MemoryCache, NodeResult, Output, Store};
 use crate::files::{digest, FileDigest};
 use crate::graph::Graph;
 use crate::node::{EvalContext, Inputs, NodeOrigin, Outputs, Shard};
@@ -173,7 +173,15 @@ impl Engine {
         let mut reports: Vec<Option<NodeReport>> = vec![None; n];
         let mut ready: VecDeque<usize> = (0..n).filter(|&i| needed[i] && waiting[i] == 0).collect();
         let mut in_flight = 0usize;
-        let (tx, rx) = mpsc::channel::<Finished>();
+        let (tx, rx) = mpsc::channel::<Msg>();
+        // A cached input whose value turns out not to decode (a blob found corrupt or gone
+        // when read, an entry of an incompatible build) is recomputed once: its entry is
+        // deleted, the node that produced it re-runs and the node that needed it runs after.
+        let mut retried = vec![false; n];
+        let mut redoing = vec![false; n];
+        let mut redo_waiters: Vec<Vec<usize>> = vec![Vec::new(); n];
+        let mut awaiting_redo = vec![0usize; n];
+        let mut redo_notes: Vec<Vec<String>> = vec![Vec::new(); n];
         let cancel = Arc::new(AtomicBool::new(false));
 
         // `in_place_scope` runs this coordinating closure on the calling thread (not a pool
@@ -212,7 +220,7 @@ impl Engine {
                         let out = results[e.from]
                             .as_ref()
                             .and_then(|r| r.outputs.get(&e.from_port).cloned());
-                        (e.port.clone(), e.index, out)
+                        (e.port.clone(), e.index, out, e.from)
                     })
                     .collect();
                 let job = Job {
@@ -232,29 +240,102 @@ impl Engine {
                             index: i,
                             result: res,
                             report: *rep,
+                            undecodable: Vec::new(),
                             superseded: Vec::new(),
                         },
                         Prepared::Evaluate(work) => work.evaluate(self),
                     };
-                    let _ = tx.send(out);
+                    let _ = tx.send(Msg::Finished(Box::new(out)));
                 });
             }
             if in_flight == 0 {
                 break;
             }
-            let Ok(Finished {
+            let Finished {
                 index: i,
                 result: res,
                 report: mut rep,
+                undecodable,
                 superseded,
-            }) = rx.recv()
-            else {
-                break;
+            } = match rx.recv() {
+                Ok(Msg::Finished(f)) => *f,
+                Ok(Msg::Stored(i, warnings, notes)) => {
+                    in_flight -= 1;
+                    if let Some(r) = reports[i].as_mut() {
+                        r.warnings.extend(warnings);
+                        r.notes.extend(notes);
+                    }
+                    continue;
+                }
+                Err(_) => break,
             };
             in_flight -= 1;
+            // A computed result goes into the memory cache now and into the persistent stores
+            // on the pool, off the critical path: its dependents start at once instead of
+            // after the entry's fsyncs (milliseconds each on a real disk, once per node on the
+            // relight path). Its warnings join its report when the write is done; the run
+            // ends after every write.
+            let mut persist = |r: &Arc<NodeResult>, rep: &NodeReport, superseded: Vec<Key>| {
+                let Some(key) = rep.key else { return };
+                if rep.status != NodeStatus::Computed || !rep.cacheable {
+                    return;
+                }
+                self.memory.put(key, r.clone());
+                if self.layers.is_empty() {
+                    return;
+                }
+                let (r, tx) = (r.clone(), tx.clone());
+                in_flight += 1;
+                scope.spawn(move |_| {
+                    let (mut w, mut notes) = (Vec::new(), Vec::new());
+                    self.persist(&key, &r, &superseded, &mut w, &mut notes);
+                    let _ = tx.send(Msg::Stored(i, w, notes));
+                });
+            };
+            if !undecodable.is_empty() && !retried[i] {
+                retried[i] = true;
+                if let Err(msg) = &res {
+                    for &u in &undecodable {
+                        if let Some(k) = reports[u].as_ref().and_then(|r| r.key) {
+                            self.memory.remove(&k);
+                            self.layers.remove(&k, &mut redo_notes[u]);
+                        }
+                        redo_notes[u].push(format!(
+                            "its cached value could not be read ({msg}); deleted and recomputed"
+                        ));
+                        redo_waiters[u].push(i);
+                        awaiting_redo[i] += 1;
+                        if !std::mem::replace(&mut redoing[u], true) {
+                            ready.push_back(u);
+                        }
+                    }
+                }
+                continue;
+            }
+            if std::mem::replace(&mut redoing[i], false) {
+                // A recomputation of a node whose cached value did not decode: it replaces
+                // the cached result, and only the nodes waiting for it go on.
+                rep.warnings.append(&mut redo_notes[i]);
+                match res {
+                    Ok(r) => {
+                        persist(&r, &rep, superseded);
+                        rep.bytes = r.bytes();
+                        results[i] = Some(r);
+                    }
+                    Err(msg) => rep.status = NodeStatus::Failed(msg),
+                }
+                reports[i] = Some(rep);
+                for w in std::mem::take(&mut redo_waiters[i]) {
+                    awaiting_redo[w] -= 1;
+                    if awaiting_redo[w] == 0 {
+                        ready.push_back(w);
+                    }
+                }
+                continue;
+            }
             match res {
                 Ok(r) => {
-                    self.store(&r, &mut rep, &superseded);
+                    persist(&r, &rep, superseded);
                     rep.bytes = r.bytes();
                     results[i] = Some(r);
                 }
@@ -363,6 +444,9 @@ impl Engine {
                     )));
                 }
                 rep.status = NodeStatus::Cached;
+                // The key of a hit, so a value of it that turns out not to decode can be
+                // deleted from the caches and recomputed (see `run`).
+                rep.key = Some(key);
                 rep.ms = t0.elapsed().as_secs_f64() * 1e3;
                 return Prepared::Done(Ok(hit), Box::new(rep));
             }
@@ -447,11 +531,10 @@ impl Engine {
             columns: vec!["shards".into()],
             rows: vec![vec![Cell::Num(count as f64)]],
         });
-        match encode(&v) {
-            Ok(bytes) => {
+        match Output::of(Arc::new(v)) {
+            Ok(out) => {
                 let mut r = NodeResult::default();
-                r.outputs
-                    .insert("shards".into(), Output::new(Arc::new(v), Hash::of(&bytes)));
+                r.outputs.insert("shards".into(), out);
                 self.put(&plan_key(key), Arc::new(r), warnings);
             }
             Err(e) => warnings.push(format!("could not encode the shard plan: {e}")),
@@ -460,48 +543,32 @@ impl Engine {
 
     /// Put a result into the memory cache and every persistent layer.
     fn put(&self, key: &Key, r: Arc<NodeResult>, warnings: &mut Vec<String>) {
-        self.put_persistent(key, &r, warnings);
+        self.persist(key, &r, &[], warnings, &mut Vec::new());
         self.memory.put(*key, r);
     }
 
-    /// Put a result into every persistent layer; per layer, whether it holds the entry now.
-    fn put_persistent(&self, key: &Key, r: &NodeResult, warnings: &mut Vec<String>) -> Vec<bool> {
-        let stores = self.layers.stores();
-        if stores.is_empty() {
-            return Vec::new();
-        }
-        let entry = match r.to_entry(key) {
-            Ok(entry) => entry,
-            Err(e) => {
-                warnings.push(format!("could not encode for the cache: {e}"));
-                return vec![false; stores.len()];
-            }
-        };
-        // Store by store rather than through `Layers::put`: a store may only drop the shards
-        // an assembly replaces if it took the assembled entry.
-        stores
-            .iter()
-            .map(|store| match store.put(key, &entry) {
-                Ok(()) => true,
-                Err(e) => {
-                    warnings.push(format!("could not write the cache: {e}"));
-                    false
-                }
-            })
-            .collect()
-    }
-
-    /// Put a freshly computed result into the caches; then remove `superseded` (an
-    /// assembly's shards and plan) from each persistent store that took it, so that Step A is
-    /// held once. A store that could not take the whole result keeps its shards, so whatever
-    /// reads it next still finds Step A there.
-    fn store(&self, r: &Arc<NodeResult>, rep: &mut NodeReport, superseded: &[Key]) {
-        let Some(key) = rep.key else { return };
-        if rep.status != NodeStatus::Computed || !rep.cacheable {
+    /// Put a result into every persistent layer (blobs, then the entry); then remove
+    /// `superseded` (an assembly's shards and plan) from each store that took it, so that
+    /// Step A is held once. A store that could not take the whole result keeps its shards,
+    /// so whatever reads it next still finds Step A there.
+    fn persist(
+        &self,
+        key: &Key,
+        r: &NodeResult,
+        superseded: &[Key],
+        warnings: &mut Vec<String>,
+        notes: &mut Vec<String>,
+    ) {
+        if self.layers.is_empty() {
             return;
         }
-        let stored = self.put_persistent(&key, r, &mut rep.warnings);
-        self.memory.put(key, r.clone());
+        let stored = match r.to_entry(key) {
+            Ok((entry, blobs)) => self.layers.put(key, &entry, &blobs, warnings),
+            Err(e) => {
+                warnings.push(format!("could not encode for the cache: {e}"));
+                return;
+            }
+        };
         if superseded.is_empty() {
             return;
         }
@@ -513,7 +580,7 @@ impl Engine {
             cleaned = true;
             for k in superseded {
                 if let Err(e) = store.remove(k) {
-                    rep.warnings.push(format!(
+                    warnings.push(format!(
                         "could not remove shard entry {} after the assembly: {e}",
                         store.location_of(k)
                     ));
@@ -521,7 +588,7 @@ impl Engine {
             }
         }
         if cleaned {
-            rep.notes.push(format!(
+            notes.push(format!(
                 "the shards and their plan are removed from the cache: the assembled result \
                  replaces them (key {})",
                 key.hex()
@@ -633,7 +700,7 @@ impl NodeRef {
         for v in [self.grid.start, self.grid.end, self.grid.step] {
             field("grid", &v.to_le_bytes());
         }
-        for (port, index, out) in inputs {
+        for (port, index, out, _) in inputs {
             field("input", port.as_bytes());
             // A list element's place is part of the key (order matters); one-value ports
             // hash as before, so existing cache entries stay valid.
@@ -695,8 +762,19 @@ impl NodeRef {
     }
 }
 
-/// One input edge of a job: port, place in a list port (`None` for a one-value port), value.
-type JobInput = (String, Option<usize>, Option<Output>);
+/// One input edge of a job: port, place in a list port (`None` for a one-value port), value,
+/// the node it comes from.
+type JobInput = (String, Option<usize>, Option<Output>, usize);
+
+/// A finished job: node, result, report, and the input nodes whose cached values did not
+/// decode (to recompute).
+
+/// What the pool tells the coordinating thread.
+enum Msg {
+    Finished(Box<Finished>),
+    /// Node `i`'s result is in the persistent stores; the warnings and notes of writing it.
+    Stored(usize, Vec<String>, Vec<String>),
+}
 
 struct Job {
     index: usize,
@@ -714,6 +792,8 @@ struct Finished {
     index: usize,
     result: Result<Arc<NodeResult>, String>,
     report: NodeReport,
+    /// Inputs (node indices) whose cached values did not decode: recomputed, then this node.
+    undecodable: Vec<usize>,
     /// Cache entries the result replaces (an assembly's shards and plan): removed once the
     /// result is stored.
     superseded: Vec<Key>,
@@ -764,17 +844,16 @@ impl Work {
         let ctx = EvalContext::new(&node.id, node.grid, &node.base_dir, job.cancel.clone());
         let mut inputs = Inputs::new();
         let mut bad_input = None;
-        for (port, index, out) in &job.inputs {
+        let mut undecodable = Vec::new();
+        for (port, index, out, from) in &job.inputs {
             if let Some(o) = out {
                 // Lazy decoding: a cached input is decoded here, by the node that needs it.
                 match o.value() {
                     Ok(v) if index.is_some() => inputs.push(port.clone(), v.clone()),
                     Ok(v) => inputs.insert(port.clone(), v.clone()),
                     Err(e) => {
-                        bad_input = Some(format!(
-                            "input `{port}`: {e} (written by an incompatible build?); run \
-                             `specgraph cache clear`"
-                        ))
+                        undecodable.push(*from);
+                        bad_input = Some(format!("input `{port}`: {e}"))
                     }
                 }
             }
@@ -863,22 +942,25 @@ impl Work {
             index: job.index,
             result,
             report,
+            undecodable,
             superseded,
         }
     }
 }
 
-/// A node's outputs as a result: each value encoded once for its content hash.
+/// A node's outputs as a result: each value encoded once (cache encoding) for its content hash.
 fn into_result(
     evaluated: Result<Outputs, crate::node::NodeError>,
 ) -> Result<Arc<NodeResult>, String> {
     let outputs = evaluated.map_err(|e| e.to_string())?;
     let mut r = NodeResult::default();
     for (port, value) in outputs.map {
-        let bytes =
-            encode(&value).map_err(|e| format!("output `{port}` cannot be encoded: {e}"))?;
-        r.outputs
-            .insert(port, Output::new(Arc::new(value), Hash::of(&bytes)));
+        // The cache encoding, once: its hash is the content hash, and it is kept for the
+        // entry. A large pixel buffer is hashed once per process (cache::blob), so a Step B
+        // node that shares its input's pixels costs its pending map here, not a copy.
+        let out = Output::of(Arc::new(value))
+            .map_err(|e| format!("output `{port}` cannot be encoded: {e}"))?;
+        r.outputs.insert(port, out);
     }
     Ok(Arc::new(r))
 }
@@ -905,7 +987,7 @@ fn assemble(
                 let shard = Shard { index, count };
                 let r = into_result(node.instance.evaluate_shard(ctx, inputs, shard))?;
                 let mut w = Vec::new();
-                engine.put_persistent(&shard_key(key, shard), &r, &mut w);
+                engine.persist(&shard_key(key, shard), &r, &[], &mut w, &mut Vec::new());
                 for w in w {
                     ctx.warn(w);
                 }
