@@ -482,7 +482,7 @@ fn a_plain_run_computes_the_missing_shards_and_assembles_the_same_bytes() {
 
 /// The entry files of a disk cache, by name, sorted.
 fn entry_names(cache: &Path) -> Vec<String> {
-    let mut names: Vec<String> = walk(&cache.join("v2"))
+    let mut names: Vec<String> = walk(&cache.join("v3"))
         .iter()
         .filter_map(|p| p.file_name()?.to_str().map(String::from))
         .collect();

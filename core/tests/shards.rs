@@ -10,7 +10,8 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use serde::{Deserialize, Serialize};
-use specgraph_core::cache::{CacheError, CacheStats, Hash, Key, Layers, Store};
+use specgraph_core::cache::blob::BlobRef;
+use specgraph_core::cache::{CacheError, CacheStats, Cleared, Hash, Key, Layers, Store};
 use specgraph_core::exec::{Engine, NodeStatus, Quiet, RunOptions, RunReport, ShardMode};
 use specgraph_core::graph::{load_str, Graph};
 use specgraph_core::{
@@ -90,6 +91,7 @@ impl Node for Rows {
 #[derive(Clone, Default)]
 struct MemStore {
     map: Arc<Mutex<HashMap<Key, Vec<u8>>>>,
+    blobs: Arc<Mutex<HashMap<Hash, Vec<u8>>>>,
     refuse_puts: Arc<AtomicBool>,
 }
 
@@ -111,7 +113,7 @@ impl Store for MemStore {
     fn get(&self, key: &Key) -> Result<Option<Vec<u8>>, CacheError> {
         Ok(self.map.lock().unwrap().get(key).cloned())
     }
-    fn put(&self, key: &Key, entry: &[u8]) -> Result<(), CacheError> {
+    fn put(&self, key: &Key, entry: &[u8], _blobs: &[BlobRef]) -> Result<(), CacheError> {
         if self.refuse_puts.load(Ordering::SeqCst) {
             return Err(CacheError::Remote {
                 location: self.location(),
@@ -137,11 +139,54 @@ impl Store for MemStore {
             ..CacheStats::default()
         })
     }
-    fn clear(&self, _: Option<Duration>) -> Result<(u64, u64), CacheError> {
+    fn clear(&self, _: Option<Duration>) -> Result<Cleared, CacheError> {
         let mut m = self.map.lock().unwrap();
-        let out = (m.len() as u64, m.values().map(|v| v.len() as u64).sum());
+        let mut b = self.blobs.lock().unwrap();
+        let out = Cleared {
+            entries: m.len() as u64,
+            blobs: b.len() as u64,
+            bytes: m.values().chain(b.values()).map(|v| v.len() as u64).sum(),
+        };
         m.clear();
+        b.clear();
         Ok(out)
+    }
+    fn blob_location(&self, hash: &Hash) -> String {
+        format!("memory/blobs/{}", hash.hex())
+    }
+    fn get_blob(&self, hash: &Hash, out: &mut [u8]) -> Result<bool, CacheError> {
+        match self.blobs.lock().unwrap().get(hash) {
+            Some(b) if b.len() == out.len() => {
+                out.copy_from_slice(b);
+                Ok(true)
+            }
+            Some(_) => Err(CacheError::Corrupt {
+                location: self.blob_location(hash),
+                reason: "blob of another length".into(),
+            }),
+            None => Ok(false),
+        }
+    }
+    fn put_blob(&self, hash: &Hash, bytes: &[u8]) -> Result<(), CacheError> {
+        if self.refuse_puts.load(Ordering::SeqCst) {
+            return Err(CacheError::Remote {
+                location: self.location(),
+                reason: "writes refused".into(),
+            });
+        }
+        self.blobs
+            .lock()
+            .unwrap()
+            .entry(*hash)
+            .or_insert_with(|| bytes.to_vec());
+        Ok(())
+    }
+    fn touch_blob(&self, hash: &Hash) -> Result<bool, CacheError> {
+        Ok(self.blobs.lock().unwrap().contains_key(hash))
+    }
+    fn remove_blob(&self, hash: &Hash) -> Result<(), CacheError> {
+        self.blobs.lock().unwrap().remove(hash);
+        Ok(())
     }
 }
 

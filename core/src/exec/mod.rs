@@ -23,7 +23,7 @@ use crate::cache::{Hash, Key, Layers, MemoryCache, NodeResult, Output, Store};
 use crate::files::{digest, FileDigest};
 use crate::graph::Graph;
 use crate::node::{EvalContext, Inputs, NodeOrigin, Outputs, Shard};
-use crate::value::{Cell, Table, Value};
+use crate::value::{Cell, PortType, Table, Value};
 
 pub use report::{NodeReport, NodeStatus, RunReport};
 
@@ -562,8 +562,11 @@ impl Engine {
         if self.layers.is_empty() {
             return;
         }
-        let stored = match r.to_entry(key) {
-            Ok((entry, blobs)) => self.layers.put(key, &entry, &blobs, warnings),
+        let (stored, kept) = match r.to_entry(key) {
+            Ok((entry, blobs)) => (
+                self.layers.put(key, &entry, &blobs, warnings),
+                blobs.iter().map(|(b, _)| b.hash).collect::<Vec<Hash>>(),
+            ),
             Err(e) => {
                 warnings.push(format!("could not encode for the cache: {e}"));
                 return;
@@ -579,11 +582,35 @@ impl Engine {
             }
             cleaned = true;
             for k in superseded {
+                // The shard's pixels go with it: its blobs are its own rows, which no other
+                // entry holds (a blob removed that another entry did refer to would make that
+                // entry a miss, recomputed, never a wrong result).
+                let blobs: Vec<Hash> = match store.get(k) {
+                    Ok(Some(bytes)) => crate::cache::entry::parse(bytes, k)
+                        .map(|e| {
+                            e.outputs
+                                .iter()
+                                .flat_map(|o| o.blobs.iter().map(|b| b.hash))
+                                .collect()
+                        })
+                        .unwrap_or_default(),
+                    _ => Vec::new(),
+                };
                 if let Err(e) = store.remove(k) {
                     warnings.push(format!(
                         "could not remove shard entry {} after the assembly: {e}",
                         store.location_of(k)
                     ));
+                    continue;
+                }
+                // A one-shard plan's blob is the assembled entry's own.
+                for b in blobs.iter().filter(|b| !kept.contains(b)) {
+                    if let Err(e) = store.remove_blob(b) {
+                        warnings.push(format!(
+                            "could not remove shard blob {} after the assembly: {e}",
+                            store.blob_location(b)
+                        ));
+                    }
                 }
             }
         }
@@ -655,6 +682,8 @@ struct NodeRef {
     version: u32,
     origin: NodeOrigin,
     sink: bool,
+    /// The output ports that may hold a sink's file records (`Files` or `Any`).
+    file_ports: Vec<String>,
     instance: Arc<dyn crate::node::NodeInstance>,
     grid: crate::grid::SpectralGrid,
     base_dir: PathBuf,
@@ -670,6 +699,12 @@ impl NodeRef {
             version: d.version,
             origin: d.origin.clone(),
             sink: d.sink,
+            file_ports: d
+                .outputs
+                .iter()
+                .filter(|p| matches!(p.ty, PortType::Files | PortType::Any))
+                .map(|p| p.name.clone())
+                .collect(),
             instance: node.instance.clone(),
             grid: graph.grid,
             base_dir: graph.base_dir.clone(),
@@ -747,9 +782,12 @@ impl NodeRef {
         if !self.sink {
             return true;
         }
+        // Only the ports that can hold file records are decoded: a cached run of a sink such as
+        // `synthetic_capture` need not decode its exposure stack to know its files are there.
         r.outputs
-            .values()
-            .all(|o| match o.value().map(|v| v.as_ref()) {
+            .iter()
+            .filter(|(port, _)| self.file_ports.contains(port))
+            .all(|(_, o)| match o.value().map(|v| v.as_ref()) {
                 Ok(Value::Files(files)) => files.iter().all(|f| {
                     std::fs::read(&f.path)
                         .map(|b| *blake3::hash(&b).as_bytes() == f.hash)
@@ -1052,6 +1090,7 @@ mod tests {
             version: 1,
             origin,
             sink: false,
+            file_ports: Vec::new(),
             instance: Arc::new(Fixed),
             grid: crate::grid::SpectralGrid::DEFAULT,
             base_dir: PathBuf::from("."),
