@@ -804,9 +804,6 @@ impl NodeRef {
 /// the node it comes from.
 type JobInput = (String, Option<usize>, Option<Output>, usize);
 
-/// A finished job: node, result, report, and the input nodes whose cached values did not
-/// decode (to recompute).
-
 /// What the pool tells the coordinating thread.
 enum Msg {
     Finished(Box<Finished>),
