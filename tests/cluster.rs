@@ -19,14 +19,7 @@ use common::{bin, repo, status_of, statuses};
 
 /// graphs/paper.ron at a test size (with common::PAPER_SMALL_CAPTURE): a 64×48 render is 3
 /// tile rows, so it splits into 3.
-const SMALL: &[&str] = &[
-    "--set",
-    "trace.width=64",
-    "--set",
-    "trace.height=48",
-    "--set",
-    "trace.spp=8",
-];
+const SMALL: &[&str] = common::PAPER_SMALL_TRACE;
 
 /// The files paper.ron writes.
 const OUTPUTS: &[&str] = &[

@@ -194,3 +194,14 @@ pub const EVALUATE_TRACES: &[&str] = &[
 
 /// The optimised virtual cameras of graphs/evaluate.ron.
 pub const EVALUATE_OPTIMISED: &[&str] = &["opt_n4", "opt_n6", "opt_n8"];
+
+/// graphs/paper.ron's render at a test size: 64×48 is 3 tile rows (so it splits into 3
+/// shards), and its 6-band image (73 728 bytes) is large enough to be a cache blob.
+pub const PAPER_SMALL_TRACE: &[&str] = &[
+    "--set",
+    "trace.width=64",
+    "--set",
+    "trace.height=48",
+    "--set",
+    "trace.spp=8",
+];

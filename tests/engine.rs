@@ -656,14 +656,7 @@ fn watch_reruns_only_what_a_saved_edit_changed() {
 }
 
 /// graphs/paper.ron at a test size whose render (64×48, 6 bands: 73 728 bytes) is a blob.
-const PAPER_SMALL: &[&str] = &[
-    "--set",
-    "trace.width=64",
-    "--set",
-    "trace.height=48",
-    "--set",
-    "trace.spp=8",
-];
+const PAPER_SMALL: &[&str] = common::PAPER_SMALL_TRACE;
 const RENDER_BYTES: u64 = 64 * 48 * 6 * 4;
 
 fn paper(dir: &Path, extra: &[&str]) -> Run {

@@ -312,26 +312,11 @@ impl Engine {
                 }
                 continue;
             }
-            if std::mem::replace(&mut redoing[i], false) {
-                // A recomputation of a node whose cached value did not decode: it replaces
-                // the cached result, and only the nodes waiting for it go on.
+            // A recomputation of a node whose cached value did not decode replaces the cached
+            // result, and only the nodes waiting for it go on.
+            let redo = std::mem::replace(&mut redoing[i], false);
+            if redo {
                 rep.warnings.append(&mut redo_notes[i]);
-                match res {
-                    Ok(r) => {
-                        persist(&r, &rep, superseded);
-                        rep.bytes = r.bytes();
-                        results[i] = Some(r);
-                    }
-                    Err(msg) => rep.status = NodeStatus::Failed(msg),
-                }
-                reports[i] = Some(rep);
-                for w in std::mem::take(&mut redo_waiters[i]) {
-                    awaiting_redo[w] -= 1;
-                    if awaiting_redo[w] == 0 {
-                        ready.push_back(w);
-                    }
-                }
-                continue;
             }
             match res {
                 Ok(r) => {
@@ -340,6 +325,16 @@ impl Engine {
                     results[i] = Some(r);
                 }
                 Err(msg) => rep.status = NodeStatus::Failed(msg),
+            }
+            if redo {
+                reports[i] = Some(rep);
+                for w in std::mem::take(&mut redo_waiters[i]) {
+                    awaiting_redo[w] -= 1;
+                    if awaiting_redo[w] == 0 {
+                        ready.push_back(w);
+                    }
+                }
+                continue;
             }
             observer.node_finished(&rep);
             reports[i] = Some(rep);
