@@ -43,18 +43,6 @@ pub struct BlobRef {
 /// A blob with its content in hand, for writing.
 pub type BlobData = (BlobRef, Arc<Vec<f32>>);
 
-/// The blake3 of a buffer's bytes (on all cores when it is large: blake3's tree hash gives
-/// the same digest whatever the split).
-pub fn hash_bytes(bytes: &[u8]) -> Hash {
-    let mut h = blake3::Hasher::new();
-    if bytes.len() > 1 << 20 {
-        h.update_rayon(bytes);
-    } else {
-        h.update(bytes);
-    }
-    Hash(*h.finalize().as_bytes())
-}
-
 /// The buffer's bytes as stored: little-endian f32.
 pub fn le_bytes(data: &[f32]) -> std::borrow::Cow<'_, [u8]> {
     if cfg!(target_endian = "little") {
@@ -94,7 +82,7 @@ pub fn buffer_hash(data: &Arc<Vec<f32>>) -> Hash {
             }
         }
     }
-    let h = hash_bytes(&le_bytes(data));
+    let h = Hash::of(&le_bytes(data));
     memo_insert(data, h);
     h
 }

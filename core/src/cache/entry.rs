@@ -137,14 +137,7 @@ pub fn encode(key: &Key, outputs: &[OutputRef]) -> Vec<u8> {
 }
 
 fn checksum(body: &[u8]) -> [u8; 32] {
-    // Large entries are hashed on all cores; blake3's tree hash gives the same digest.
-    let mut hasher = blake3::Hasher::new();
-    if body.len() > 1 << 20 {
-        hasher.update_rayon(body);
-    } else {
-        hasher.update(body);
-    }
-    *hasher.finalize().as_bytes()
+    Hash::of(body).0
 }
 
 /// Verify an entry of `key`; the error is a human reason.

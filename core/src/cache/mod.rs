@@ -41,8 +41,16 @@ use blob::{BlobData, BlobRef};
 pub struct Hash(pub [u8; 32]);
 
 impl Hash {
+    /// blake3 of `bytes`. Large buffers (pixel blobs, entries) are hashed on all cores; the
+    /// tree hash gives the same digest either way.
     pub fn of(bytes: &[u8]) -> Hash {
-        Hash(*blake3::hash(bytes).as_bytes())
+        let mut h = blake3::Hasher::new();
+        if bytes.len() > 1 << 20 {
+            h.update_rayon(bytes);
+        } else {
+            h.update(bytes);
+        }
+        Hash(*h.finalize().as_bytes())
     }
     pub fn hex(&self) -> String {
         self.0.iter().map(|b| format!("{b:02x}")).collect()
@@ -334,7 +342,7 @@ pub fn fetch_blob(store: &dyn Store, r: &BlobRef) -> Result<Arc<Vec<f32>>, Strin
         Ok(false) => return Err(format!("blob {} is missing", at())),
         Err(e) => return Err(format!("blob {}: {e}", at())),
     }
-    if blob::hash_bytes(bytemuck::cast_slice(&data)) != r.hash {
+    if Hash::of(bytemuck::cast_slice(&data)) != r.hash {
         let _ = store.remove_blob(&r.hash);
         return Err(format!(
             "corrupt cache blob {}: its content does not match its hash (deleted)",

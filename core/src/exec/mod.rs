@@ -783,11 +783,9 @@ impl NodeRef {
             .iter()
             .filter(|(port, _)| self.file_ports.contains(port))
             .all(|(_, o)| match o.value().map(|v| v.as_ref()) {
-                Ok(Value::Files(files)) => files.iter().all(|f| {
-                    std::fs::read(&f.path)
-                        .map(|b| *blake3::hash(&b).as_bytes() == f.hash)
-                        .unwrap_or(false)
-                }),
+                Ok(Value::Files(files)) => files
+                    .iter()
+                    .all(|f| digest(&f.path) == FileDigest::Content(Hash(f.hash))),
                 Ok(_) => true,
                 // An entry of an incompatible build: run the sink again.
                 Err(_) => false,
