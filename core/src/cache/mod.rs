@@ -151,29 +151,14 @@ impl Output {
         })
     }
 
-    /// An output still encoded in `buf[range]` (checksummed by its entry already) whose
-    /// blobs are in `source` (none: a value without blobs).
-    pub fn encoded(
-        buf: Arc<Vec<u8>>,
-        range: Range<usize>,
-        hash: Hash,
-        byte_size: u64,
-        blobs: Vec<BlobRef>,
-        source: Option<Arc<dyn Store>>,
-    ) -> Output {
+    /// An output still encoded (in an entry checksummed already), decoded on first use.
+    fn encoded(hash: Hash, byte_size: u64, enc: Encoded) -> Output {
         Output {
             hash,
             byte_size,
             cell: Arc::new(LazyValue {
                 value: OnceLock::new(),
-                raw: Mutex::new(Some(Encoded {
-                    buf,
-                    range,
-                    deflated: None,
-                    blobs,
-                    held: HashMap::new(),
-                    source,
-                })),
+                raw: Mutex::new(Some(enc)),
                 fresh: None,
             }),
         }
@@ -289,25 +274,23 @@ impl NodeResult {
         let buf = Arc::new(e.bytes);
         let mut r = NodeResult::default();
         for o in e.outputs {
-            let mut out = Output::encoded(
-                buf.clone(),
-                o.range,
+            let held = o
+                .blobs
+                .iter()
+                .filter_map(|b| Some((b.hash, held.get(&b.hash)?.clone())))
+                .collect();
+            let out = Output::encoded(
                 o.hash,
                 o.byte_size,
-                o.blobs,
-                source.clone(),
+                Encoded {
+                    buf: buf.clone(),
+                    range: o.range,
+                    deflated: o.deflated,
+                    blobs: o.blobs,
+                    held,
+                    source: source.clone(),
+                },
             );
-            if let Some(enc) = Arc::get_mut(&mut out.cell)
-                .and_then(|c| c.raw.get_mut().ok())
-                .and_then(|r| r.as_mut())
-            {
-                enc.deflated = o.deflated;
-                for b in &enc.blobs {
-                    if let Some(d) = held.get(&b.hash) {
-                        enc.held.insert(b.hash, d.clone());
-                    }
-                }
-            }
             r.outputs.insert(o.name, out);
         }
         r
