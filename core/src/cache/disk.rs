@@ -18,21 +18,29 @@
 //! LRU: a read touches the entry's modification time, then its blobs'; a write touches its
 //! blobs after the entry. So a blob is never older than an entry that refers to it, and
 //! eviction — oldest first, entries before blobs on a tie — deletes a blob only after every
-//! entry that refers to it. The size of the folder is kept as a running total: scanned once, on
-//! the first write of the process (a run that only reads never scans), then kept up to date by
-//! the writes; when it passes the cap, an eviction re-scans the folder (other processes write
-//! too) and deletes down to a low-water mark of 90 % of the cap, so the scans are amortised
-//! over many writes and a write costs the same with 10 entries or 100 000.
+//! entry that refers to it. The size of the folder is kept as a running total in a ledger,
+//! `<root>/v3/size` (as ccache keeps its size in counters rather than walking the cache): every
+//! write adds its bytes and every removal subtracts them, read-modify-write under an exclusive
+//! file lock, so processes writing at once count each other. When the total passes the cap an
+//! eviction scans the folder and deletes down to a low-water mark of 90 % of the cap, holding
+//! the lock, and the scan's figure replaces the ledger's. So no write walks the folder (a
+//! relight that writes five entries costs the same with 10 entries or 100 000), and the
+//! ledger's drift — a process killed between a write and its count, a file removed by hand —
+//! lasts only until the next eviction. A missing or unreadable ledger is rebuilt by one scan.
 
+use std::fs::File;
+use std::os::unix::fs::FileExt;
 use std::path::{Path, PathBuf};
+use std::sync::{Mutex, MutexGuard};
 use std::time::{Duration, SystemTime};
 
 use super::blob::BlobRef;
 pub use super::CacheError;
 use super::{entry::MAX_ENTRY_BYTES, CacheStats, Cleared, Hash, Key, Store};
 
-/// Serialises [`DiskCache::evict_to_cap`] within a process.
-static EVICTION: std::sync::Mutex<()> = std::sync::Mutex::new(());
+/// Serialises evictions within a process: a file lock is held per open file, so two
+/// `DiskCache`s of one folder in a process are kept apart by this instead.
+static EVICTION: Mutex<()> = Mutex::new(());
 
 /// A file of the cache folder with its metadata.
 type FileMeta = (PathBuf, std::fs::Metadata);
@@ -49,9 +57,57 @@ const LOW_WATER_PERCENT: u64 = 90;
 pub struct DiskCache {
     root: PathBuf,
     cap: u64,
-    /// Bytes in the folder as last scanned plus what this process wrote since; `None` until
-    /// the first write.
-    size: std::sync::Mutex<Option<u64>>,
+    /// The size ledger (module doc), opened on the first write; its mutex also keeps this
+    /// process's threads from interleaving their updates, which a file lock does not.
+    ledger: Mutex<Ledger>,
+}
+
+/// The folder's running size, `v3/size`: a zero-padded decimal byte count and a newline,
+/// rewritten in place (a torn write reads as garbage, which means "count again").
+#[derive(Default)]
+struct Ledger {
+    file: Option<File>,
+    /// Where the ledger cannot be opened (a read-only folder that still takes writes is
+    /// unusual, but not an error): this process's own running total, scanned once.
+    local: Option<u64>,
+}
+
+const LEDGER_WIDTH: usize = 20;
+
+impl Ledger {
+    fn read(&self) -> Option<u64> {
+        let Some(f) = &self.file else {
+            return self.local;
+        };
+        let mut buf = [0u8; LEDGER_WIDTH + 1];
+        let n = f.read_at(&mut buf, 0).ok()?;
+        std::str::from_utf8(&buf[..n]).ok()?.trim().parse().ok()
+    }
+
+    fn write(&mut self, total: u64) {
+        match &self.file {
+            Some(f) => {
+                let text = format!("{total:0LEDGER_WIDTH$}\n");
+                // Best effort: a failed update is drift, corrected at the next eviction. The
+                // length is set too, in case a longer text was there (written by hand).
+                let _ = f.write_all_at(text.as_bytes(), 0);
+                let _ = f.set_len(text.len() as u64);
+            }
+            None => self.local = Some(total),
+        }
+    }
+}
+
+/// The ledger locked for this process (mutex) and against others (exclusive file lock, released
+/// on drop).
+struct LockedLedger<'a>(MutexGuard<'a, Ledger>);
+
+impl Drop for LockedLedger<'_> {
+    fn drop(&mut self) {
+        if let Some(f) = &self.0.file {
+            let _ = f.unlock();
+        }
+    }
 }
 
 /// What a scan of the folder found.
@@ -60,6 +116,17 @@ struct Scan {
     entries: Vec<FileMeta>,
     blobs: Vec<FileMeta>,
     temps: Vec<FileMeta>,
+}
+
+impl Scan {
+    /// Bytes of the entries and blobs (what the cap bounds).
+    fn bytes(&self) -> u64 {
+        self.entries
+            .iter()
+            .chain(&self.blobs)
+            .map(|(_, m)| m.len())
+            .sum()
+    }
 }
 
 impl DiskCache {
@@ -73,7 +140,7 @@ impl DiskCache {
         let c = DiskCache {
             root: root.to_path_buf(),
             cap,
-            size: std::sync::Mutex::new(None),
+            ledger: Mutex::new(Ledger::default()),
         };
         let tmp = c.tmp_dir();
         std::fs::create_dir_all(&tmp).map_err(|source| CacheError::Io {
@@ -185,35 +252,62 @@ impl DiskCache {
         s
     }
 
-    /// Count `bytes` just written into the running size, and evict when it passes the cap.
+    fn ledger_path(&self) -> PathBuf {
+        self.version_dir().join("size")
+    }
+
+    /// The ledger, opened if need be and locked.
+    fn lock_ledger(&self) -> LockedLedger<'_> {
+        let mut g = self.ledger.lock().unwrap_or_else(|e| e.into_inner());
+        if g.file.is_none() && g.local.is_none() {
+            g.file = File::options()
+                .read(true)
+                .write(true)
+                .create(true)
+                .truncate(false)
+                .open(self.ledger_path())
+                .ok();
+        }
+        // A lock that cannot be taken (a file system without locks) leaves the count racy
+        // between processes, never the cache invalid.
+        if let Some(f) = &g.file {
+            let _ = f.lock();
+        }
+        LockedLedger(g)
+    }
+
+    /// Count `bytes` just written into the ledger, and evict when the total passes the cap.
     fn grew(&self, bytes: u64) {
-        let over = {
-            let mut size = self.size.lock().unwrap_or_else(|e| e.into_inner());
-            let now = match *size {
-                Some(s) => s + bytes,
-                // The one scan of a process that writes (it includes what was just written).
-                None => {
-                    let s = self.scan();
-                    s.entries.iter().chain(&s.blobs).map(|(_, m)| m.len()).sum()
-                }
-            };
-            *size = Some(now);
-            now > self.cap
+        let mut l = self.lock_ledger();
+        let total = match l.0.read() {
+            Some(s) => s.saturating_add(bytes),
+            // The ledger's first use, or one found torn: count the folder (the scan includes
+            // what was just written).
+            None => self.scan().bytes(),
         };
-        if over {
-            self.evict_to_cap();
+        let total = if total > self.cap {
+            self.evict().2
+        } else {
+            total
+        };
+        l.0.write(total);
+    }
+
+    /// Take `bytes` just removed off the ledger.
+    fn shrank(&self, bytes: u64) {
+        let mut l = self.lock_ledger();
+        if let Some(s) = l.0.read() {
+            l.0.write(s.saturating_sub(bytes));
         }
     }
 
     /// Delete least recently used entries and blobs until the cache is within its cap (down to
-    /// the low-water mark): (files, bytes) removed. Each deletion removes a whole file; an
-    /// entry goes before any blob it refers to (see the module doc), so the cache stays valid
-    /// at every step. Re-scans the folder: other processes may have written or evicted.
-    pub fn evict_to_cap(&self) -> (u64, u64) {
-        // One eviction at a time in a process: two threads that put at once would each list
-        // the same entries and each delete down to the cap, together far below it (the cache
-        // stayed valid, but a 60 % cap once lost every entry). A poisoned lock only means a
-        // panic elsewhere; the listing below is taken afresh either way.
+    /// the low-water mark): (files, bytes) removed, and the bytes left. Each deletion removes a
+    /// whole file; an entry goes before any blob it refers to (see the module doc), so the
+    /// cache stays valid at every step. Scans the folder rather than trusting the ledger (it
+    /// drifts), and is called with the ledger locked.
+    fn evict(&self) -> (u64, u64, u64) {
+        // A poisoned lock only means a panic elsewhere; the listing below is taken afresh.
         let _one = EVICTION.lock().unwrap_or_else(|e| e.into_inner());
         let scan = self.scan();
         let mut files: Vec<(SystemTime, bool, PathBuf, u64)> = scan
@@ -248,8 +342,7 @@ impl DiskCache {
                 }
             }
         }
-        *self.size.lock().unwrap_or_else(|e| e.into_inner()) = Some(total);
-        (n, freed)
+        (n, freed, total)
     }
 
     /// Set a file's modification time to now (its last use); `Ok(false)` when it is absent.
@@ -333,8 +426,13 @@ impl Store for DiskCache {
     }
 
     fn remove(&self, key: &Key) -> Result<(), CacheError> {
-        match std::fs::remove_file(self.entry_path(key)) {
-            Ok(()) => Ok(()),
+        let path = self.entry_path(key);
+        let len = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
+        match std::fs::remove_file(&path) {
+            Ok(()) => {
+                self.shrank(len);
+                Ok(())
+            }
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
             Err(source) => Err(CacheError::Io {
                 path: self.entry_path(key),
@@ -393,8 +491,12 @@ impl Store for DiskCache {
 
     fn remove_blob(&self, hash: &Hash) -> Result<(), CacheError> {
         let path = self.blob_path(hash);
+        let len = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
         match std::fs::remove_file(&path) {
-            Ok(()) => Ok(()),
+            Ok(()) => {
+                self.shrank(len);
+                Ok(())
+            }
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
             Err(source) => Err(CacheError::Io { path, source }),
         }
@@ -465,7 +567,10 @@ impl Store for DiskCache {
                 let _ = std::fs::remove_dir_all(d);
             }
         }
-        *self.size.lock().unwrap_or_else(|e| e.into_inner()) = None;
+        let mut l = self.lock_ledger();
+        let left = self.scan().bytes();
+        l.0.write(left);
+        drop(l);
         Ok(c)
     }
 }
@@ -555,5 +660,101 @@ mod tests {
             assert_eq!(layers.get(k, &mut w).is_some(), *p);
         }
         assert!(w.is_empty(), "{w:?}");
+    }
+
+    /// The ledger's figure, read as a later process would.
+    fn ledger_of(c: &DiskCache) -> Option<u64> {
+        std::fs::read_to_string(c.ledger_path())
+            .ok()?
+            .trim()
+            .parse()
+            .ok()
+    }
+
+    #[test]
+    fn the_size_ledger_counts_every_writer_and_agrees_with_a_scan() {
+        // Two handles on one folder stand for two processes (each has its own ledger file
+        // handle and lock); the reference is a full scan (`stats`), which the ledger replaces.
+        let dir = tempfile::tempdir().unwrap();
+        let a = DiskCache::open(dir.path()).unwrap();
+        let b = DiskCache::open(dir.path()).unwrap();
+        let blob_bytes = vec![7u8; 4096];
+        for i in 0..40u8 {
+            let k = Hash::of(&[i]);
+            let (c, other) = if i % 2 == 0 { (&a, &b) } else { (&b, &a) };
+            if i % 5 == 0 {
+                let h = Hash::of(&[i, 1]);
+                c.put_blob(&h, &blob_bytes).unwrap();
+                // The same blob again from the other writer: already there, not counted twice.
+                other.put_blob(&h, &blob_bytes).unwrap();
+            }
+            c.put(&k, &entry_of(&k, 100 + i as usize), &[]).unwrap();
+            // A put of a present entry writes nothing.
+            other.put(&k, &entry_of(&k, 100 + i as usize), &[]).unwrap();
+        }
+        assert_eq!(ledger_of(&a), Some(a.stats().unwrap().bytes));
+        // Removals are taken off, by whichever handle removes.
+        a.remove(&Hash::of(&[3u8])).unwrap();
+        b.remove_blob(&Hash::of(&[10u8, 1])).unwrap();
+        a.remove(&Hash::of(&[200u8])).unwrap(); // absent: nothing to take off
+        assert_eq!(ledger_of(&a), Some(a.stats().unwrap().bytes));
+        // `cache clear` leaves the ledger at what is left.
+        a.clear(None).unwrap();
+        assert_eq!(ledger_of(&a), Some(0));
+    }
+
+    #[test]
+    fn a_torn_or_missing_ledger_is_counted_again_by_a_scan() {
+        let dir = tempfile::tempdir().unwrap();
+        let c = DiskCache::open(dir.path()).unwrap();
+        let k = Hash::of(b"k");
+        c.put(&k, &entry_of(&k, 500), &[]).unwrap();
+        let one = c.stats().unwrap().bytes;
+        for torn in ["", "12x\n", "99999999999999999999999999\n"] {
+            std::fs::write(c.ledger_path(), torn).unwrap();
+            let d = DiskCache::open(dir.path()).unwrap();
+            let k2 = Hash::of(torn.as_bytes());
+            d.put(&k2, &entry_of(&k2, 300), &[]).unwrap();
+            assert_eq!(ledger_of(&d), Some(d.stats().unwrap().bytes), "{torn:?}");
+            d.remove(&k2).unwrap();
+            assert_eq!(ledger_of(&d), Some(one));
+        }
+        std::fs::remove_file(c.ledger_path()).unwrap();
+        let d = DiskCache::open(dir.path()).unwrap();
+        let k3 = Hash::of(b"k3");
+        d.put(&k3, &entry_of(&k3, 300), &[]).unwrap();
+        assert_eq!(ledger_of(&d), Some(d.stats().unwrap().bytes));
+    }
+
+    #[test]
+    fn a_ledger_that_undercounts_still_leaves_the_cache_within_its_cap() {
+        // Drift (a process killed between its write and its count): the ledger says less than
+        // the folder holds. The write that takes it past the cap scans, and the scan decides.
+        let dir = tempfile::tempdir().unwrap();
+        let one = entry_of(&Hash::of(b"x"), 1000).len() as u64;
+        let c = DiskCache::open_with_cap(dir.path(), 3 * one + one / 2).unwrap();
+        for i in 0..3u8 {
+            let k = Hash::of(&[i]);
+            c.put(&k, &entry_of(&k, 1000), &[]).unwrap();
+        }
+        std::fs::write(c.ledger_path(), format!("{:020}\n", 3 * one)).unwrap();
+        // Two more entries written behind the ledger's back (another process, killed).
+        for i in 3..5u8 {
+            let k = Hash::of(&[i]);
+            std::fs::write(c.entry_path(&k), entry_of(&k, 1000)).unwrap_or_else(|_| {
+                std::fs::create_dir_all(c.entry_path(&k).parent().unwrap()).unwrap();
+                std::fs::write(c.entry_path(&k), entry_of(&k, 1000)).unwrap()
+            });
+        }
+        let k = Hash::of(&[9u8]);
+        c.put(&k, &entry_of(&k, 1000), &[]).unwrap();
+        let s = c.stats().unwrap();
+        assert!(
+            s.bytes <= s.cap.unwrap(),
+            "{} > {}",
+            s.bytes,
+            s.cap.unwrap()
+        );
+        assert_eq!(ledger_of(&c), Some(s.bytes));
     }
 }

@@ -14,8 +14,7 @@ use std::collections::{BTreeMap, VecDeque};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
-use std::sync::mpsc;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, TryLockError};
 use std::time::Instant;
 
 use crate::cache::disk::DiskCache;
@@ -169,182 +168,35 @@ impl Engine {
                 waiting[i] += 1;
             }
         }
-        let mut results: Vec<Option<Arc<NodeResult>>> = vec![None; n];
-        let mut reports: Vec<Option<NodeReport>> = vec![None; n];
-        let mut ready: VecDeque<usize> = (0..n).filter(|&i| needed[i] && waiting[i] == 0).collect();
-        let mut in_flight = 0usize;
-        let (tx, rx) = mpsc::channel::<Msg>();
-        // A cached input whose value turns out not to decode (a blob found corrupt or gone
-        // when read, an entry of an incompatible build) is recomputed once: its entry is
-        // deleted, the node that produced it re-runs and the node that needed it runs after.
-        let mut retried = vec![false; n];
-        let mut redoing = vec![false; n];
-        let mut redo_waiters: Vec<Vec<usize>> = vec![Vec::new(); n];
-        let mut awaiting_redo = vec![0usize; n];
-        let mut redo_notes: Vec<Vec<String>> = vec![Vec::new(); n];
-        let cancel = Arc::new(AtomicBool::new(false));
-
-        // `in_place_scope` runs this coordinating closure on the calling thread (not a pool
-        // worker), so blocking on the channel never starves the pool, even with `-j 1`.
-        pool.in_place_scope(|scope| loop {
-            while let Some(i) = ready.pop_front() {
-                let node = &graph.nodes[i];
-                // A node whose input failed is skipped, and so are its dependents.
-                let failed_input = node.inputs.iter().find_map(|e| {
-                    reports[e.from].as_ref().and_then(|r| match &r.status {
-                        NodeStatus::Failed(_) | NodeStatus::Skipped(_) => {
-                            Some(graph.nodes[e.from].id.clone())
-                        }
-                        _ => None,
-                    })
-                });
-                if let Some(dep) = failed_input {
-                    let rep = NodeReport::new(
-                        node,
-                        NodeStatus::Skipped(format!("input node `{dep}` failed")),
-                    );
-                    observer.node_finished(&rep);
-                    reports[i] = Some(rep);
-                    for &d in &dependents[i] {
-                        waiting[d] -= 1;
-                        if waiting[d] == 0 {
-                            ready.push_back(d);
-                        }
-                    }
-                    continue;
-                }
-                let inputs = node
-                    .inputs
-                    .iter()
-                    .map(|e| {
-                        let out = results[e.from]
-                            .as_ref()
-                            .and_then(|r| r.outputs.get(&e.from_port).cloned());
-                        (e.port.clone(), e.index, out, e.from)
-                    })
-                    .collect();
-                let job = Job {
-                    index: i,
-                    graph_node: NodeRef::new(graph, i),
-                    inputs,
-                    checked: opts.checked,
-                    shard: opts.shard,
-                    cancel: cancel.clone(),
-                    files: Vec::new(),
-                };
-                let tx = tx.clone();
-                in_flight += 1;
-                scope.spawn(move |_| {
-                    let out = match self.prepare(job) {
-                        Prepared::Done(res, rep) => Finished {
-                            index: i,
-                            result: res,
-                            report: *rep,
-                            undecodable: Vec::new(),
-                            superseded: Vec::new(),
-                        },
-                        Prepared::Evaluate(work) => work.evaluate(self),
-                    };
-                    let _ = tx.send(Msg::Finished(Box::new(out)));
-                });
-            }
-            if in_flight == 0 {
-                break;
-            }
-            let Finished {
-                index: i,
-                result: res,
-                report: mut rep,
-                undecodable,
-                superseded,
-            } = match rx.recv() {
-                Ok(Msg::Finished(f)) => *f,
-                Ok(Msg::Stored(i, warnings, notes)) => {
-                    in_flight -= 1;
-                    if let Some(r) = reports[i].as_mut() {
-                        r.warnings.extend(warnings);
-                        r.notes.extend(notes);
-                    }
-                    continue;
-                }
-                Err(_) => break,
-            };
-            in_flight -= 1;
-            // A computed result goes into the memory cache now and into the persistent stores
-            // on the pool, off the critical path: its dependents start at once instead of
-            // after the entry's fsyncs (milliseconds each on a real disk, once per node on the
-            // relight path). Its warnings join its report when the write is done; the run
-            // ends after every write.
-            let mut persist = |r: &Arc<NodeResult>, rep: &NodeReport, superseded: Vec<Key>| {
-                let Some(key) = rep.key else { return };
-                if rep.status != NodeStatus::Computed || !rep.cacheable {
-                    return;
-                }
-                self.memory.put(key, r.clone());
-                if self.layers.is_empty() {
-                    return;
-                }
-                let (r, tx) = (r.clone(), tx.clone());
-                in_flight += 1;
-                scope.spawn(move |_| {
-                    let (mut w, mut notes) = (Vec::new(), Vec::new());
-                    self.persist(&key, &r, &superseded, &mut w, &mut notes);
-                    let _ = tx.send(Msg::Stored(i, w, notes));
-                });
-            };
-            if !undecodable.is_empty() && !retried[i] {
-                retried[i] = true;
-                if let Err(msg) = &res {
-                    for &u in &undecodable {
-                        if let Some(k) = reports[u].as_ref().and_then(|r| r.key) {
-                            self.memory.remove(&k);
-                            self.layers.remove(&k, &mut redo_notes[u]);
-                        }
-                        redo_notes[u].push(format!(
-                            "its cached value could not be read ({msg}); deleted and recomputed"
-                        ));
-                        redo_waiters[u].push(i);
-                        awaiting_redo[i] += 1;
-                        if !std::mem::replace(&mut redoing[u], true) {
-                            ready.push_back(u);
-                        }
-                    }
-                }
-                continue;
-            }
-            // A recomputation of a node whose cached value did not decode replaces the cached
-            // result, and only the nodes waiting for it go on.
-            let redo = std::mem::replace(&mut redoing[i], false);
-            if redo {
-                rep.warnings.append(&mut redo_notes[i]);
-            }
-            match res {
-                Ok(r) => {
-                    persist(&r, &rep, superseded);
-                    rep.bytes = r.bytes();
-                    results[i] = Some(r);
-                }
-                Err(msg) => rep.status = NodeStatus::Failed(msg),
-            }
-            if redo {
-                reports[i] = Some(rep);
-                for w in std::mem::take(&mut redo_waiters[i]) {
-                    awaiting_redo[w] -= 1;
-                    if awaiting_redo[w] == 0 {
-                        ready.push_back(w);
-                    }
-                }
-                continue;
-            }
-            observer.node_finished(&rep);
-            reports[i] = Some(rep);
-            for &d in &dependents[i] {
-                waiting[d] -= 1;
-                if waiting[d] == 0 {
-                    ready.push_back(d);
-                }
-            }
-        });
+        let ready = (0..n).filter(|&i| needed[i] && waiting[i] == 0).collect();
+        let run = Dispatch {
+            engine: self,
+            graph,
+            opts,
+            observer,
+            cancel: Arc::new(AtomicBool::new(false)),
+            inbox: Mutex::new(Vec::new()),
+            sched: Mutex::new(Sched {
+                ready,
+                dependents,
+                waiting,
+                results: vec![None; n],
+                reports: vec![None; n],
+                retried: vec![false; n],
+                redoing: vec![false; n],
+                redo_waiters: vec![Vec::new(); n],
+                awaiting_redo: vec![0; n],
+                redo_notes: vec![Vec::new(); n],
+            }),
+        };
+        // The calling thread only starts the first jobs and waits for the scope: each job, when
+        // it ends, does the bookkeeping and spawns what became ready (`Dispatch::pump`).
+        pool.in_place_scope(|scope| run.pump(scope));
+        let Sched {
+            mut results,
+            mut reports,
+            ..
+        } = run.sched.into_inner().unwrap_or_else(|e| e.into_inner());
 
         let mut out = RunReport {
             graph: graph.path.clone(),
@@ -797,7 +649,251 @@ impl NodeRef {
 /// the node it comes from.
 type JobInput = (String, Option<usize>, Option<Output>, usize);
 
-/// What the pool tells the coordinating thread.
+/// One run's scheduling: the state of the graph's nodes, and the jobs' messages about them.
+///
+/// There is no coordinating thread. A job that ends posts its message to `inbox` and, if no
+/// other thread is doing so, takes `sched` and handles every waiting message, spawning the jobs
+/// that became ready. A job spawned from a pool thread goes onto that thread's own queue, so a
+/// chain of nodes (the relight path: `relit` → `xyz` → `display` → `output`) runs on one
+/// thread, each node as soon as its input is ready, with no thread woken between them (a
+/// handover to a sleeping thread cost up to milliseconds per edge on a virtual machine).
+struct Dispatch<'a> {
+    engine: &'a Engine,
+    graph: &'a Graph,
+    opts: &'a RunOptions,
+    observer: &'a dyn RunObserver,
+    cancel: Arc<AtomicBool>,
+    inbox: Mutex<Vec<Msg>>,
+    sched: Mutex<Sched>,
+}
+
+/// What the scheduler knows of each node (indexed like `graph.nodes`).
+struct Sched {
+    ready: VecDeque<usize>,
+    dependents: Vec<Vec<usize>>,
+    /// Inputs still to finish.
+    waiting: Vec<usize>,
+    results: Vec<Option<Arc<NodeResult>>>,
+    reports: Vec<Option<NodeReport>>,
+    // A cached input whose value turns out not to decode (a blob found corrupt or gone when
+    // read, an entry of an incompatible build) is recomputed once: its entry is deleted, the
+    // node that produced it re-runs and the node that needed it runs after.
+    retried: Vec<bool>,
+    redoing: Vec<bool>,
+    redo_waiters: Vec<Vec<usize>>,
+    awaiting_redo: Vec<usize>,
+    redo_notes: Vec<Vec<String>>,
+}
+
+impl<'a> Dispatch<'a> {
+    fn post(&self, m: Msg) {
+        self.inbox.lock().unwrap_or_else(|e| e.into_inner()).push(m);
+    }
+
+    /// Handle the waiting messages and spawn what became ready, unless another thread is at
+    /// it (it sees this thread's message: it looks at the inbox again after letting go).
+    fn pump(&'a self, scope: &rayon::Scope<'a>) {
+        loop {
+            let mut s = match self.sched.try_lock() {
+                Ok(s) => s,
+                Err(TryLockError::Poisoned(e)) => e.into_inner(),
+                Err(TryLockError::WouldBlock) => return,
+            };
+            loop {
+                let msgs =
+                    std::mem::take(&mut *self.inbox.lock().unwrap_or_else(|e| e.into_inner()));
+                if msgs.is_empty() {
+                    break;
+                }
+                for m in msgs {
+                    self.handle(&mut s, m, scope);
+                }
+            }
+            self.dispatch(&mut s, scope);
+            drop(s);
+            if self
+                .inbox
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .is_empty()
+            {
+                return;
+            }
+        }
+    }
+
+    /// Spawn a job for every ready node (skipping those whose input failed).
+    fn dispatch(&'a self, s: &mut Sched, scope: &rayon::Scope<'a>) {
+        let graph = self.graph;
+        while let Some(i) = s.ready.pop_front() {
+            let node = &graph.nodes[i];
+            // A node whose input failed is skipped, and so are its dependents.
+            let failed_input = node.inputs.iter().find_map(|e| {
+                s.reports[e.from].as_ref().and_then(|r| match &r.status {
+                    NodeStatus::Failed(_) | NodeStatus::Skipped(_) => {
+                        Some(graph.nodes[e.from].id.clone())
+                    }
+                    _ => None,
+                })
+            });
+            if let Some(dep) = failed_input {
+                let rep = NodeReport::new(
+                    node,
+                    NodeStatus::Skipped(format!("input node `{dep}` failed")),
+                );
+                self.observer.node_finished(&rep);
+                s.reports[i] = Some(rep);
+                s.release_dependents(i);
+                continue;
+            }
+            let inputs = node
+                .inputs
+                .iter()
+                .map(|e| {
+                    let out = s.results[e.from]
+                        .as_ref()
+                        .and_then(|r| r.outputs.get(&e.from_port).cloned());
+                    (e.port.clone(), e.index, out, e.from)
+                })
+                .collect();
+            let job = Job {
+                index: i,
+                graph_node: NodeRef::new(graph, i),
+                inputs,
+                checked: self.opts.checked,
+                shard: self.opts.shard,
+                cancel: self.cancel.clone(),
+                files: Vec::new(),
+            };
+            scope.spawn(move |scope| {
+                let out = match self.engine.prepare(job) {
+                    Prepared::Done(res, rep) => Finished {
+                        index: i,
+                        result: res,
+                        report: *rep,
+                        undecodable: Vec::new(),
+                        superseded: Vec::new(),
+                    },
+                    Prepared::Evaluate(work) => work.evaluate(self.engine),
+                };
+                self.post(Msg::Finished(Box::new(out)));
+                self.pump(scope);
+            });
+        }
+    }
+
+    /// A result goes into the memory cache now and into the persistent stores on the pool,
+    /// off the critical path: its dependents start at once instead of after the entry's
+    /// fsyncs (milliseconds each on a real disk, once per node on the relight path). Its
+    /// warnings join its report when the write is done; the run ends after every write.
+    fn persist(
+        &'a self,
+        i: usize,
+        r: &Arc<NodeResult>,
+        rep: &NodeReport,
+        superseded: Vec<Key>,
+        scope: &rayon::Scope<'a>,
+    ) {
+        let Some(key) = rep.key else { return };
+        if rep.status != NodeStatus::Computed || !rep.cacheable {
+            return;
+        }
+        let engine = self.engine;
+        engine.memory.put(key, r.clone());
+        if engine.layers.is_empty() {
+            return;
+        }
+        let r = r.clone();
+        scope.spawn(move |scope| {
+            let (mut w, mut notes) = (Vec::new(), Vec::new());
+            engine.persist(&key, &r, &superseded, &mut w, &mut notes);
+            self.post(Msg::Stored(i, w, notes));
+            self.pump(scope);
+        });
+    }
+
+    fn handle(&'a self, s: &mut Sched, msg: Msg, scope: &rayon::Scope<'a>) {
+        let Finished {
+            index: i,
+            result: res,
+            report: mut rep,
+            undecodable,
+            superseded,
+        } = match msg {
+            Msg::Finished(f) => *f,
+            Msg::Stored(i, warnings, notes) => {
+                if let Some(r) = s.reports[i].as_mut() {
+                    r.warnings.extend(warnings);
+                    r.notes.extend(notes);
+                }
+                return;
+            }
+        };
+        let engine = self.engine;
+        if !undecodable.is_empty() && !s.retried[i] {
+            s.retried[i] = true;
+            if let Err(msg) = &res {
+                for &u in &undecodable {
+                    if let Some(k) = s.reports[u].as_ref().and_then(|r| r.key) {
+                        engine.memory.remove(&k);
+                        engine.layers.remove(&k, &mut s.redo_notes[u]);
+                    }
+                    s.redo_notes[u].push(format!(
+                        "its cached value could not be read ({msg}); deleted and recomputed"
+                    ));
+                    s.redo_waiters[u].push(i);
+                    s.awaiting_redo[i] += 1;
+                    if !std::mem::replace(&mut s.redoing[u], true) {
+                        s.ready.push_back(u);
+                    }
+                }
+            }
+            return;
+        }
+        // A recomputation of a node whose cached value did not decode replaces the cached
+        // result, and only the nodes waiting for it go on.
+        let redo = std::mem::replace(&mut s.redoing[i], false);
+        if redo {
+            rep.warnings.append(&mut s.redo_notes[i]);
+        }
+        match res {
+            Ok(r) => {
+                self.persist(i, &r, &rep, superseded, scope);
+                rep.bytes = r.bytes();
+                s.results[i] = Some(r);
+            }
+            Err(msg) => rep.status = NodeStatus::Failed(msg),
+        }
+        if redo {
+            s.reports[i] = Some(rep);
+            for w in std::mem::take(&mut s.redo_waiters[i]) {
+                s.awaiting_redo[w] -= 1;
+                if s.awaiting_redo[w] == 0 {
+                    s.ready.push_back(w);
+                }
+            }
+            return;
+        }
+        self.observer.node_finished(&rep);
+        s.reports[i] = Some(rep);
+        s.release_dependents(i);
+    }
+}
+
+impl Sched {
+    /// Node `i` is done (finished, failed or skipped): its dependents wait for one input less.
+    fn release_dependents(&mut self, i: usize) {
+        for k in 0..self.dependents[i].len() {
+            let d = self.dependents[i][k];
+            self.waiting[d] -= 1;
+            if self.waiting[d] == 0 {
+                self.ready.push_back(d);
+            }
+        }
+    }
+}
+
+/// What a job tells the scheduler.
 enum Msg {
     Finished(Box<Finished>),
     /// Node `i`'s result is in the persistent stores; the warnings and notes of writing it.

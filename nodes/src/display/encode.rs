@@ -545,15 +545,47 @@ pub fn count_out_of_gamut(
         matrix.len(),
         src.len() / channels.max(1) * 3,
     )?;
+    // The common channel counts get a loop the compiler unrolls: on the relight path this
+    // count is the one pass over the pixels before the sink's.
+    let count: fn(&[f32], &[f32]) -> usize = match channels {
+        3 => count_outside_n::<3>,
+        6 => count_outside_n::<6>,
+        8 => count_outside_n::<8>,
+        _ => |s, m| {
+            let n = m.len() / 3;
+            s.chunks_exact(n)
+                .filter(|p| outside(linear_rgb_dyn(m, p, n)))
+                .count()
+        },
+    };
     let counts: Vec<usize> = src
         .par_chunks(CHUNK * channels)
-        .map(|s| {
-            s.chunks_exact(channels)
-                .filter(|p| outside(linear_rgb_dyn(matrix, p, channels)))
-                .count()
-        })
+        .map(|s| count(s, matrix))
         .collect();
     Ok(counts.iter().sum())
+}
+
+/// Out-of-gamut pixels of `N`-channel `src` under the 3×`N` `matrix`: the same sums, in the
+/// same order, as [`linear_rgb_dyn`].
+fn count_outside_n<const N: usize>(src: &[f32], matrix: &[f32]) -> usize {
+    let mut rows = [[0f32; N]; 3];
+    for (r, row) in rows.iter_mut().enumerate() {
+        row.copy_from_slice(&matrix[r * N..(r + 1) * N]);
+    }
+    let (pixels, _) = src.as_chunks::<N>();
+    pixels
+        .iter()
+        .filter(|p| {
+            let rgb = rows.map(|row| {
+                let mut acc = 0.0f32;
+                for k in 0..N {
+                    acc += row[k] * p[k];
+                }
+                acc
+            });
+            outside(rgb)
+        })
+        .count()
 }
 
 /// As [`encode_image_u8`], 16-bit codes: round(65535 · encode(v)) with the exact curve.
@@ -771,7 +803,7 @@ mod tests {
         // modes; the counts against `count_out_of_gamut`.
         for gamut in [Gamut::Clip, Gamut::PreserveHue] {
             let enc = DisplayEncoder::new(Transfer::Srgb, gamut, [0.2126, 0.7152, 0.0722]);
-            for c in [1usize, 2, 3, 5, 6, 7, 9, 16, 17, 20] {
+            for c in [1usize, 2, 3, 5, 6, 7, 8, 9, 16, 17, 20] {
                 let px = 1000 + c;
                 let mut src: Vec<f32> = (0..px * c)
                     .map(|i| (((i * 7919) % 1301) as f32 / 1000.0) - 0.1)
