@@ -65,7 +65,7 @@ ci_quiet ctr -v "$work/cache-ctr:/cache" "$tag" \
     specgraph run graphs/paper.ron "${small[@]}" --shard 0/2 --cache /cache
 n=$(find "$work/cache-host/v3" -name '*.entry' | wc -l)
 [ "$n" -gt 0 ] || { echo "image: the shard outside left no cache entry" >&2; exit 1; }
-if ! diff -r -x tmp "$work/cache-host/v3" "$work/cache-ctr/v3" >&2; then
+if ! diff -r -x tmp -x size "$work/cache-host/v3" "$work/cache-ctr/v3" >&2; then
     echo "image: shard 0/2 inside the container left other cache entries than outside" >&2
     exit 1
 fi

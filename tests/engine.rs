@@ -224,7 +224,8 @@ fn cache_entries(dir: &Path) -> Vec<std::path::PathBuf> {
     let mut out = Vec::new();
     let v3 = dir.join("graphs/.specgraph-cache/v3");
     for d in std::fs::read_dir(&v3).unwrap().flatten() {
-        if d.file_name() == "tmp" || d.file_name() == "blobs" {
+        // Entry folders only: not the temporary or blob folders, nor the size ledger.
+        if d.file_name() == "tmp" || d.file_name() == "blobs" || !d.path().is_dir() {
             continue;
         }
         for f in std::fs::read_dir(d.path()).unwrap().flatten() {

@@ -1,12 +1,14 @@
 //! Issue 21's disk-cache figure: the time of a `put` against the number of entries already in
-//! the cache, 100 → 1 000 → 10 000 → 100 000 small entries. The cache keeps a running size
-//! (one scan on its first write, eviction scans only past the cap), so the figures must be
-//! flat within noise; before, every put listed and stat-ed the whole folder.
+//! the cache, 100 → 1 000 → 10 000 → 100 000 small entries. The cache keeps its size in a
+//! ledger (`v3/size`; eviction scans only past the cap), so the figures must be flat within
+//! noise, the first put of a process included; before, every put listed and stat-ed the whole
+//! folder, and then (until the ledger) the first put of every process did.
 //!
-//! The folder is pre-filled quickly (valid entry files written directly, without fsync: the
-//! figure is about the puts, not the filling), then a fresh `DiskCache` — a new process, as
-//! far as the cache knows — makes one put (its scan, timed apart) and a batch of real puts of
-//! new small entries, timed. Each size is measured in 3 rounds (a new batch each), interleaved
+//! The folder is pre-filled quickly (valid entry files written directly, without fsync or
+//! ledger: the figure is about the puts, not the filling); the ledger is then deleted and
+//! rebuilt by one put (its scan, timed apart: what the first put after an upgrade costs), and
+//! a fresh `DiskCache` — a new process, as far as the cache knows — makes one put (timed
+//! apart) and a batch of real puts of new small entries, timed. Each size is measured in 3 rounds (a new batch each), interleaved
 //! with nothing else; the median per-put time is printed with its ratio to the 100-entry one.
 
 use std::path::Path;
@@ -55,6 +57,15 @@ pub fn run() {
         fill(&DiskCache::open(root).expect("cache"), filled, size);
         let fill_s = t.elapsed().as_secs_f64();
         filled = size;
+        let _ = std::fs::remove_file(root.join("v3/size"));
+        let t = Instant::now();
+        n += 1;
+        let key = Hash::of(format!("put-{n}").as_bytes());
+        DiskCache::open(root)
+            .expect("cache")
+            .put(&key, &small_entry(&key), &[])
+            .expect("put");
+        let rebuild = t.elapsed().as_secs_f64() * 1e3;
         let mut per_put = Vec::new();
         let mut first = Vec::new();
         for _ in 0..3 {
@@ -81,8 +92,8 @@ pub fn run() {
         let b = *base.get_or_insert(us);
         println!(
             "{size:>7} entries: put {us:.1} µs (median of 3 batches of {batch}), ratio to 100 \
-             entries {:.2}; the first put of a process (one scan of the folder) {first:.1} ms; \
-             pre-fill {fill_s:.1} s",
+             entries {:.2}; the first put of a process {first:.2} ms; the put that rebuilds a \
+             missing ledger (one scan of the folder) {rebuild:.1} ms; pre-fill {fill_s:.1} s",
             us / b
         );
     }

@@ -1,9 +1,10 @@
 //! The scheduler (design.md §3.2): run the ancestors of the requested targets, independent
 //! branches in parallel, each node through the caches.
 //!
-//! The calling thread coordinates; node evaluations are spawned onto a rayon pool of `-j`
-//! threads, where nodes parallelise internally on the same pool. A failed node fails only its
-//! dependents: independent branches finish and their results are cached.
+//! Node evaluations run on a rayon pool of `-j` threads, where nodes parallelise internally on
+//! the same pool; the jobs schedule each other (`Dispatch`), the calling thread only starts
+//! the first and waits. A failed node fails only its dependents: independent branches finish
+//! and their results are cached.
 //!
 //! **Architecture Invariant:** the scheduler does no file I/O except the cache and the hashing
 //! of the files nodes declare. Results never depend on scheduling order or thread count.
