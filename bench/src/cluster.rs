@@ -35,10 +35,12 @@ pub fn run() {
     remote_throughput();
     let exe = repo().join("target/release/specgraph");
     sharded_render(&exe, "");
-    crate::relight::cli_relight_with(&exe, " (this build)", 9);
-    if let Some(before) = std::env::var_os("SPECGRAPH_BENCH_BASELINE_EXE") {
-        crate::relight::cli_relight_with(Path::new(&before), " (SPECGRAPH_BENCH_BASELINE_EXE)", 9);
+    let before = std::env::var_os("SPECGRAPH_BENCH_BASELINE_EXE").map(std::path::PathBuf::from);
+    let mut builds = vec![(exe.as_path(), " (this build)")];
+    if let Some(b) = &before {
+        builds.push((b.as_path(), " (SPECGRAPH_BENCH_BASELINE_EXE)"));
     }
+    crate::relight::cli_relight_rounds(&builds, 9);
 }
 
 #[cfg(not(feature = "remote"))]

@@ -248,31 +248,29 @@ pub fn run() {
 
 /// Issue 6's CLI figure: `specgraph run graphs/paper.ron --set illuminant.spec=…` after a first
 /// run, against the fully cached run (nothing changed), both as new processes on the disk cache
-/// of the first. Each relight uses an illuminant not seen before (daylight at 3000 K, 3100 K, …)
+/// of the first. Each relight uses an illuminant not seen before (daylight at 3000 K, 3001 K, …)
 /// so that Step B really runs; its stats must show every Step A node `cached`.
 fn cli_relight() {
     cli_relight_with(
         &super::timing::repo().join("target/release/specgraph"),
-        "",
-        9,
+        " (this build)",
+        15,
     );
 }
 
-/// Issue 21's section `relight-cli`: the CLI relight figure in 3 paired rounds for this build
-/// and, when SPECGRAPH_BENCH_BASELINE_EXE names one, an older binary.
+/// Issue 21's section `relight-cli`: the CLI relight figure in 21 paired rounds for this build
+/// and, when SPECGRAPH_BENCH_BASELINE_EXE names one, an older binary, the two alternating
+/// within every round.
 pub fn run_cli() {
     println!("== relight-cli (issue 21) ==");
     let exe = super::timing::repo().join("target/release/specgraph");
-    cli_relight_with(&exe, " (this build)", 3);
-    if let Some(before) = std::env::var_os("SPECGRAPH_BENCH_BASELINE_EXE") {
-        cli_relight_with(
-            std::path::Path::new(&before),
-            " (SPECGRAPH_BENCH_BASELINE_EXE)",
-            3,
-        );
-    } else {
-        println!("(set SPECGRAPH_BENCH_BASELINE_EXE to an older specgraph for its figure)");
+    let before = std::env::var_os("SPECGRAPH_BENCH_BASELINE_EXE").map(std::path::PathBuf::from);
+    let mut builds = vec![(exe.as_path(), " (this build)")];
+    match &before {
+        Some(b) => builds.push((b.as_path(), " (SPECGRAPH_BENCH_BASELINE_EXE)")),
+        None => println!("(set SPECGRAPH_BENCH_BASELINE_EXE to an older specgraph for its figure)"),
     }
+    cli_relight_rounds(&builds, 21);
 }
 
 /// Bytes of every file under `dir` (a cache folder, whatever its layout).
@@ -289,104 +287,162 @@ fn tree_bytes(dir: &Path) -> u64 {
     total
 }
 
-/// The CLI relight figure for the binary `exe` (`label` names it in the line printed), in
-/// `reps` paired rounds (a fully cached run, then a relight): the medians, the median of the
-/// rounds' ratios, and the bytes each relight added to the cache beside the 6-band render's.
-pub fn cli_relight_with(exe: &std::path::Path, label: &str, reps: usize) {
-    if !exe.is_file() {
-        println!(
-            "(build target/release/specgraph for the CLI relight figure: cargo build --release)"
-        );
-        return;
-    }
-    let tmp = tempfile::tempdir().expect("temp dir");
-    std::fs::create_dir_all(tmp.path().join("graphs")).expect("temp graphs folder");
-    if let Err(e) = std::fs::copy(
-        super::timing::repo().join("graphs/paper.ron"),
-        tmp.path().join("graphs/paper.ron"),
-    ) {
-        println!("CLI relight: cannot copy graphs/paper.ron: {e}");
-        return;
-    }
-    let cache = tmp.path().join("graphs/.specgraph-cache");
-    let run = |extra: &[String]| -> (f64, bool) {
+/// The CLI relight figure for the binary `exe` alone (`label` names it in the line printed).
+pub fn cli_relight_with(exe: &Path, label: &str, reps: usize) {
+    cli_relight_rounds(&[(exe, label)], reps);
+}
+
+/// Step A of graphs/paper.ron: every one must be `cached` in a relight.
+const STEP_A: [&str; 14] = [
+    "capture",
+    "merge",
+    "camera",
+    "capture_light",
+    "training",
+    "capture_wiener",
+    "background",
+    "virtual",
+    "virtual_wiener",
+    "env",
+    "chart",
+    "paint",
+    "trace",
+    "bands",
+];
+
+/// One build's project (graph copy and its cache) and its figures.
+struct RelightProbe<'a> {
+    exe: &'a Path,
+    label: &'a str,
+    dir: tempfile::TempDir,
+    first_ms: f64,
+    cached: Vec<f64>,
+    relit: Vec<f64>,
+    ratios: Vec<f64>,
+    written: Vec<f64>,
+    step_a_cached: bool,
+}
+
+impl RelightProbe<'_> {
+    /// `specgraph run graphs/paper.ron EXTRA` in the project: wall ms, success.
+    fn run(&self, extra: &[String]) -> (f64, bool) {
         let t = Instant::now();
-        let ok = Command::new(exe)
-            .current_dir(tmp.path())
+        let ok = Command::new(self.exe)
+            .current_dir(self.dir.path())
             .args(["run", "graphs/paper.ron"])
             .args(extra)
             .output()
             .map(|o| o.status.success())
             .unwrap_or(false);
         (t.elapsed().as_secs_f64() * 1e3, ok)
-    };
-    let (first, ok) = run(&[]);
-    if !ok {
-        println!("CLI relight: the first run of graphs/paper.ron failed");
-        return;
     }
-    let med = |mut v: Vec<f64>| {
-        v.sort_by(|a, b| a.total_cmp(b));
-        v[v.len() / 2]
-    };
-    let mut cached = Vec::new();
-    let mut relit = Vec::new();
-    let mut ratios = Vec::new();
-    let mut written = Vec::new();
-    let mut step_a_cached = true;
-    let step_a = [
-        "capture",
-        "merge",
-        "camera",
-        "capture_light",
-        "training",
-        "capture_wiener",
-        "background",
-        "virtual",
-        "virtual_wiener",
-        "env",
-        "chart",
-        "paint",
-        "trace",
-        "bands",
-    ];
-    for i in 0..reps {
-        // Paired, so both see the same load.
-        let (c, _) = run(&[]);
-        cached.push(c);
-        let stats = tmp.path().join(format!("relight_{i}.json"));
+
+    /// One paired round: the fully cached run, then a relight to an unseen illuminant.
+    fn round(&mut self, kelvin: usize, i: usize) {
+        let cache = self.dir.path().join("graphs/.specgraph-cache");
+        let (c, _) = self.run(&[]);
+        self.cached.push(c);
+        let stats = self.dir.path().join(format!("relight_{i}.json"));
         let before = tree_bytes(&cache);
-        let (ms, ok) = run(&[
+        let (ms, ok) = self.run(&[
             "--set".into(),
-            format!("illuminant.spec=\"daylight:{}\"", 3000 + 100 * i),
+            format!("illuminant.spec=\"daylight:{kelvin}\""),
             "--stats-json".into(),
             stats.display().to_string(),
         ]);
-        written.push(tree_bytes(&cache).saturating_sub(before) as f64);
-        relit.push(ms);
-        ratios.push(ms / c);
+        self.written
+            .push(tree_bytes(&cache).saturating_sub(before) as f64);
+        self.relit.push(ms);
+        self.ratios.push(ms / c);
         let text = std::fs::read_to_string(&stats).unwrap_or_default();
         let v: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
         let nodes = v["nodes"].as_array().cloned().unwrap_or_default();
-        step_a_cached &= ok
-            && step_a.iter().all(|id| {
+        self.step_a_cached &= ok
+            && STEP_A.iter().all(|id| {
                 nodes
                     .iter()
                     .any(|n| n["id"] == *id && n["status"] == "cached")
             });
     }
-    let (c, r, ratio, bytes) = (med(cached), med(relit), med(ratios), med(written));
+}
+
+/// The CLI relight figure for each of `builds` (binary, label), in `reps` paired rounds (a
+/// fully cached run, then a relight) with the builds alternating inside every round, so that
+/// each sees the same load: per build, the medians, the median of the rounds' ratios, and the
+/// bytes each relight added to the cache beside the 6-band render's.
+pub fn cli_relight_rounds(builds: &[(&Path, &str)], reps: usize) {
+    let mut probes = Vec::new();
+    for &(exe, label) in builds {
+        if !exe.is_file() {
+            println!(
+                "(build {} for the CLI relight figure: cargo build --release)",
+                exe.display()
+            );
+            continue;
+        }
+        let dir = tempfile::tempdir().expect("temp dir");
+        std::fs::create_dir_all(dir.path().join("graphs")).expect("temp graphs folder");
+        if let Err(e) = std::fs::copy(
+            super::timing::repo().join("graphs/paper.ron"),
+            dir.path().join("graphs/paper.ron"),
+        ) {
+            println!("CLI relight: cannot copy graphs/paper.ron: {e}");
+            return;
+        }
+        let mut p = RelightProbe {
+            exe,
+            label,
+            dir,
+            first_ms: 0.0,
+            cached: Vec::new(),
+            relit: Vec::new(),
+            ratios: Vec::new(),
+            written: Vec::new(),
+            step_a_cached: true,
+        };
+        let (first, ok) = p.run(&[]);
+        if !ok {
+            println!("CLI relight{label}: the first run of graphs/paper.ron failed");
+            continue;
+        }
+        p.first_ms = first;
+        probes.push(p);
+    }
+    for i in 0..reps {
+        for p in &mut probes {
+            p.round(3000 + i, i);
+        }
+    }
+    let med = |v: &[f64]| {
+        let mut v = v.to_vec();
+        v.sort_by(|a, b| a.total_cmp(b));
+        v[v.len() / 2]
+    };
     let image = (640 * 360 * 6 * 4) as f64;
-    println!(
-        "CLI relight of graphs/paper.ron{label} (640x360, new process each, median of {reps} \
-         paired rounds): first run {:.1} s; fully cached run {c:.1} ms; --set \
-         illuminant.spec=daylight:<new K> {r:.1} ms; ratio {ratio:.2} (goal <= 1.2); bytes the \
-         relight wrote to the cache {bytes:.0} = {:.2} % of the 6-band image ({:.1} MB; goal < 1 \
-         %); every Step A node cached in all {reps} relights: {step_a_cached}",
-        first / 1e3,
-        100.0 * bytes / image,
-        image / 1e6,
-    );
+    for p in &probes {
+        let (c, r, ratio, bytes) = (
+            med(&p.cached),
+            med(&p.relit),
+            med(&p.ratios),
+            med(&p.written),
+        );
+        let mut sorted = p.ratios.clone();
+        sorted.sort_by(|a, b| a.total_cmp(b));
+        let (q1, q3) = (sorted[sorted.len() / 4], sorted[3 * sorted.len() / 4]);
+        println!(
+            "CLI relight of graphs/paper.ron{} (640x360, new process each, median of {reps} \
+             paired rounds, builds alternating): first run {:.1} s; fully cached run {c:.1} ms; \
+             --set illuminant.spec=daylight:<new K> {r:.1} ms; ratio {ratio:.2} (quartiles \
+             {q1:.2}–{q3:.2}; goal <= 1.2); bytes the relight wrote to the cache {bytes:.0} = \
+             {:.2} % of the 6-band image ({:.1} MB; goal < 1 %); every Step A node cached in \
+             all {reps} relights: {}",
+            p.label,
+            p.first_ms / 1e3,
+            100.0 * bytes / image,
+            image / 1e6,
+            p.step_a_cached,
+        );
+    }
 }
 
 fn vm_hwm_kb() -> u64 {
