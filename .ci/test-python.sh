@@ -4,7 +4,10 @@
 # colour-science + OpenImageIO + Pillow as independent peers for the interop and file checks),
 # the package built and installed by `maturin develop --release`, then pytest. Needs
 # the `specgraph` CLI binary (built by the README's `cargo test --workspace --release`, rebuilt
-# here if missing) for the CLI-equality tests.
+# here if missing) for the CLI-equality tests. The `s3://` cache test (tests/test_cache.py)
+# needs the S3 server of .ci/setup-cluster.sh, which .ci/run sources before it runs this
+# suite (its SPECGRAPH_TEST_S3_* variables are inherited); alone: `CI=true bash -c 'source
+# .ci/lib.sh; source .ci/setup-cluster.sh; bash .ci/test-python.sh'`.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source .ci/lib.sh

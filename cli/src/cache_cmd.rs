@@ -4,6 +4,7 @@ use std::path::PathBuf;
 use std::time::{Duration, SystemTime};
 
 use clap::Subcommand;
+use specgraph_app::cache as app;
 use specgraph_core::cache::disk::DiskCache;
 use specgraph_core::cache::Store;
 
@@ -57,19 +58,19 @@ fn open(
     graph: &Option<PathBuf>,
     size: Option<&str>,
 ) -> Result<Option<Box<dyn Store>>, String> {
-    if let Some(url) = cache.as_deref().and_then(crate::run_cmd::remote_url) {
-        return crate::run_cmd::open_remote(&url).map(Some);
+    if let Some(url) = cache.as_deref().and_then(app::remote_url) {
+        return app::open_remote(url).map(Some).map_err(|e| e.to_string());
     }
     let d = match (cache, graph) {
         (Some(c), _) => c.clone(),
-        (None, Some(g)) => crate::run_cmd::default_cache_dir(g),
+        (None, Some(g)) => app::default_cache_dir(g),
         (None, None) => PathBuf::from(".specgraph-cache"),
     };
     if !d.exists() {
         println!("{}: no cache", d.display());
         return Ok(None);
     }
-    let cap = crate::run_cmd::cache_cap(size)?;
+    let cap = app::cache_cap(size, &|k| std::env::var(k).ok()).map_err(|e| e.to_string())?;
     DiskCache::open_with_cap(&d, cap)
         .map(|c| Some(Box::new(c) as Box<dyn Store>))
         .map_err(|e| e.to_string())

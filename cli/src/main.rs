@@ -1,6 +1,7 @@
-//! `specgraph`: a thin binary over specgraph-core and specgraph-nodes. It parses arguments,
-//! loads graphs, runs the engine and turns typed errors into reports. All the work is in the
-//! libraries.
+//! `specgraph`: a thin binary over specgraph-app, specgraph-core and specgraph-nodes. It parses
+//! arguments, loads graphs, runs the engine and turns typed errors into reports. All the work
+//! is in the libraries; what the Python package decides the same way (cache policy, shard
+//! parsing) is in specgraph-app.
 //!
 //! Exit codes: 0 success; 1 a node failed (the others finished); 2 bad input (a graph that
 //! does not load, bad arguments, an unreadable file); killed by SIGPIPE (141 in a shell) when
@@ -94,6 +95,18 @@ pub struct RunArgs {
     /// suffix, and each PNG sink also gets a labelled contact sheet `<name>_sweep.png`.
     #[arg(long, value_name = "ID.PARAM=V1,V2,…")]
     pub sweep: Option<String>,
+}
+
+impl RunArgs {
+    /// The cache flags as the application library takes them.
+    pub fn cache_config(&self) -> specgraph_app::CacheConfig {
+        specgraph_app::CacheConfig {
+            cache: self.cache.clone(),
+            local_cache: self.local_cache.clone(),
+            cache_size: self.cache_size.clone(),
+            no_cache: self.no_cache,
+        }
+    }
 }
 
 #[derive(Subcommand)]

@@ -2,12 +2,10 @@
 
 use std::path::{Path, PathBuf};
 
-use specgraph_core::cache::disk::DiskCache;
-use specgraph_core::cache::{Layers, Store};
+use specgraph_core::cache::Layers;
 use specgraph_core::exec::{Engine, NodeStatus, RunOptions, RunReport, ShardMode};
 use specgraph_core::graph::{self, Graph, Override};
 use specgraph_core::Registry;
-use specgraph_core::Shard;
 
 use crate::diagnostics::print_load_error;
 use crate::progress::Progress;
@@ -65,92 +63,14 @@ pub fn load(args: &GraphArgs, reg: &Registry) -> Result<Graph, u8> {
     })
 }
 
-/// The persistent caches a run uses: the local disk cache (`--cache DIR`, `--local-cache DIR`
-/// or beside the graph; capped by `--cache-size`) and, with `--cache s3://…`, the remote
-/// object store behind it. None with `--no-cache`. Errors are printed; the caller exits 2.
+/// The persistent caches a run uses (`specgraph_app::cache`: the folder beside the graph,
+/// `--cache`, `--local-cache`, `--cache-size`, `--no-cache`). Errors are printed; the caller
+/// exits 2.
 pub fn open_cache(args: &RunArgs, graph_path: &Path) -> Result<Layers, u8> {
-    if args.no_cache {
-        return Ok(Layers::default());
-    }
-    let fail = |e: &dyn std::fmt::Display| {
+    args.cache_config().open(graph_path).map_err(|e| {
         eprintln!("error: {e}");
         2
-    };
-    let cap = cache_cap(args.cache_size.as_deref()).map_err(|e| fail(&e))?;
-    let remote = args.cache.as_ref().and_then(|c| remote_url(c));
-    // `--local-cache` is the folder in front of a remote cache; a folder `--cache` is the cache.
-    let local_dir = match (&remote, &args.cache, &args.local_cache) {
-        (Some(_), _, Some(d)) | (None, Some(d), _) => d.clone(),
-        _ => default_cache_dir(graph_path),
-    };
-    let local = DiskCache::open_with_cap(&local_dir, cap).map_err(|e| fail(&e))?;
-    let mut stores: Vec<Box<dyn Store>> = vec![Box::new(local)];
-    if let Some(url) = remote {
-        stores.push(open_remote(&url).map_err(|e| fail(&e))?);
-    }
-    Ok(Layers::new(stores))
-}
-
-/// The object-store cache at `url`.
-#[cfg(feature = "remote")]
-pub fn open_remote(url: &str) -> Result<Box<dyn Store>, String> {
-    specgraph_core::cache::object::ObjectCache::open(url)
-        .map(|c| Box::new(c) as Box<dyn Store>)
-        .map_err(|e| e.to_string())
-}
-
-#[cfg(not(feature = "remote"))]
-pub fn open_remote(url: &str) -> Result<Box<dyn Store>, String> {
-    Err(format!(
-        "{url}: this specgraph was built without the remote cache (cargo feature `remote`)"
-    ))
-}
-
-/// `s3://…` as given to `--cache`, or None for a folder.
-pub fn remote_url(cache: &Path) -> Option<String> {
-    let s = cache.to_str()?;
-    s.starts_with("s3://").then(|| s.to_string())
-}
-
-/// The disk cache's cap: `--cache-size`, else SPECGRAPH_CACHE_SIZE, else 10 GiB.
-pub fn cache_cap(flag: Option<&str>) -> Result<u64, String> {
-    let env = std::env::var("SPECGRAPH_CACHE_SIZE").ok();
-    match flag.or(env.as_deref()) {
-        None => Ok(specgraph_core::cache::disk::DEFAULT_CAP),
-        Some(s) => parse_size(s).ok_or_else(|| {
-            format!(
-                "cache size `{s}`: expected bytes or a number with K, M, G or T (e.g. 10G, \
-                 500MiB)"
-            )
-        }),
-    }
-}
-
-/// `10G`, `10GiB`, `500M`, `1024`: binary multiples, as sccache's SCCACHE_CACHE_SIZE.
-pub fn parse_size(s: &str) -> Option<u64> {
-    let t = s.trim();
-    let t = t
-        .strip_suffix("iB")
-        .or_else(|| t.strip_suffix('B'))
-        .unwrap_or(t);
-    let (num, mult) = match t.char_indices().last()? {
-        (i, 'K' | 'k') => (&t[..i], 1u64 << 10),
-        (i, 'M' | 'm') => (&t[..i], 1 << 20),
-        (i, 'G' | 'g') => (&t[..i], 1 << 30),
-        (i, 'T' | 't') => (&t[..i], 1 << 40),
-        _ => (t, 1),
-    };
-    let v: f64 = num.trim().parse().ok()?;
-    (v.is_finite() && v >= 0.0 && v * (mult as f64) < u64::MAX as f64)
-        .then_some((v * mult as f64) as u64)
-}
-
-pub fn default_cache_dir(graph_path: &Path) -> PathBuf {
-    graph_path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."))
-        .join(".specgraph-cache")
+    })
 }
 
 pub fn run_options(args: &RunArgs) -> RunOptions {
@@ -160,80 +80,6 @@ pub fn run_options(args: &RunArgs) -> RunOptions {
         checked: args.checked,
         shard: ShardMode::Whole,
     }
-}
-
-/// `--shard I/N`, `auto` (a Slurm job array) or `auto/N` (a Kubernetes Indexed Job, or a Slurm
-/// array checked against N). `env` reads the environment.
-pub fn parse_shard(spec: &str, env: &dyn Fn(&str) -> Option<String>) -> Result<Shard, String> {
-    let num = |what: &str, v: &str| -> Result<usize, String> {
-        v.trim()
-            .parse::<usize>()
-            .map_err(|_| format!("--shard {spec}: {what} `{v}` is not a whole number ≥ 0"))
-    };
-    let (index, count) = match spec.split_once('/') {
-        Some(("auto", n)) => (None, Some(num("the count", n)?)),
-        None if spec == "auto" => (None, None),
-        Some((i, n)) => (Some(num("the index", i)?), Some(num("the count", n)?)),
-        None => {
-            return Err(format!(
-                "--shard {spec}: expected I/N (e.g. 0/3), `auto` or `auto/N`"
-            ))
-        }
-    };
-    let (index, count) = match index {
-        Some(i) => (i, count.unwrap_or(0)),
-        None => {
-            if let Some(id) = env("SLURM_ARRAY_TASK_ID") {
-                let id = num("SLURM_ARRAY_TASK_ID", &id)?;
-                let min = match env("SLURM_ARRAY_TASK_MIN") {
-                    Some(m) => num("SLURM_ARRAY_TASK_MIN", &m)?,
-                    None => 0,
-                };
-                let n = match env("SLURM_ARRAY_TASK_COUNT") {
-                    Some(n) => num("SLURM_ARRAY_TASK_COUNT", &n)?,
-                    None => count.ok_or_else(|| {
-                        format!("--shard {spec}: SLURM_ARRAY_TASK_COUNT is not set")
-                    })?,
-                };
-                if count.is_some_and(|c| c != n) {
-                    return Err(format!(
-                        "--shard {spec}: the Slurm array has {n} tasks, not {}",
-                        count.unwrap_or(0)
-                    ));
-                }
-                (id.checked_sub(min).ok_or_else(|| {
-                    format!("--shard {spec}: SLURM_ARRAY_TASK_ID {id} is below SLURM_ARRAY_TASK_MIN {min}")
-                })?, n)
-            } else if let Some(i) = env("JOB_COMPLETION_INDEX") {
-                let n = count.ok_or_else(|| {
-                    format!(
-                        "--shard {spec}: a Kubernetes Indexed Job gives the index only; give \
-                         the count as `--shard auto/N` (N = the Job's completions)"
-                    )
-                })?;
-                (num("JOB_COMPLETION_INDEX", &i)?, n)
-            } else {
-                return Err(format!(
-                    "--shard {spec}: no scheduler index in the environment \
-                     (SLURM_ARRAY_TASK_ID for a Slurm job array, JOB_COMPLETION_INDEX for a \
-                     Kubernetes Indexed Job)"
-                ));
-            }
-        }
-    };
-    if count == 0 {
-        return Err(format!(
-            "--shard {spec}: the shard count must be at least 1"
-        ));
-    }
-    if index >= count {
-        return Err(format!(
-            "--shard {spec}: shard index {index} is out of range; {count} shards are numbered \
-             0 to {}",
-            count - 1
-        ));
-    }
-    Ok(Shard { index, count })
 }
 
 /// Print a run's warnings and summary, write its stats; the exit code.
@@ -292,7 +138,7 @@ pub fn run(args: &RunArgs) -> u8 {
     };
     let mut opts = run_options(args);
     if let Some(spec) = &args.shard {
-        match parse_shard(spec, &|k| std::env::var(k).ok()) {
+        match specgraph_app::parse_shard(spec, &|k| std::env::var(k).ok()) {
             Ok(s) => opts.shard = ShardMode::Only(s),
             Err(e) => {
                 eprintln!("error: {e}");

@@ -7,9 +7,10 @@
 
 - ``load(path)`` → :class:`Graph`; ``Graph.set("id.param", value)`` is ``--set``;
   ``Graph.set("id", array)`` feeds a value in place of node ``id``.
-- ``Graph.run(cache=, threads=, targets=, progress=)`` → :class:`Result`, indexed the way graph
-  inputs are written (``r["trace"]``, ``r["trace.mask"]``); ``r.stats`` are the CLI's
-  ``--stats-json`` records.
+- ``Graph.run(cache=, threads=, targets=, progress=, local_cache=, cache_size=, no_cache=)`` →
+  :class:`Result`, indexed the way graph inputs are written (``r["trace"]``,
+  ``r["trace.mask"]``); ``r.stats`` are the CLI's ``--stats-json`` records. The cache options
+  and their defaults are ``specgraph run``'s (a folder or ``s3://``, a cap).
 - ``relight``, ``read_exr`` / ``write_exr``, ``nodes()``.
 - ``@node(...)``: a node type written in Python, scheduled and cached like a built-in.
 - Errors: :class:`GraphError` (``.problems`` with line and column), :class:`NodeError`.
@@ -220,19 +221,46 @@ class Graph:
         targets: Optional[Sequence[str]] = None,
         progress: Optional[ProgressCallback] = None,
         checked: bool = False,
+        *,
+        local_cache: Optional[PathLike] = None,
+        cache_size: Union[None, str, int] = None,
+        no_cache: bool = False,
     ) -> Result:
         """Run the graph (its sinks, or ``targets`` and what they need).
 
-        ``cache``: None (default) → this graph's in-memory cache; a folder → also the disk
-        cache there (shared with the CLI's ``--cache``); True → the CLI's default folder beside
-        the graph; False → no cache at all. ``threads``: worker threads (default one per core).
-        ``progress(record, done, total)`` is called after each node with its stats record.
-        ``checked``: Gaffer-style checked cache (recompute hits and compare).
+        The cache options are ``specgraph run``'s, with its defaults (one library decides for
+        both): by default the disk cache ``.specgraph-cache/`` beside the graph, shared with
+        the CLI. ``cache``: a folder (``--cache DIR``) or ``"s3://bucket/prefix"``, an
+        S3-compatible object store (endpoint and credentials from the standard ``AWS_*``
+        variables and files), read through the local disk cache ``local_cache`` (default:
+        beside the graph). ``cache_size``: the disk cache's cap, least recently used entries
+        evicted first, as text (``"200M"``, ``"10GiB"``) or bytes; default
+        ``SPECGRAPH_CACHE_SIZE`` or 10 GiB. ``no_cache=True``: no disk or object store
+        (``--no-cache``). Runs with the same cache options reuse this graph's in-memory
+        cache, so a second run recomputes only what a change reaches; ``cache=False`` drops
+        that too (no cache at all), ``cache=True`` is the default folder.
+
+        ``threads``: worker threads (default one per core). ``progress(record, done, total)``
+        is called after each node with its stats record. ``checked``: Gaffer-style checked
+        cache (recompute hits and compare).
 
         The interpreter lock is released while the engine runs; Python nodes take it only
         while they run. Raises :class:`NodeError` if any node failed (after the independent
-        branches finished)."""
-        raw = self._g.run(cache, threads, list(targets or []), progress, checked)
+        branches finished); ``ValueError`` for a cap that is not a size, ``RuntimeError`` for
+        a cache that cannot be opened (an unreachable S3 endpoint, a missing bucket), each
+        with the CLI's message."""
+        if cache is not None and not isinstance(cache, bool):
+            cache = os.fspath(cache)
+        raw = self._g.run(
+            cache,
+            threads,
+            list(targets or []),
+            progress,
+            checked,
+            None if local_cache is None else os.fspath(local_cache),
+            cache_size,
+            no_cache,
+        )
         result = Result(raw)
         failures = raw.failures()
         if failures:

@@ -38,6 +38,9 @@ class Graph:
         targets: Sequence[str] = ...,
         progress: Optional[Callable[[Dict[str, Any], int, int], Any]] = None,
         checked: bool = False,
+        local_cache: Optional[str] = None,
+        cache_size: Union[None, str, int] = None,
+        no_cache: bool = False,
     ) -> RunResult: ...
 
 def nodes(plugins: Sequence[str] = ...) -> List[Dict[str, Any]]: ...

@@ -20,7 +20,7 @@ use std::sync::{Arc, Mutex};
 use pyo3::exceptions::{PyKeyError, PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use specgraph_core::cache::disk::DiskCache;
+use specgraph_app::{CacheConfig, CachePolicy, CachePolicyError};
 use specgraph_core::exec::{Engine, NodeReport, NodeStatus, RunObserver, RunOptions, RunReport};
 use specgraph_core::graph::{self, Graph, LoadError, Override};
 use specgraph_core::{NodeType, PortSpec, Registry, Value};
@@ -128,6 +128,16 @@ fn to_ron(v: &Bound<'_, PyAny>, top: bool) -> PyResult<String> {
     )))
 }
 
+/// A bad cap is the caller's value (ValueError); a store that cannot be opened is the
+/// machine's state (RuntimeError), as a disk cache that could not be opened was before. The
+/// text is the CLI's.
+fn policy_error(e: CachePolicyError) -> PyErr {
+    match e {
+        CachePolicyError::Size(_) => PyValueError::new_err(e.to_string()),
+        _ => PyRuntimeError::new_err(e.to_string()),
+    }
+}
+
 /// A loaded graph (see the module doc).
 #[pyclass(module = "specgraph._specgraph", name = "Graph")]
 struct PyGraph {
@@ -137,8 +147,10 @@ struct PyGraph {
     feeds: Vec<(String, Value)>,
     graph: Arc<Graph>,
     engine: Arc<Engine>,
-    /// The disk cache folder the engine was opened with.
-    disk: Option<PathBuf>,
+    /// The cache policy the engine's stores were opened with (None: none yet). A run with
+    /// another policy opens another engine; one with the same policy keeps the in-memory
+    /// cache of the runs before it.
+    policy: Option<CachePolicy>,
 }
 
 /// Load `path` with the overrides, then feed the values.
@@ -224,7 +236,7 @@ impl PyGraph {
             feeds: Vec::new(),
             graph,
             engine: Arc::new(Engine::new(None)),
-            disk: None,
+            policy: None,
         })
     }
 
@@ -290,7 +302,11 @@ impl PyGraph {
             .collect()
     }
 
-    #[pyo3(signature = (cache = None, threads = None, targets = Vec::new(), progress = None, checked = false))]
+    #[pyo3(signature = (
+        cache = None, threads = None, targets = Vec::new(), progress = None, checked = false,
+        local_cache = None, cache_size = None, no_cache = false
+    ))]
+    #[allow(clippy::too_many_arguments)]
     fn run(
         &mut self,
         py: Python<'_>,
@@ -299,41 +315,54 @@ impl PyGraph {
         targets: Vec<String>,
         progress: Option<Py<PyAny>>,
         checked: bool,
+        local_cache: Option<PathBuf>,
+        cache_size: Option<&Bound<'_, PyAny>>,
+        no_cache: bool,
     ) -> PyResult<PyRunResult> {
-        // cache: None → this graph's in-memory cache; False → none; True → the CLI's default
-        // folder beside the graph; a path → that folder (plus the memory cache).
-        let (fresh, disk): (bool, Option<PathBuf>) = match cache {
-            None => (false, self.disk.clone()),
-            Some(c) if c.is_instance_of::<pyo3::types::PyBool>() => {
-                if c.extract::<bool>()? {
-                    let dir = self
-                        .path
-                        .parent()
-                        .filter(|p| !p.as_os_str().is_empty())
-                        .unwrap_or(Path::new("."))
-                        .join(".specgraph-cache");
-                    (false, Some(dir))
-                } else {
-                    (true, None)
-                }
-            }
-            Some(c) => (false, Some(c.extract::<PathBuf>()?)),
-        };
         if threads == Some(0) {
             return Err(PyValueError::new_err("threads must be at least 1"));
+        }
+        // The CLI's options and defaults (specgraph_app::cache), plus two Python spellings
+        // kept from before: cache=True is the default folder, cache=False no cache at all,
+        // not even this graph's in-memory cache of earlier runs.
+        let mut config = CacheConfig {
+            no_cache,
+            local_cache,
+            cache_size: match cache_size {
+                None => None,
+                Some(s) if s.is_instance_of::<pyo3::types::PyInt>() => {
+                    Some(s.extract::<u64>()?.to_string())
+                }
+                Some(s) => Some(s.extract::<String>().map_err(|_| {
+                    PyTypeError::new_err("cache_size: a size as text (\"200M\") or bytes (an int)")
+                })?),
+            },
+            cache: None,
+        };
+        let mut fresh = false;
+        match cache {
+            None => {}
+            Some(c) if c.is_instance_of::<pyo3::types::PyBool>() => {
+                fresh = !c.extract::<bool>()?;
+            }
+            Some(c) => {
+                if no_cache {
+                    // As clap refuses `--cache` with `--no-cache`.
+                    return Err(PyValueError::new_err(
+                        "cache= and no_cache=True conflict: give one of them",
+                    ));
+                }
+                config.cache = Some(c.extract::<PathBuf>()?);
+            }
         }
         let engine = if fresh {
             Arc::new(Engine::new(None))
         } else {
-            if disk != self.disk {
-                let d = match &disk {
-                    Some(dir) => Some(
-                        DiskCache::open(dir).map_err(|e| PyRuntimeError::new_err(e.to_string()))?,
-                    ),
-                    None => None,
-                };
-                self.engine = Arc::new(Engine::new(d));
-                self.disk = disk;
+            let policy = config.policy(&self.path).map_err(policy_error)?;
+            if self.policy.as_ref() != Some(&policy) {
+                let layers = policy.open().map_err(policy_error)?;
+                self.engine = Arc::new(Engine::with_layers(layers));
+                self.policy = Some(policy);
             }
             self.engine.clone()
         };

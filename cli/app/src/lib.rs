@@ -1,0 +1,17 @@
+//! `specgraph-app`: the application logic that the `specgraph` binary and the Python package
+//! share, one concept per file, so that both front ends decide the same way (ripgrep's
+//! `grep-cli` under its thin binary). It takes options as plain values (no clap, no PyO3) and
+//! returns typed errors; the front ends print them.
+//!
+//! - [`cache`] — the cache policy: options → [`CachePolicy`] → the engine's `Layers`.
+//! - [`size`] — the cap's text (`10G`, `500MiB`).
+//! - [`shard`] — `--shard I/N | auto | auto/N`, from Slurm job arrays and Kubernetes Indexed
+//!   Jobs.
+
+pub mod cache;
+pub mod shard;
+pub mod size;
+
+pub use cache::{CacheConfig, CachePolicy, CachePolicyError};
+pub use shard::{parse_shard, ShardError};
+pub use size::{parse_size, SizeError};
