@@ -166,7 +166,10 @@ fn from_scheduler(
 mod tests {
     use super::*;
 
-    fn shard(spec: &str, vars: &[(&str, &str)]) -> Result<Shard, ShardError> {
+    /// An environment as (name, value) pairs.
+    type Vars<'a> = &'a [(&'a str, &'a str)];
+
+    fn shard(spec: &str, vars: Vars) -> Result<Shard, ShardError> {
         let env = |k: &str| {
             vars.iter()
                 .find(|(name, _)| *name == k)
@@ -328,7 +331,7 @@ mod tests {
 
     #[test]
     fn bad_specs_and_values_are_clear_errors() {
-        let cases: &[(&str, &[(&str, &str)], &str)] = &[
+        let cases: &[(&str, Vars, &str)] = &[
             (
                 "3/3",
                 &[],
