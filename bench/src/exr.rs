@@ -115,7 +115,7 @@ fn run_inner() -> Result<(), String> {
     let bytes: Vec<u8> = img.data.iter().flat_map(|v| v.to_le_bytes()).collect();
     std::fs::write(&raw, bytes).map_err(|e| e.to_string())?;
     let names = dir.path().join("names.txt");
-    let list = exr_channel_names(&img.layout, SpectralKind::of(&img)).join("\n");
+    let list = exr_channel_names(&img.layout, SpectralKind::of(&img.attrs)).join("\n");
     std::fs::write(&names, list).map_err(|e| e.to_string())?;
     let theirs = dir.path().join("oiio.exr");
     let script = repo().join("bench/oiio_exr.py");

@@ -41,7 +41,12 @@ pub fn nodes(json: bool, plugins: &[PathBuf]) -> u8 {
             println!("    in  {}: {}{req} — {}", p.name, p.ty, p.doc);
         }
         for p in &d.outputs {
-            println!("    out {}: {} — {}", p.name, p.ty, p.doc);
+            let follows = p
+                .follows
+                .as_ref()
+                .map(|i| format!(", the kind of `{i}`"))
+                .unwrap_or_default();
+            println!("    out {}: {}{follows} — {}", p.name, p.ty, p.doc);
         }
         println!("    params: {}", d.default_params);
         println!();

@@ -36,6 +36,12 @@ pub struct PortSpec {
     #[serde(default)]
     pub many: bool,
     pub doc: String,
+    /// For an output whose type is a union: the input whose kind it carries (a Step B stage
+    /// given an `Image` outputs an `Image`). The loader narrows the output's type to what
+    /// reaches that input in the graph, so a mis-wired consumer further down is refused when
+    /// the graph is loaded, not after Step A has run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub follows: Option<String>,
 }
 
 impl PortSpec {
@@ -47,6 +53,7 @@ impl PortSpec {
             required: true,
             many: false,
             doc: doc.into(),
+            follows: None,
         }
     }
     /// A list input (zero or more values of `ty`, in the graph's order).
@@ -67,6 +74,11 @@ impl PortSpec {
     /// An output.
     pub fn output(name: &str, ty: PortType, doc: &str) -> Self {
         PortSpec::input(name, ty, doc)
+    }
+    /// This output carries the kind of the value on (one-value) input `input` ([`PortSpec::follows`]).
+    pub fn follows(mut self, input: &str) -> Self {
+        self.follows = Some(input.into());
+        self
     }
 }
 

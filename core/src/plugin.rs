@@ -271,6 +271,9 @@ pub fn load_plugin(path: &Path) -> Result<LoadedNodes, PluginError> {
                         "Samples" => PortType::Samples,
                         "Illuminant" => PortType::Illuminant,
                         "Image" => PortType::Image,
+                        // Added after ABI 1 shipped, as a new name: the table is JSON text, so
+                        // the old names keep their meaning and older plugins load unchanged.
+                        "ImageOrSamples" => PortType::ImageOrSamples,
                         other => {
                             return Err(bad(format!(
                                 "node `{type_name}`: port `{}` has unsupported type `{other}`",
@@ -286,6 +289,9 @@ pub fn load_plugin(path: &Path) -> Result<LoadedNodes, PluginError> {
                         // port (a list input is a built-in-only feature for now).
                         many: false,
                         doc: p.doc,
+                        // Not in the plugin ABI: a plugin's union output is checked when its
+                        // value arrives.
+                        follows: None,
                     })
                 })
                 .collect()
@@ -414,9 +420,15 @@ impl CallState<'_> {
             .ok_or_else(|| format!("returned output `{}`, which it does not declare", o.port))?;
         let kind_ok = matches!(
             (declared.ty, o.kind, o.dtype),
-            (PortType::Image, KIND_IMAGE, DTYPE_F32)
-                | (PortType::Samples, KIND_SAMPLES, DTYPE_F64)
-                | (PortType::Illuminant, KIND_ILLUMINANT, DTYPE_F64)
+            (
+                PortType::Image | PortType::ImageOrSamples,
+                KIND_IMAGE,
+                DTYPE_F32
+            ) | (
+                PortType::Samples | PortType::ImageOrSamples,
+                KIND_SAMPLES,
+                DTYPE_F64
+            ) | (PortType::Illuminant, KIND_ILLUMINANT, DTYPE_F64)
         );
         if !kind_ok {
             return Err(format!(

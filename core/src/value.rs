@@ -405,7 +405,8 @@ pub enum Value {
     Files(Vec<FileRecord>),
 }
 
-/// The type of a port. Validation checks that an edge joins equal types (or `Any`).
+/// The type of a port. Validation checks that each edge's source can feed its destination
+/// ([`PortType::accepts`]); the node then matches on the value it actually gets.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum PortType {
     Samples,
@@ -416,14 +417,55 @@ pub enum PortType {
     Exposures,
     Table,
     Files,
-    /// Accepts any value (file writers that serialise whatever they are given).
+    /// An `Image` or a `Samples` set. Every per-channel linear stage of Step B (Wiener
+    /// reconstruction, × E(λ), the CMFs, the display matrix) applies the same map to one
+    /// colour per pixel or one per sample, and outputs the kind it was given.
+    ImageOrSamples,
+    /// A `Samples` set or a `Table`: what a CSV writer turns into rows.
+    SamplesOrTable,
+    /// Accepts any value. Kept for host-defined nodes (Python) that declare it; no built-in
+    /// port uses it, since each takes a known set of kinds.
     Any,
 }
 
 impl PortType {
-    pub fn accepts(self, other: PortType) -> bool {
-        self == PortType::Any || other == PortType::Any || self == other
+    /// The concrete kinds a value on a port of this type can have (`Any`: all of them).
+    pub fn kinds(self) -> &'static [PortType] {
+        use PortType::*;
+        match self {
+            Samples => &[Samples],
+            Illuminant => &[Illuminant],
+            Sensitivity => &[Sensitivity],
+            LinearMap => &[LinearMap],
+            Image => &[Image],
+            Exposures => &[Exposures],
+            Table => &[Table],
+            Files => &[Files],
+            ImageOrSamples => &[Image, Samples],
+            SamplesOrTable => &[Samples, Table],
+            Any => &[
+                Samples,
+                Illuminant,
+                Sensitivity,
+                LinearMap,
+                Image,
+                Exposures,
+                Table,
+                Files,
+            ],
+        }
     }
+
+    /// Whether an output (or a value) of type `other` can feed an input of this type: some
+    /// kind `other` may carry is one this port takes. A union source into a narrower port
+    /// (`ImageOrSamples` into `Image`) passes, since which kind it carries depends on what
+    /// reaches its node; the node checks the value it gets. A value's own type is always a
+    /// single kind, so for values this is plain membership.
+    pub fn accepts(self, other: PortType) -> bool {
+        let mine = self.kinds();
+        other.kinds().iter().any(|k| mine.contains(k))
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             PortType::Samples => "Samples",
@@ -434,6 +476,8 @@ impl PortType {
             PortType::Exposures => "Exposures",
             PortType::Table => "Table",
             PortType::Files => "Files",
+            PortType::ImageOrSamples => "ImageOrSamples",
+            PortType::SamplesOrTable => "SamplesOrTable",
             PortType::Any => "Any",
         }
     }
@@ -488,6 +532,35 @@ mod tests {
 
     fn named(n: usize) -> ChannelLayout {
         ChannelLayout::Named((0..n).map(|i| format!("c{i}")).collect())
+    }
+
+    #[test]
+    fn a_port_accepts_a_source_that_can_carry_one_of_its_kinds() {
+        use PortType::*;
+        // (destination, source, accepted): the Step B union takes either of its kinds and
+        // nothing else; a union source may feed a port of one of its kinds (the value is
+        // checked when it arrives), never one of neither.
+        let cases = [
+            (ImageOrSamples, Image, true),
+            (ImageOrSamples, Samples, true),
+            (ImageOrSamples, ImageOrSamples, true),
+            (ImageOrSamples, Table, false),
+            (ImageOrSamples, Illuminant, false),
+            (ImageOrSamples, LinearMap, false),
+            (Image, ImageOrSamples, true),
+            (Table, ImageOrSamples, false),
+            (SamplesOrTable, Table, true),
+            (SamplesOrTable, Samples, true),
+            (SamplesOrTable, Image, false),
+            (SamplesOrTable, ImageOrSamples, true),
+            (Any, Table, true),
+            (Image, Any, true),
+            (Image, Image, true),
+            (Image, Samples, false),
+        ];
+        for (to, from, ok) in cases {
+            assert_eq!(to.accepts(from), ok, "{to} <- {from}");
+        }
     }
 
     #[test]

@@ -132,6 +132,27 @@ impl Node for Pass {
     }
 }
 
+/// A per-channel stage: takes an image or samples and outputs the kind it was given (the shape
+/// of every Step B node).
+#[derive(Serialize, Deserialize, Default, Clone)]
+#[serde(default, deny_unknown_fields)]
+struct Stage {}
+
+impl Node for Stage {
+    const TYPE: &'static str = "stage";
+    const VERSION: u32 = 1;
+    const DOC: &'static str = "Test Step B stage.";
+    fn inputs() -> Vec<PortSpec> {
+        vec![PortSpec::input("in", PortType::ImageOrSamples, "either")]
+    }
+    fn outputs() -> Vec<PortSpec> {
+        vec![PortSpec::output("out", PortType::ImageOrSamples, "as the input").follows("in")]
+    }
+    fn evaluate(&self, _: &EvalContext, _: &Inputs) -> Result<Outputs, NodeError> {
+        Err(NodeError::invalid("loader tests never evaluate"))
+    }
+}
+
 /// A sink writing an image.
 #[derive(Serialize, Deserialize, Default, Clone)]
 #[serde(default, deny_unknown_fields)]
@@ -183,6 +204,7 @@ fn registry() -> Registry {
         r.register::<Lamp>(),
         r.register::<Mix>(),
         r.register::<Pass>(),
+        r.register::<Stage>(),
         r.register::<Writer>(),
     ] {
         assert!(res.is_ok(), "test node types have distinct names");
@@ -431,6 +453,67 @@ fn type_mismatch_names_both_types() {
     );
     assert!(
         d.message.contains("Samples") && d.message.contains("Table"),
+        "{}",
+        d.message
+    );
+}
+
+#[test]
+fn a_table_into_an_image_or_samples_port_is_a_type_mismatch() {
+    // Issue 22: the Step B union takes an Image or Samples and nothing else, at load time.
+    let stage = r#"(id: "st", type: "stage", inputs: {"in": "src.aux"})"#;
+    let d = one(&graph(&[SRC, stage]), &[]);
+    assert_eq!(
+        (d.code, d.node.as_deref(), d.line, d.col),
+        ("type-mismatch", Some("st"), 4, 9 + 41)
+    );
+    assert!(
+        d.message
+            .contains("input `in` takes ImageOrSamples, but `src.aux` is Table"),
+        "{}",
+        d.message
+    );
+}
+
+#[test]
+fn an_image_or_samples_port_takes_either_kind_and_passes_it_on() {
+    let g = ok(
+        &graph(&[
+            SRC,
+            LAMP,
+            MIX,
+            r#"(id: "per_sample", type: "stage", inputs: {"in": "src"})"#,
+            r#"(id: "per_pixel", type: "stage", inputs: {"in": "mix"})"#,
+            r#"(id: "again", type: "stage", inputs: {"in": "per_pixel"})"#,
+            r#"(id: "save", type: "writer", inputs: {"image": "again"})"#,
+            r#"(id: "mix2", type: "mix", inputs: {"samples": "per_sample", "illuminant": "lamp"})"#,
+        ]),
+        &[],
+    );
+    assert_eq!(g.nodes.len(), 8);
+}
+
+#[test]
+fn a_union_output_carries_the_kind_it_is_given_down_the_chain() {
+    // Samples through two stages into an Image port: the declared types would allow it (the
+    // stage may output an image), but in this graph `st2.out` can only be samples.
+    let d = one(
+        &graph(&[
+            SRC,
+            r#"(id: "st", type: "stage", inputs: {"in": "src"})"#,
+            r#"(id: "st2", type: "stage", inputs: {"in": "st"})"#,
+            r#"(id: "save", type: "writer", inputs: {"image": "st2"})"#,
+        ]),
+        &[],
+    );
+    assert_eq!(
+        (d.code, d.node.as_deref(), d.line, d.col),
+        ("type-mismatch", Some("save"), 6, 9 + 47)
+    );
+    assert!(
+        d.message.contains("input `image` takes Image")
+            && d.message.contains("`st2.out` carries Samples here")
+            && d.message.contains("comes from `src.out`"),
         "{}",
         d.message
     );

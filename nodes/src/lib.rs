@@ -70,4 +70,32 @@ mod tests {
         super::register_builtins(&mut reg).unwrap();
         assert!(reg.get("to_xyz").is_some());
     }
+
+    #[test]
+    fn no_builtin_port_is_any_and_every_follows_names_an_input_of_its_kind() {
+        // Issue 22: `Any` let a mis-wired Step B through to run time. Each built-in port says
+        // which kinds it takes, and an output that carries its input's kind ([`follows`])
+        // names a one-value input whose kinds are all its own, or the loader's narrowing
+        // would be wrong.
+        //
+        // [`follows`]: specgraph_core::PortSpec::follows
+        use specgraph_core::PortType;
+        let reg = super::builtin_registry();
+        for t in reg.iter() {
+            let d = t.descriptor();
+            for p in d.inputs.iter().chain(&d.outputs) {
+                assert_ne!(p.ty, PortType::Any, "{}.{}", d.type_name, p.name);
+            }
+            for o in &d.outputs {
+                let Some(name) = &o.follows else { continue };
+                let i = d.input(name);
+                assert!(
+                    i.is_some_and(|i| !i.many && i.ty == o.ty),
+                    "{}.{} follows `{name}`: {i:?}",
+                    d.type_name,
+                    o.name
+                );
+            }
+        }
+    }
 }

@@ -330,7 +330,8 @@ def node(
             return image * gain
 
     ``inputs``/``outputs``: port name → type (Image, Samples, Illuminant, Sensitivity,
-    LinearMap, Exposures, Table, Any; ``"Image?"`` = optional input, None when unconnected).
+    LinearMap, Exposures, Table, ImageOrSamples, SamplesOrTable, Any; ``"Image?"`` = optional
+    input, None when unconnected).
     ``params``: name → default; the default's type (bool, int, float, str, list) is the param's
     type, and graph params are checked against it like a built-in's (unknown or mistyped params
     are located errors). The function is called with the inputs and params as keyword

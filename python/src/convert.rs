@@ -384,7 +384,9 @@ pub fn py_to_value(obj: &Bound<'_, PyAny>, hint: Option<PortType>) -> PyResult<V
         Some((k, _)) => k.clone(),
         None if obj.is_instance_of::<PyDict>() => "table".into(),
         None => match hint {
-            Some(PortType::Image) | Some(PortType::Any) | None => "image".into(),
+            Some(PortType::Image | PortType::ImageOrSamples | PortType::Any) | None => {
+                "image".into()
+            }
             Some(other) => {
                 return Err(PyTypeError::new_err(format!(
                     "a plain array cannot be a {other}: wrap it, e.g. specgraph.Samples(array, \

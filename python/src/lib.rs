@@ -584,7 +584,7 @@ fn port_specs(d: &Bound<'_, PyDict>, input: bool) -> PyResult<Vec<PortSpec>> {
         let pt = port_type(&ty).ok_or_else(|| {
             PyValueError::new_err(format!(
                 "port `{name}`: unknown type `{ty}` (Image, Samples, Illuminant, Sensitivity, \
-                 LinearMap, Exposures, Table, Any)"
+                 LinearMap, Exposures, Table, ImageOrSamples, SamplesOrTable, Any)"
             ))
         })?;
         if !input && optional {

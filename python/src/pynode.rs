@@ -81,6 +81,8 @@ pub fn port_type(name: &str) -> Option<PortType> {
         "Image" => PortType::Image,
         "Exposures" => PortType::Exposures,
         "Table" => PortType::Table,
+        "ImageOrSamples" => PortType::ImageOrSamples,
+        "SamplesOrTable" => PortType::SamplesOrTable,
         "Any" => PortType::Any,
         _ => return None,
     })

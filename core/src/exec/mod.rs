@@ -529,7 +529,7 @@ struct NodeRef {
     version: u32,
     origin: NodeOrigin,
     sink: bool,
-    /// The output ports that may hold a sink's file records (`Files` or `Any`).
+    /// The output ports that may hold a sink's file records (`Files`, or a type that includes it).
     file_ports: Vec<String>,
     instance: Arc<dyn crate::node::NodeInstance>,
     grid: crate::grid::SpectralGrid,
@@ -549,7 +549,7 @@ impl NodeRef {
             file_ports: d
                 .outputs
                 .iter()
-                .filter(|p| matches!(p.ty, PortType::Files | PortType::Any))
+                .filter(|p| p.ty.kinds().contains(&PortType::Files))
                 .map(|p| p.name.clone())
                 .collect(),
             instance: node.instance.clone(),

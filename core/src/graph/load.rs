@@ -14,7 +14,9 @@
 //!    edited tree printed back to RON;
 //! 4. inputs: ports, referenced nodes and output ports, port types, missing required inputs;
 //! 5. cycles, over every reference that named an existing node, so a cycle is reported even
-//!    when one of its edges also has a type problem.
+//!    when one of its edges also has a type problem;
+//! 6. port types again, with each union output narrowed to the kind that reaches the input it
+//!    follows ([`kinds`](super::kinds)): an image through Step B into a samples-only port.
 
 use std::collections::{BTreeMap, HashMap, VecDeque};
 use std::ops::Range;
@@ -23,6 +25,7 @@ use std::sync::Arc;
 
 use petgraph::graph::{DiGraph, NodeIndex};
 
+use super::kinds::{self, Wire};
 use super::ron_span::{self, Field, RonNode, RonValue};
 use super::{Diagnostic, Edge, Graph, GraphNode, LoadError, Override};
 use crate::grid::SpectralGrid;
@@ -322,6 +325,7 @@ impl Loader<'_, '_> {
 
         let references = self.references(&entries, &ids);
         self.cycles(&entries, &references);
+        self.carried_kinds(&entries, &references);
 
         let grid = grid?;
         let mut nodes = Vec::with_capacity(entries.len());
@@ -1076,6 +1080,70 @@ impl Loader<'_, '_> {
             }
         }
         refs
+    }
+
+    /// A wire whose declared types match but whose source, narrowed to what it carries in
+    /// this graph ([`super::kinds`]), cannot feed its input.
+    fn carried_kinds(&mut self, entries: &[Entry<'_>], refs: &[Reference]) {
+        let descriptors: Vec<_> = entries
+            .iter()
+            .map(|e| e.node_type.as_ref().map(|t| t.descriptor()))
+            .collect();
+        let wires: Vec<Wire<'_>> = refs
+            .iter()
+            .map(|r| Wire {
+                to: r.to,
+                port: &r.port,
+                index: r.index,
+                from: r.from,
+                from_port: &r.from_port,
+            })
+            .collect();
+        let carried = kinds::carried(&descriptors, &wires);
+        if carried.is_empty() {
+            return;
+        }
+        let id = |n: usize| {
+            entries
+                .get(n)
+                .and_then(|e| e.id.clone())
+                .unwrap_or_else(|| "?".into())
+        };
+        for r in refs {
+            let Some(c) = carried.get(&(r.from, r.from_port.clone())) else {
+                continue;
+            };
+            let Some(inp) = descriptors
+                .get(r.to)
+                .copied()
+                .flatten()
+                .and_then(|d| d.input(&r.port))
+            else {
+                continue;
+            };
+            if inp.ty.accepts(c.ty) {
+                continue;
+            }
+            let place = match r.index {
+                Some(k) => format!("{}[{k}]", r.port),
+                None => r.port.clone(),
+            };
+            let (from_id, to_id) = (id(r.from), id(r.to));
+            self.report(
+                "type-mismatch",
+                Some(&to_id),
+                r.span.clone(),
+                format!(
+                    "input `{place}` takes {}, but `{from_id}.{}` carries {} here (`{from_id}` outputs the kind of its input, which comes from `{}.{}`)",
+                    inp.ty,
+                    r.from_port,
+                    c.ty,
+                    id(c.origin.0),
+                    c.origin.1
+                ),
+                None,
+            );
+        }
     }
 
     /// One diagnostic per strongly connected component that holds a cycle, naming the nodes

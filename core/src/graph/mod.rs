@@ -13,6 +13,7 @@ use crate::grid::SpectralGrid;
 use crate::node::{NodeInstance, NodeType};
 
 pub mod dot;
+mod kinds;
 pub mod load;
 pub mod ron_span;
 

@@ -473,8 +473,7 @@ impl Node for SyntheticCapture {
                     }
                 });
             let mut img = Image::new(w, h, ChannelLayout::Spectral(grid), data);
-            img.attrs
-                .insert(SpectralKind::ATTR.into(), "reflective".into());
+            SpectralKind::Reflective.mark(&mut img.attrs);
             img
         } else {
             Image::new(1, 1, ChannelLayout::Spectral(grid), vec![0.0; l])
@@ -487,9 +486,7 @@ impl Node for SyntheticCapture {
                 .collect(),
         };
         let mut radiance = reflectance.then_linear(&diag_e);
-        radiance
-            .attrs
-            .insert(SpectralKind::ATTR.into(), "emissive".into());
+        SpectralKind::Emissive.mark(&mut radiance.attrs);
         let response = response_table(&resp);
 
         let mut files: Vec<FileRecord> = Vec::new();

@@ -114,8 +114,12 @@ impl Node for DeltaENode {
 
     fn inputs() -> Vec<PortSpec> {
         vec![
-            PortSpec::input("a", PortType::Any, "XYZ Samples or Image (reference)"),
-            PortSpec::input("b", PortType::Any, "XYZ Samples or Image (test)"),
+            PortSpec::input(
+                "a",
+                PortType::ImageOrSamples,
+                "XYZ Samples or Image (reference)",
+            ),
+            PortSpec::input("b", PortType::ImageOrSamples, "XYZ Samples or Image (test)"),
         ]
     }
     fn outputs() -> Vec<PortSpec> {
@@ -130,11 +134,13 @@ impl Node for DeltaENode {
                 PortType::Table,
                 "formula, count, mean, median, p95, max",
             ),
+            // `a` and `b` must be of one kind, so `map` is the kind of either.
             PortSpec::output(
                 "map",
-                PortType::Any,
+                PortType::ImageOrSamples,
                 "ΔE per sample (Samples) or per pixel (Image)",
-            ),
+            )
+            .follows("a"),
         ]
     }
     fn check(&self) -> Result<(), String> {

@@ -56,7 +56,7 @@ impl Node for IlluminantMultiply {
         vec![
             PortSpec::input(
                 "image",
-                PortType::Any,
+                PortType::ImageOrSamples,
                 "spectral reflectance: an Image or a Samples set",
             ),
             PortSpec::input("illuminant", PortType::Illuminant, "E(λ)"),
@@ -65,9 +65,10 @@ impl Node for IlluminantMultiply {
     fn outputs() -> Vec<PortSpec> {
         vec![PortSpec::output(
             "out",
-            PortType::Any,
+            PortType::ImageOrSamples,
             "radiance F·E (Image or Samples, as the input)",
-        )]
+        )
+        .follows("image")]
     }
 
     fn evaluate(&self, ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError> {
@@ -98,7 +99,7 @@ impl Node for IlluminantMultiply {
                 illum.name, illum.grid
             )));
         }
-        if attrs.get(SpectralKind::ATTR).map(String::as_str) == Some("emissive") {
+        if SpectralKind::of(attrs) == SpectralKind::Emissive {
             ctx.warn(format!(
                 "the input is already a radiance (× `{}`); multiplying it by `{}` again",
                 attrs.get("illuminant").map(String::as_str).unwrap_or("?"),
@@ -106,7 +107,7 @@ impl Node for IlluminantMultiply {
             ));
         }
         let mark = |a: &mut std::collections::BTreeMap<String, String>| {
-            a.insert(SpectralKind::ATTR.into(), "emissive".into());
+            SpectralKind::Emissive.mark(a);
             a.insert("illuminant".into(), illum.name.clone());
         };
         let out = match input {

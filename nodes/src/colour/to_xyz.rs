@@ -53,7 +53,7 @@ impl Node for ToXyz {
         vec![
             PortSpec::input(
                 "spectra",
-                PortType::Any,
+                PortType::ImageOrSamples,
                 "spectra: Samples or an Image (reflective, or emissive after illuminant_multiply)",
             ),
             PortSpec::input("illuminant", PortType::Illuminant, "E(λ)"),
@@ -62,9 +62,10 @@ impl Node for ToXyz {
     fn outputs() -> Vec<PortSpec> {
         vec![PortSpec::output(
             "out",
-            PortType::Any,
+            PortType::ImageOrSamples,
             "XYZ (Samples or Image, as the input)",
-        )]
+        )
+        .follows("spectra")]
     }
 
     fn evaluate(&self, ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError> {
@@ -97,7 +98,7 @@ impl Node for ToXyz {
                 illum.grid
             )));
         }
-        let emissive = attrs.get(SpectralKind::ATTR).map(String::as_str) == Some("emissive");
+        let emissive = SpectralKind::of(attrs) == SpectralKind::Emissive;
         let w = if emissive {
             TristimulusWeights::for_radiance(self.observer, illum, &ctx.base_dir, self.integration)
         } else {

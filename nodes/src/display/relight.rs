@@ -205,7 +205,7 @@ fn step_b(
             "out",
         )?;
     }
-    if image.attrs.get(SpectralKind::ATTR).map(String::as_str) != Some("emissive") {
+    if SpectralKind::of(&image.attrs) != SpectralKind::Emissive {
         value = take(
             IlluminantMultiply {}
                 .evaluate(

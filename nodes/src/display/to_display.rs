@@ -207,10 +207,7 @@ impl Display {
 }
 
 fn is_emissive(attrs: &std::collections::BTreeMap<String, String>) -> bool {
-    attrs
-        .get(crate::io::exr::SpectralKind::ATTR)
-        .map(String::as_str)
-        == Some("emissive")
+    crate::io::exr::SpectralKind::of(attrs) == crate::io::exr::SpectralKind::Emissive
 }
 
 fn gamut_table(count: usize, out: usize) -> Table {
@@ -235,7 +232,11 @@ impl Node for Display {
 
     fn inputs() -> Vec<PortSpec> {
         vec![
-            PortSpec::input("colours", PortType::Any, "XYZ or spectral Samples or Image"),
+            PortSpec::input(
+                "colours",
+                PortType::ImageOrSamples,
+                "XYZ or spectral Samples or Image",
+            ),
             PortSpec::optional(
                 "illuminant",
                 PortType::Illuminant,
@@ -245,7 +246,12 @@ impl Node for Display {
     }
     fn outputs() -> Vec<PortSpec> {
         vec![
-            PortSpec::output("out", PortType::Any, "display RGB (same kind as the input)"),
+            PortSpec::output(
+                "out",
+                PortType::ImageOrSamples,
+                "display RGB (same kind as the input)",
+            )
+            .follows("colours"),
             PortSpec::output("gamut", PortType::Table, "out-of-gamut count and fraction"),
         ]
     }

@@ -36,7 +36,11 @@ impl Node for BandProject {
 
     fn inputs() -> Vec<PortSpec> {
         vec![
-            PortSpec::input("image", PortType::Any, "spectral Image or Samples"),
+            PortSpec::input(
+                "image",
+                PortType::ImageOrSamples,
+                "spectral Image or Samples",
+            ),
             PortSpec::input(
                 "sensitivity",
                 PortType::Sensitivity,
@@ -52,9 +56,10 @@ impl Node for BandProject {
     fn outputs() -> Vec<PortSpec> {
         vec![PortSpec::output(
             "out",
-            PortType::Any,
+            PortType::ImageOrSamples,
             "band values (Image or Samples, as the input)",
-        )]
+        )
+        .follows("image")]
     }
     fn evaluate(&self, ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError> {
         let s = inputs.sensitivity("sensitivity")?;

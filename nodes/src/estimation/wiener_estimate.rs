@@ -71,7 +71,7 @@ impl Node for WienerEstimate {
         vec![
             PortSpec::input(
                 "image",
-                PortType::Any,
+                PortType::ImageOrSamples,
                 "an Image or a Samples set of camera values",
             ),
             PortSpec::input("matrix", PortType::LinearMap, "the Wiener matrix"),
@@ -80,9 +80,10 @@ impl Node for WienerEstimate {
     fn outputs() -> Vec<PortSpec> {
         vec![PortSpec::output(
             "out",
-            PortType::Any,
+            PortType::ImageOrSamples,
             "spectra (Image or Samples, as the input)",
-        )]
+        )
+        .follows("image")]
     }
     fn evaluate(&self, ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError> {
         let map = inputs.linear_map("matrix")?;

@@ -67,11 +67,17 @@ impl SpectralKind {
     /// The image attr that records the kind (`"reflective"` / `"emissive"`).
     pub const ATTR: &'static str = "spectral_kind";
 
-    pub fn of(image: &Image) -> SpectralKind {
-        match image.attrs.get(Self::ATTR).map(String::as_str) {
+    /// The kind recorded in a value's attrs (an Image's or a Samples set's). Anything but
+    /// `"emissive"` is reflective: a value no Step B node has marked is a reflectance.
+    pub fn of(attrs: &BTreeMap<String, String>) -> SpectralKind {
+        match attrs.get(Self::ATTR).map(String::as_str) {
             Some("emissive") => SpectralKind::Emissive,
             _ => SpectralKind::Reflective,
         }
+    }
+    /// Record this kind in `attrs`, as [`SpectralKind::of`] reads it back.
+    pub fn mark(self, attrs: &mut BTreeMap<String, String>) {
+        attrs.insert(Self::ATTR.into(), self.attr_value().into());
     }
     fn prefix(self) -> &'static str {
         match self {
@@ -215,7 +221,7 @@ pub fn exr_channel_names(layout: &ChannelLayout, kind: SpectralKind) -> Vec<Stri
 /// is applied first. Spectral images use the Fichet et al. 2021 layout (see the module doc).
 pub fn encode(image: &Image, compression: ExrCompression) -> Result<Vec<u8>, ExrError> {
     let img = image.materialize();
-    let kind = SpectralKind::of(&img);
+    let kind = SpectralKind::of(&img.attrs);
     let names = exr_channel_names(&img.layout, kind);
     let c = img.stored_channels();
     if names.len() != c {

@@ -7,7 +7,7 @@
 //! | `adaptation` | `None` | chromatic adaptation to each display's white (`None`, `VonKries`, `Bradford`, `Cat02`, `Cat16`) |
 //! | `cct` | `false` | add `CCT,Duv` of each row's chromaticity (Ohno 2013; meaningful for light sources) |
 //!
-//! Input `colours` (port type Any): Samples with an XYZ layout (from `to_xyz`), or a Table
+//! Input `colours` (port type `SamplesOrTable`): Samples with an XYZ layout (from `to_xyz`), or a Table
 //! (`hdr_merge.response`, `illuminant_cct`, `delta_e` statistics…), which is written as is: its
 //! column names as the header, numbers in Rust's shortest round-trip form, text quoted when it
 //! needs to be (RFC 4180); `profiles`, `adaptation` and `cct` apply to XYZ samples only.
@@ -118,7 +118,7 @@ impl Node for WriteTable {
     fn inputs() -> Vec<PortSpec> {
         vec![PortSpec::input(
             "colours",
-            PortType::Any,
+            PortType::SamplesOrTable,
             "XYZ samples (to_xyz), or any Table",
         )]
     }

@@ -25,7 +25,9 @@ pub const MAGIC: u64 = u64::from_le_bytes(*b"SPGRPLUG");
 /// Incompatible changes bump the major version; the host refuses any other major.
 pub const ABI_MAJOR: u32 = 1;
 /// Compatible additions bump the minor version; the host refuses plugins newer than itself.
-pub const ABI_MINOR: u32 = 0;
+/// 1.1 added the port type `ImageOrSamples` (a new name in `ports_json`; 1.0 plugins load
+/// unchanged).
+pub const ABI_MINOR: u32 = 1;
 /// The one symbol a plugin library exports (NUL-terminated for libloading).
 pub const ENTRY_SYMBOL: &[u8] = b"specgraph_plugin_entry\0";
 
@@ -161,7 +163,7 @@ pub struct SgNodeDescriptor {
     pub version: u32,
     pub doc: SgStr,
     /// `{"inputs": [{"name", "ty", "required", "doc"}], "outputs": [...]}` with `ty` one of
-    /// `Samples`, `Illuminant`, `Image`.
+    /// `Samples`, `Illuminant`, `Image`, and since 1.1 `ImageOrSamples`.
     pub ports_json: SgStr,
     /// The default params as RON.
     pub default_params: SgStr,

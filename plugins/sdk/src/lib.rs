@@ -46,6 +46,9 @@ pub enum PortType {
     Samples,
     Illuminant,
     Image,
+    /// Either an `Image` or a `Samples` set, told apart by the [`InputValue`] the node gets;
+    /// what a per-channel Step B stage takes (ABI 1.1).
+    ImageOrSamples,
 }
 
 /// A port declaration.
