@@ -271,8 +271,8 @@ pub fn load_plugin(path: &Path) -> Result<LoadedNodes, PluginError> {
                         "Samples" => PortType::Samples,
                         "Illuminant" => PortType::Illuminant,
                         "Image" => PortType::Image,
-                        // Added after ABI 1 shipped, as a new name: the table is JSON text, so
-                        // the old names keep their meaning and older plugins load unchanged.
+                        // ABI 1.1: a new name in the JSON table, not a renumbering, so the
+                        // 1.0 names keep their meaning and 1.0 plugins load unchanged.
                         "ImageOrSamples" => PortType::ImageOrSamples,
                         other => {
                             return Err(bad(format!(
