@@ -70,6 +70,14 @@ impl ObjectCache {
             location: url.to_string(),
             reason,
         };
+        // The process's TLS provider is ring (see the workspace manifest); a second install
+        // (another store, a test) finds it there and is a no-op. rustls deprecates ring's
+        // provider for lacking post-quantum key exchange; for a cache's objects, X25519 and
+        // TLS 1.3 are what every S3 endpoint offers, and aws-lc-rs's C build doubled a fresh
+        // clone's compile.
+        #[allow(deprecated)]
+        let provider = rustls::crypto::ring::default_provider();
+        let _ = provider.install_default();
         let (bucket, prefix) = parse_url(url)
             .unwrap_or_else(|| Err(format!("`{url}` is not an s3:// URL")))
             .map_err(remote)?;
