@@ -251,11 +251,8 @@ pub fn run() {
 /// of the first. Each relight uses an illuminant not seen before (daylight at 3000 K, 3001 K, …)
 /// so that Step B really runs; its stats must show every Step A node `cached`.
 fn cli_relight() {
-    cli_relight_with(
-        &super::timing::repo().join("target/release/specgraph"),
-        " (this build)",
-        15,
-    );
+    let exe = super::timing::repo().join("target/release/specgraph");
+    cli_relight_rounds(&[(exe.as_path(), " (this build)")], 15);
 }
 
 /// Issue 21's section `relight-cli`: the CLI relight figure in 21 paired rounds for this build
@@ -285,11 +282,6 @@ fn tree_bytes(dir: &Path) -> u64 {
         }
     }
     total
-}
-
-/// The CLI relight figure for the binary `exe` alone (`label` names it in the line printed).
-pub fn cli_relight_with(exe: &Path, label: &str, reps: usize) {
-    cli_relight_rounds(&[(exe, label)], reps);
 }
 
 /// Step A of graphs/paper.ron: every one must be `cached` in a relight.

@@ -293,11 +293,20 @@ impl DiskCache {
         l.0.write(total);
     }
 
-    /// Take `bytes` just removed off the ledger.
-    fn shrank(&self, bytes: u64) {
-        let mut l = self.lock_ledger();
-        if let Some(s) = l.0.read() {
-            l.0.write(s.saturating_sub(bytes));
+    /// Remove one entry or blob file and take its bytes off the ledger; an absent file is
+    /// already removed.
+    fn remove_counted(&self, path: PathBuf) -> Result<(), CacheError> {
+        let len = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
+        match std::fs::remove_file(&path) {
+            Ok(()) => {
+                let mut l = self.lock_ledger();
+                if let Some(s) = l.0.read() {
+                    l.0.write(s.saturating_sub(len));
+                }
+                Ok(())
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+            Err(source) => Err(CacheError::Io { path, source }),
         }
     }
 
@@ -426,19 +435,7 @@ impl Store for DiskCache {
     }
 
     fn remove(&self, key: &Key) -> Result<(), CacheError> {
-        let path = self.entry_path(key);
-        let len = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
-        match std::fs::remove_file(&path) {
-            Ok(()) => {
-                self.shrank(len);
-                Ok(())
-            }
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
-            Err(source) => Err(CacheError::Io {
-                path: self.entry_path(key),
-                source,
-            }),
-        }
+        self.remove_counted(self.entry_path(key))
     }
 
     fn get_blob(&self, hash: &Hash, out: &mut [u8]) -> Result<bool, CacheError> {
@@ -490,16 +487,7 @@ impl Store for DiskCache {
     }
 
     fn remove_blob(&self, hash: &Hash) -> Result<(), CacheError> {
-        let path = self.blob_path(hash);
-        let len = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
-        match std::fs::remove_file(&path) {
-            Ok(()) => {
-                self.shrank(len);
-                Ok(())
-            }
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
-            Err(source) => Err(CacheError::Io { path, source }),
-        }
+        self.remove_counted(self.blob_path(hash))
     }
 
     fn stats(&self) -> Result<CacheStats, CacheError> {
