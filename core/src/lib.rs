@@ -4,11 +4,12 @@
 //! **Architecture Invariant:** core knows shapes and names (a wavelength grid, a channel
 //! layout), never colour science: no CIE table, no illuminant, no camera lives here.
 
-pub mod grid;
 pub mod node;
-pub mod raw;
 pub mod registry;
-pub mod value;
+
+// The vocabulary lives in specgraph-types (so the maths crates need not depend on the
+// engine); these re-exports keep `specgraph_core::value::Image`, `specgraph_core::atomic` … .
+pub use specgraph_types::{atomic, grid, raw, value};
 
 pub use grid::SpectralGrid;
 pub use node::{
@@ -17,7 +18,6 @@ pub use node::{
 };
 pub use registry::Registry;
 pub use value::*;
-pub mod atomic;
 pub mod cache;
 pub mod exec;
 pub mod feed;

@@ -127,11 +127,20 @@ impl Drop for ModeGuard {
     }
 }
 
+/// The hooks act only inside [`encode_refs`]/[`decode_refs`], so installing them there, before
+/// the mode is set, is the whole of their lifetime.
+fn install_hooks() {
+    specgraph_types::raw::install(specgraph_types::raw::BufferHooks {
+        serialize: serialize_hook,
+        deserialize: deserialize_hook,
+    });
+}
+
 const TAG_INLINE: u8 = 0;
 const TAG_BLOB: u8 = 1;
 
 /// `arc_f32::serialize`'s hook: `Some(bytes to serialize)` while encoding for the cache.
-pub(crate) fn serialize_hook(data: &Arc<Vec<f32>>) -> Option<Vec<u8>> {
+fn serialize_hook(data: &Arc<Vec<f32>>) -> Option<Vec<u8>> {
     MODE.with(|m| {
         let mut m = m.borrow_mut();
         let Mode::Collect(blobs) = &mut *m else {
@@ -160,14 +169,14 @@ pub(crate) fn serialize_hook(data: &Arc<Vec<f32>>) -> Option<Vec<u8>> {
 }
 
 /// `arc_f32::deserialize`'s hook: `Some(buffer)` while decoding a cache encoding.
-pub(crate) fn deserialize_hook(bytes: &[u8]) -> Option<Result<Arc<Vec<f32>>, String>> {
+fn deserialize_hook(bytes: &[u8]) -> Option<Result<Arc<Vec<f32>>, String>> {
     MODE.with(|m| {
         let m = m.borrow();
         let Mode::Resolve(blobs) = &*m else {
             return None;
         };
         Some(match bytes.split_first() {
-            Some((&TAG_INLINE, raw)) => crate::raw::f32_from_le(raw).map(Arc::new),
+            Some((&TAG_INLINE, raw)) => specgraph_types::raw::f32_from_le(raw).map(Arc::new),
             Some((&TAG_BLOB, r)) if r.len() == 40 => {
                 let mut h = [0u8; 32];
                 h.copy_from_slice(&r[..32]);
@@ -182,6 +191,7 @@ pub(crate) fn deserialize_hook(bytes: &[u8]) -> Option<Result<Arc<Vec<f32>>, Str
 
 /// The cache encoding of a value, and the blobs it refers to (in first-use order).
 pub fn encode_refs(value: &Value) -> Result<(Vec<u8>, Vec<BlobData>), postcard::Error> {
+    install_hooks();
     MODE.with(|m| *m.borrow_mut() = Mode::Collect(Vec::new()));
     let _plain = ModeGuard;
     let bytes = postcard::to_allocvec(value)?;
@@ -199,6 +209,7 @@ pub fn decode_refs(
     bytes: &[u8],
     blobs: HashMap<Hash, Arc<Vec<f32>>>,
 ) -> Result<Value, postcard::Error> {
+    install_hooks();
     MODE.with(|m| *m.borrow_mut() = Mode::Resolve(blobs));
     let _plain = ModeGuard;
     postcard::from_bytes(bytes)

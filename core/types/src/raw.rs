@@ -1,5 +1,49 @@
 //! Serde helpers that store pixel buffers as one raw little-endian byte string instead of a
 //! sequence of numbers, so that a cache entry of an image is read at close to memory speed.
+//!
+//! The cache (in `specgraph-core`) stores large buffers once, by content; while it encodes or
+//! decodes a value it needs to see each buffer. It installs its two hooks here ([`install`])
+//! before its first encoding or decoding; until then, and outside those calls, the hooks
+//! answer `None` and a buffer is its plain raw bytes. The values' crate so knows nothing of
+//! the cache, and the cache's encoding is unchanged.
+
+use std::sync::{Arc, OnceLock};
+
+/// A decoded pixel buffer, or why its bytes are not one.
+pub type DecodedBuffer = Result<Arc<Vec<f32>>, String>;
+
+/// The cache's two hooks on pixel buffers (`core::cache::blob`).
+#[derive(Clone, Copy)]
+pub struct BufferHooks {
+    /// `Some(bytes to serialize)` while the cache encodes a value.
+    pub serialize: fn(&Arc<Vec<f32>>) -> Option<Vec<u8>>,
+    /// `Some(buffer)` while the cache decodes a value.
+    pub deserialize: fn(&[u8]) -> Option<DecodedBuffer>,
+}
+
+static HOOKS: OnceLock<BufferHooks> = OnceLock::new();
+
+fn no_serialize(_: &Arc<Vec<f32>>) -> Option<Vec<u8>> {
+    None
+}
+
+fn no_deserialize(_: &[u8]) -> Option<DecodedBuffer> {
+    None
+}
+
+const PLAIN: BufferHooks = BufferHooks {
+    serialize: no_serialize,
+    deserialize: no_deserialize,
+};
+
+/// Install the cache's hooks; the first installation wins (there is one cache encoding).
+pub fn install(hooks: BufferHooks) {
+    let _ = HOOKS.set(hooks);
+}
+
+fn hooks() -> BufferHooks {
+    HOOKS.get().copied().unwrap_or(PLAIN)
+}
 
 /// `Arc<Vec<f32>>` as raw little-endian bytes.
 pub mod arc_f32 {
@@ -10,7 +54,7 @@ pub mod arc_f32 {
 
     pub fn serialize<S: Serializer>(data: &Arc<Vec<f32>>, s: S) -> Result<S::Ok, S::Error> {
         // Encoding for the cache: tagged, a large buffer as a blob reference (cache::blob).
-        if let Some(bytes) = crate::cache::blob::serialize_hook(data) {
+        if let Some(bytes) = (super::hooks().serialize)(data) {
             return s.serialize_bytes(&bytes);
         }
         if cfg!(target_endian = "little") {
@@ -32,7 +76,7 @@ pub mod arc_f32 {
             f.write_str("a byte string of little-endian f32 values")
         }
         fn visit_bytes<E: de::Error>(self, v: &[u8]) -> Result<Arc<Vec<f32>>, E> {
-            match crate::cache::blob::deserialize_hook(v) {
+            match (super::hooks().deserialize)(v) {
                 Some(r) => r.map_err(E::custom),
                 None => BytesVisitor.visit_bytes(v).map(Arc::new),
             }
