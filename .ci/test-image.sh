@@ -18,7 +18,7 @@ cd "$(dirname "$0")/.."
 source .ci/lib.sh
 t0=$(date +%s)
 ci_apt podman runc ca-certificates binutils
-[ -x target/release/specgraph ] || ci_quiet cargo build --release -p specgraph-cli
+[ -x target/release/specgraph ] || ci_quiet cargo build --release -p specgraph-cli --features remote
 bin="$PWD/target/release/specgraph"
 tag="localhost/specgraph:ci-$$"
 ci_on_exit "podman rmi -f '$tag' >/dev/null 2>&1"

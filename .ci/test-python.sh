@@ -27,10 +27,10 @@ if [ ! -e "$STAMP" ]; then
         colour-science openimageio pillow
     touch "$STAMP"
 fi
-[ -x target/release/specgraph ] || ci_quiet cargo build --release -p specgraph-cli
+[ -x target/release/specgraph ] || ci_quiet cargo build --release -p specgraph-cli --features remote
 # Build the extension in the workspace target/ and install it into the venv (editable).
 ci_quiet env VIRTUAL_ENV="$VENV" PATH="$VENV/bin:$PATH" \
-    "$VENV/bin/maturin" develop --release --manifest-path python/Cargo.toml
+    "$VENV/bin/maturin" develop --release --features remote --manifest-path python/Cargo.toml
 export SPECGRAPH_CLI="$PWD/target/release/specgraph"
 set +e
 "$VENV/bin/python" -m pytest python/tests -q -p no:cacheprovider

@@ -3,7 +3,7 @@
 # any image registry: FROM scratch with the release binary, the shared libraries `ldd` lists
 # for it (the dynamic loader among them), the host's CA certificates, /tmp and graphs/.
 #
-#   cargo build --release -p specgraph-cli
+#   cargo build --release -p specgraph-cli --features remote
 #   deploy/build-image.sh [TAG]          # TAG defaults to specgraph:latest
 #
 # SPECGRAPH_BIN: the binary to put in (default target/release/specgraph). Needs podman
@@ -13,7 +13,7 @@ cd "$(dirname "$0")/.."
 tag="${1:-specgraph:latest}"
 bin="${SPECGRAPH_BIN:-target/release/specgraph}"
 certs=/etc/ssl/certs/ca-certificates.crt
-[ -x "$bin" ] || { echo "build-image: $bin not found (cargo build --release -p specgraph-cli)" >&2; exit 1; }
+[ -x "$bin" ] || { echo "build-image: $bin not found (cargo build --release -p specgraph-cli --features remote)" >&2; exit 1; }
 [ -s "$certs" ] || { echo "build-image: $certs missing (apt-get install ca-certificates)" >&2; exit 1; }
 command -v podman >/dev/null || { echo "build-image: podman not found (apt-get install podman)" >&2; exit 1; }
 

@@ -126,6 +126,15 @@ fn service(what: &str, needed: &[&str]) -> Option<HashMap<String, String>> {
 /// The AWS variables that point the binary at the test bucket (or with `tweak`, at a wrong
 /// one), and a fresh `s3://` URL: every test gets its own prefix.
 fn s3_bucket() -> Option<(HashMap<String, String>, String, String)> {
+    if !cfg!(feature = "remote") {
+        // The S3 backend is the CLI's opt-in `remote` feature; the README's test command
+        // (`--all-features`) builds it. Without it these tests cannot run: never silently.
+        let msg = "SKIPPED: the CLI was built without the `remote` feature, so the S3 tests \
+                   cannot run (cargo test --workspace --release --all-features)";
+        assert!(std::env::var("CI").as_deref() != Ok("true"), "{msg}");
+        eprintln!("{msg}");
+        return None;
+    }
     let s = service(
         "An S3 server (SeaweedFS in CI; any S3-compatible store will do)",
         &[
