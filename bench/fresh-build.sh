@@ -21,18 +21,19 @@ cargo fetch --locked -q
 python3 -m venv "$work/venv"
 "$work/venv/bin/python" -m pip install -q --disable-pip-version-check "maturin>=1.9.4,<2"
 
+ratio() { echo "scale=2; $1 / $2" | bc; }
 t0=$(date +%s.%N)
 CARGO_TARGET_DIR="$work/target-cli" cargo build -q --release --locked --offline -p specgraph-cli
 t1=$(date +%s.%N)
-CARGO_TARGET_DIR="$work/target-py" CARGO_NET_OFFLINE=true \
-    "$work/venv/bin/python" -m pip install -q --disable-pip-version-check --no-build-isolation ./python
-t2=$(date +%s.%N)
-"$work/venv/bin/python" -c 'import specgraph' # the wheel installed is importable
-
 cli=$(echo "$t1 - $t0" | bc)
-py=$(echo "$t2 - $t1" | bc)
-ratio() { echo "scale=2; $1 / $2" | bc; }
 printf 'main job build (cargo build --release -p specgraph-cli): %6.1f s = %s × the 4 min bound (goal 3 min: %s ×)\n' \
     "$cli" "$(ratio "$cli" 240)" "$(ratio "$cli" 180)"
+t1=$(date +%s.%N)
+# pip runs the venv's maturin (no build isolation), so the venv's bin/ comes first.
+PATH="$work/venv/bin:$PATH" CARGO_TARGET_DIR="$work/target-py" CARGO_NET_OFFLINE=true \
+    "$work/venv/bin/python" -m pip install -q --disable-pip-version-check --no-build-isolation ./python
+t2=$(date +%s.%N)
+py=$(echo "$t2 - $t1" | bc)
+"$work/venv/bin/python" -c 'import specgraph' # the wheel installed is importable
 printf 'pip install ./python:                                   %6.1f s = %s × the 5 min bound\n' \
     "$py" "$(ratio "$py" 300)"
