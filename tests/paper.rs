@@ -154,3 +154,42 @@ fn an_illuminant_sweep_writes_one_picture_per_value_and_a_contact_sheet() {
     let f = std::fs::read(p.join("out/paper_F11.png")).unwrap();
     assert_ne!(a, f);
 }
+
+/// A sweep value is any RON value (issue 22): two lists of gamuts for the u′v′ plot of
+/// `gamut.ron`, each its own picture; the table, not downstream of the plot, is written once.
+/// The expectation is a round trip: each swept picture is the file a plain run with that
+/// value `--set` writes.
+#[test]
+fn a_sweep_over_ron_lists_writes_what_each_value_set_alone_writes() {
+    let d = common::project_with("gamut.ron");
+    let p = d.path();
+    let sweep = r#"plot.profiles=["srgb"], ["srgb", "rec2020"]"#;
+    specgraph(p, &["run", "graphs/gamut.ron", "--sweep", sweep]).ok();
+    let swept: Vec<Vec<u8>> = ["srgb", "srgb-rec2020"]
+        .iter()
+        .map(|t| std::fs::read(p.join(format!("out/gamut_uv_{t}.png"))).unwrap())
+        .collect();
+    assert_ne!(swept[0], swept[1]);
+    assert!(p.join("out/gamut_uv_sweep.png").is_file());
+    assert!(p.join("out/gamut_ces99.csv").is_file());
+    assert!(!p.join("out/gamut_ces99_srgb.csv").exists());
+    let set = r#"plot.profiles=["srgb", "rec2020"]"#;
+    specgraph(p, &["run", "graphs/gamut.ron", "--no-cache", "--set", set]).ok();
+    assert_eq!(std::fs::read(p.join("out/gamut_uv.png")).unwrap(), swept[1]);
+    // Two values that would write the same files are refused before anything runs.
+    let r = specgraph(
+        p,
+        &[
+            "run",
+            "graphs/gamut.ron",
+            "--sweep",
+            r#"plot.title="a b","a-b""#,
+        ],
+    );
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(
+        r.stderr.contains("would write the same files"),
+        "{}",
+        r.stderr
+    );
+}

@@ -7,11 +7,15 @@
 //! - [`size`] — the cap's text (`10G`, `500MiB`).
 //! - [`shard`] — `--shard I/N | auto | auto/N`, from Slurm job arrays and Kubernetes Indexed
 //!   Jobs.
+//! - [`sweep`] — a parameter sweep planned on the graph: values as RON, the sinks downstream of
+//!   the swept node, each value's overrides.
 
 pub mod cache;
 pub mod shard;
 pub mod size;
+pub mod sweep;
 
 pub use cache::{CacheConfig, CachePolicy, CachePolicyError};
 pub use shard::{parse_shard, ShardError};
 pub use size::{parse_size, SizeError};
+pub use sweep::{SweepError, SweepPlan, SweepSpec};
