@@ -1,24 +1,26 @@
-//! From a scene description and the node's inputs to a [`PreparedScene`]: read the scene file
-//! and meshes, resolve every material's reflectance to N band values, check the environment.
+//! The node side of preparing a render: read the scene file (paths resolved by
+//! `specgraph_core::files`), check the node's inputs (`env`, `materials`) and hand them to
+//! `specgraph_render::prepare` as plain data; its errors become `NodeError`s, unchanged.
 
 use std::path::{Path, PathBuf};
 
-use glam::Vec3;
 use specgraph_core::{Image, NodeError, SampleSet};
-
-use super::accel::{BvhLayout, SceneGeometry};
-use super::camera::PinholeCamera;
-use super::environment::EnvironmentMap;
-use super::integrator::{MaterialBands, PreparedScene};
-use super::mesh_io::load_mesh;
-use super::scene::{IlluminationDesc, MaterialDesc, Reflectance, SceneDesc, SceneSource};
-
-/// Supported band counts N (design.md: 3 to 128 at run time).
-pub const MIN_BANDS: usize = 3;
-pub const MAX_BANDS: usize = 128;
+use specgraph_render::accel::BvhLayout;
+use specgraph_render::integrator::PreparedScene;
+use specgraph_render::prepare::{EnvironmentData, NamedSamples, MAX_BANDS, MIN_BANDS};
+use specgraph_render::scene::{SceneDesc, SceneSource};
+use specgraph_render::RenderError;
 
 /// Scene files larger than this are refused (a scene is text; meshes live in their own files).
 const MAX_SCENE_FILE_BYTES: u64 = 64 << 20;
+
+/// A render error as the engine's error: the same kind, the same message.
+pub fn node_error(e: RenderError) -> NodeError {
+    match e {
+        RenderError::File { path, message } => NodeError::File { path, message },
+        RenderError::Invalid(m) => NodeError::Invalid(m),
+    }
+}
 
 /// The scene, and the folder its mesh paths are relative to: the graph's folder for an inline
 /// scene, the scene file's own folder for a scene file.
@@ -48,47 +50,64 @@ pub fn load_scene(
     }
 }
 
-fn resolve_reflectance(
-    material: &str,
-    r: &Reflectance,
-    n: usize,
-    samples: Option<&SampleSet>,
-) -> Result<Vec<f32>, NodeError> {
-    match r {
-        Reflectance::Flat(v) => Ok(vec![*v; n]),
-        Reflectance::Bands(b) if b.len() == n => Ok(b.clone()),
-        Reflectance::Bands(b) => Err(NodeError::invalid(format!(
-            "material `{material}`: {} band values given, but the environment has {n} bands",
-            b.len()
-        ))),
-        Reflectance::Sample(name) => {
-            let set = samples.ok_or_else(|| {
-                NodeError::invalid(format!(
-                    "material `{material}` names sample `{name}`, but the `materials` input is not connected"
-                ))
-            })?;
-            let row = set.find(name).ok_or_else(|| {
-                let mut known: Vec<&str> = set.names.iter().take(12).map(|s| s.as_str()).collect();
-                if set.names.len() > 12 {
-                    known.push("…");
-                }
-                NodeError::invalid(format!(
-                    "material `{material}`: unknown sample `{name}` (the `materials` input has: {})",
-                    known.join(", ")
-                ))
-            })?;
-            let v: Vec<f32> = row.iter().map(|&x| x as f32).collect();
-            if let Some(bad) = v.iter().find(|x| !(x.is_finite() && **x >= 0.0)) {
-                return Err(NodeError::invalid(format!(
-                    "material `{material}`: sample `{name}` has a band value {bad} (must be finite, ≥ 0)"
-                )));
+/// The files a scene reads: a scene file itself and the meshes it names (relative to the scene
+/// file's own folder), or an inline scene's meshes (relative to the graph's). A scene file that
+/// cannot be read or parsed here lists only itself: the evaluation then reports the error with
+/// the file's name.
+pub fn scene_files(scene: &SceneSource, base_dir: &Path) -> Vec<PathBuf> {
+    let meshes = |d: &SceneDesc, dir: &Path| -> Vec<PathBuf> {
+        d.objects
+            .iter()
+            .filter_map(|o| o.shape.file())
+            .map(|p| specgraph_core::files::resolve(dir, Path::new(p)))
+            .collect()
+    };
+    match scene {
+        SceneSource::File(p) => {
+            let mut out = vec![specgraph_core::files::resolve(base_dir, Path::new(p))];
+            if let Ok((desc, dir)) = load_scene(scene, base_dir) {
+                out.extend(meshes(&desc, &dir));
             }
-            Ok(v)
+            out
         }
+        SceneSource::Inline(d) => meshes(d, base_dir),
     }
 }
 
-/// Everything but the pixels: geometry (BVH built), camera, environment, materials.
+/// Sample the environment by the `guide` input's channel sum instead of its own (checked: the
+/// size of `env`, every value finite).
+pub fn set_guide(
+    scene: &mut PreparedScene,
+    guide: &Image,
+    env: &Image,
+    scale: f32,
+) -> Result<(), NodeError> {
+    let g = guide.materialize();
+    let c = g.channels();
+    if g.width != env.width
+        || g.height != env.height
+        || g.data.len() != g.width * g.height * c
+        || c == 0
+    {
+        return Err(NodeError::invalid(format!(
+            "input `guide` is {}×{} with {} values in {c} channels; it must be a {}×{} image like `env`",
+            g.width, g.height, g.data.len(), env.width, env.height
+        )));
+    }
+    if let Some(i) = g.data.iter().position(|v| !v.is_finite()) {
+        return Err(NodeError::invalid(format!(
+            "input `guide` has a non-finite value at pixel {} channel {}",
+            i / c,
+            i % c
+        )));
+    }
+    scene.environment.set_sampling_guide(&g.data, c, scale);
+    Ok(())
+}
+
+/// Everything but the pixels, from the node's inputs: `env` and `materials` checked here
+/// (their messages name the ports and their channel layouts), meshes resolved against
+/// `mesh_dir`, the rest by `specgraph_render::prepare`.
 pub fn prepare(
     desc: &SceneDesc,
     mesh_dir: &Path,
@@ -132,67 +151,26 @@ pub fn prepare(
             )));
         }
     }
-
-    let names: Vec<&String> = desc.materials.keys().collect();
-    let mut materials = Vec::with_capacity(names.len());
-    for (name, m) in &desc.materials {
-        let bands = resolve_reflectance(name, m.reflectance(), n, samples)?;
-        materials.push(match *m {
-            MaterialDesc::Diffuse { .. } => MaterialBands::Diffuse { rho: bands },
-            MaterialDesc::GlossyPaint { roughness, ior, .. } => MaterialBands::GlossyPaint {
-                rho: bands,
-                alpha: roughness,
-                eta: ior,
-            },
-            MaterialDesc::Metal { roughness, .. } => MaterialBands::Metal {
-                f0: bands,
-                alpha: roughness,
-            },
-            MaterialDesc::PaperGloss { k, .. } => MaterialBands::PaperGloss { f: bands, k },
-        });
-    }
-
-    let mut meshes = Vec::with_capacity(desc.objects.len());
-    for (i, o) in desc.objects.iter().enumerate() {
-        let mesh = match o.shape.file() {
-            Some(p) => load_mesh(&specgraph_core::files::resolve(mesh_dir, Path::new(p)))?,
-            None => o
-                .shape
-                .build()
-                .map_err(|e| NodeError::invalid(format!("object {i}: {e}")))?,
-        };
-        let mesh = mesh.transformed(&o.transform.matrix());
-        mesh.validate()
-            .map_err(|e| NodeError::invalid(format!("object {i}: {e}")))?;
-        // check() guarantees the material exists.
-        let mi = names.iter().position(|k| **k == o.material).unwrap_or(0) as u32;
-        meshes.push((mesh, mi));
-    }
-    let geometry = SceneGeometry::build(&meshes, layout);
-
-    let (ambient, directional) = match desc.illumination {
-        Some(IlluminationDesc::Ambient { k }) => (k, None),
-        Some(IlluminationDesc::Directional { direction, k }) => {
-            (0.0, Some((-Vec3::from(direction).normalize(), k)))
-        }
-        None => (0.0, None),
+    let env_data = EnvironmentData {
+        width: env.width,
+        height: env.height,
+        bands: n,
+        data: &env.data,
     };
-    let environment = EnvironmentMap::new(
-        env.width,
-        env.height,
-        n,
-        &env.data,
-        desc.environment.scale,
-        desc.environment.rotation_deg,
-        ambient,
-    );
-    Ok(PreparedScene {
-        geometry,
-        camera: PinholeCamera::new(&desc.camera, width, height),
-        environment,
-        materials,
-        directional,
-        n,
-        crn: false,
-    })
+    let samples = samples.map(|s| NamedSamples {
+        names: &s.names,
+        values: &s.data,
+        bands: s.channels(),
+    });
+    let mesh_path = |p: &str| specgraph_core::files::resolve(mesh_dir, Path::new(p));
+    specgraph_render::prepare::prepare(
+        desc,
+        &mesh_path,
+        env_data,
+        samples.as_ref(),
+        width,
+        height,
+        layout,
+    )
+    .map_err(node_error)
 }

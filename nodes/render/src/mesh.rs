@@ -1,5 +1,5 @@
 //! Triangle meshes: the one geometric primitive of the tracer, whether read from OBJ/PLY
-//! ([`super::mesh_io`]) or generated ([`super::shapes`]).
+//! (`mesh_io`) or generated (`shapes`).
 
 use glam::{Mat3, Mat4, Vec3};
 

@@ -112,7 +112,7 @@ impl Shape {
         }
     }
 
-    /// Build a generated shape. File shapes are read by [`super::mesh_io::load_mesh`] instead;
+    /// Build a generated shape. File shapes are read by `mesh_io::load_mesh` instead;
     /// asking this for one is an error.
     pub fn build(&self) -> Result<TriangleMesh, MeshError> {
         check_count(self.triangle_count())?;

@@ -20,28 +20,15 @@
 //! `max_depth` counts surface bounces (pbrt's convention): 1 is direct lighting only.
 //! Mitsuba 3's `max_depth` counts path segments, so ours = Mitsuba's − 1.
 
-use glam::Vec3;
-use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
-
 use super::accel::SceneGeometry;
 use super::bands::Bands;
 use super::bsdf::{Bsdf, Frame};
 use super::camera::PinholeCamera;
 use super::environment::EnvironmentMap;
 use super::sampler::PixelSampler;
-
-/// Which estimators light the scene: MIS of both (the default) or one alone, for the
-/// convergence tests that show the three agree.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Strategy {
-    #[default]
-    Mis,
-    /// Only BSDF-sampled rays that escape see the environment.
-    BsdfOnly,
-    /// Only environment samples light non-delta surfaces.
-    LightOnly,
-}
+use super::settings::{RenderSettings, Strategy};
+use glam::Vec3;
+use rayon::prelude::*;
 
 /// A material with its N band values, before it is fixed to a band capacity.
 #[derive(Clone, Debug, PartialEq)]
@@ -99,47 +86,6 @@ pub struct PreparedScene {
     /// module doc). Off by default.
     pub crn: bool,
 }
-
-#[derive(Clone, Copy, Debug)]
-pub struct RenderSettings {
-    pub width: u32,
-    pub height: u32,
-    /// Samples per pixel; with adaptive sampling, the most any pixel takes.
-    pub spp: u32,
-    pub max_depth: u32,
-    pub seed: u64,
-    pub strategy: Strategy,
-    /// Adaptive sampling: stop a pixel once the relative error of its mean at 95 % confidence
-    /// is below this (0 = off, every pixel takes `spp`). See [`Convergence`].
-    pub noise_threshold: f32,
-    /// Adaptive sampling: samples every pixel takes before its error is first tested (tests run at
-    /// multiples of [`PASS_SPP`]).
-    pub min_spp: u32,
-    /// Stop after the last whole pass that fits in this many seconds (0 = no budget). See
-    /// [`render`] for what stays deterministic.
-    pub time_budget_s: f32,
-}
-
-impl RenderSettings {
-    /// Uniform sampling at `spp`, no adaptivity, no time budget.
-    pub fn uniform(width: u32, height: u32, spp: u32, max_depth: u32, seed: u64) -> Self {
-        RenderSettings {
-            width,
-            height,
-            spp,
-            max_depth,
-            seed,
-            strategy: Strategy::Mis,
-            noise_threshold: 0.0,
-            min_spp: DEFAULT_MIN_SPP,
-            time_budget_s: 0.0,
-        }
-    }
-}
-
-/// The adaptive sampler's default warm-up: enough samples for a usable variance estimate
-/// (Cycles' `adaptive_min_samples` default is of this order).
-pub const DEFAULT_MIN_SPP: u32 = 16;
 
 /// Adaptive sampling tests a pixel's error every this many samples (after `min_spp`), and a
 /// time-budgeted render adds this many samples per pixel per pass: a fixed schedule, so which

@@ -4,10 +4,10 @@
 use std::io::{BufReader, Read};
 use std::path::Path;
 
+use crate::error::RenderError;
 use glam::Vec3;
 use ply_rs_bw::parser::Parser;
 use ply_rs_bw::ply::{DefaultElement, Property};
-use specgraph_core::NodeError;
 
 use super::mesh::TriangleMesh;
 
@@ -48,10 +48,10 @@ fn obj_line_problem(text: &str) -> Result<(), (usize, String)> {
     Ok(())
 }
 
-fn open_checked(path: &Path) -> Result<std::fs::File, NodeError> {
-    let meta = std::fs::metadata(path).map_err(|e| NodeError::file(path, e))?;
+fn open_checked(path: &Path) -> Result<std::fs::File, RenderError> {
+    let meta = std::fs::metadata(path).map_err(|e| RenderError::file(path, e))?;
     if meta.len() > MAX_MESH_FILE_BYTES {
-        return Err(NodeError::file(
+        return Err(RenderError::file(
             path,
             format!(
                 "mesh file is {} bytes; at most {MAX_MESH_FILE_BYTES} are read",
@@ -59,11 +59,11 @@ fn open_checked(path: &Path) -> Result<std::fs::File, NodeError> {
             ),
         ));
     }
-    std::fs::File::open(path).map_err(|e| NodeError::file(path, e))
+    std::fs::File::open(path).map_err(|e| RenderError::file(path, e))
 }
 
 /// Load a mesh by extension (`.obj` or `.ply`, case-insensitive) and validate it.
-pub fn load_mesh(path: &Path) -> Result<TriangleMesh, NodeError> {
+pub fn load_mesh(path: &Path) -> Result<TriangleMesh, RenderError> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
@@ -72,28 +72,28 @@ pub fn load_mesh(path: &Path) -> Result<TriangleMesh, NodeError> {
         Some("obj") => load_obj(path)?,
         Some("ply") => load_ply(path)?,
         _ => {
-            return Err(NodeError::file(
+            return Err(RenderError::file(
                 path,
                 "unknown mesh format: expected a .obj or .ply file",
             ))
         }
     };
-    mesh.validate().map_err(|e| NodeError::file(path, e))?;
+    mesh.validate().map_err(|e| RenderError::file(path, e))?;
     Ok(mesh)
 }
 
 /// All objects of an OBJ file, triangulated, as one mesh. Materials (.mtl) are ignored: the
 /// scene assigns an N-band material to the whole mesh.
-pub fn load_obj(path: &Path) -> Result<TriangleMesh, NodeError> {
+pub fn load_obj(path: &Path) -> Result<TriangleMesh, RenderError> {
     let file = open_checked(path)?;
     let mut text = String::new();
     BufReader::new(file)
         .read_to_string(&mut text)
-        .map_err(|e| NodeError::file(path, format!("cannot read: {e}")))?;
+        .map_err(|e| RenderError::file(path, format!("cannot read: {e}")))?;
     // tobj's errors carry no line number; check the lines it would reject first, so the
     // error says where (and a face with fewer than 3 vertices is an error, not skipped).
     obj_line_problem(&text).map_err(|(line, msg)| {
-        NodeError::file(path, format!("malformed OBJ: line {line}: {msg}"))
+        RenderError::file(path, format!("malformed OBJ: line {line}: {msg}"))
     })?;
     let mut reader = BufReader::new(text.as_bytes());
     let opts = tobj::LoadOptions {
@@ -105,7 +105,7 @@ pub fn load_obj(path: &Path) -> Result<TriangleMesh, NodeError> {
     let (models, _) = tobj::load_obj_buf(&mut reader, &opts, |_| {
         Err(tobj::LoadError::MaterialParseError)
     })
-    .map_err(|e| NodeError::file(path, format!("malformed OBJ: {e}")))?;
+    .map_err(|e| RenderError::file(path, format!("malformed OBJ: {e}")))?;
     let mut mesh = TriangleMesh {
         normals: Some(Vec::new()),
         ..Default::default()
@@ -130,7 +130,7 @@ pub fn load_obj(path: &Path) -> Result<TriangleMesh, NodeError> {
         }
         for t in m.indices.chunks_exact(3) {
             if let Some(&bad) = t.iter().find(|&&i| i as usize >= nverts) {
-                return Err(NodeError::file(
+                return Err(RenderError::file(
                     path,
                     format!("face refers to vertex {} of {nverts}", bad + 1),
                 ));
@@ -166,21 +166,21 @@ fn index_list(p: &Property) -> Option<Vec<i64>> {
 
 /// A PLY mesh (ASCII or binary): `vertex` elements with x, y, z (and optionally nx, ny, nz),
 /// `face` elements with a `vertex_indices` (or `vertex_index`) list; polygons become fans.
-pub fn load_ply(path: &Path) -> Result<TriangleMesh, NodeError> {
+pub fn load_ply(path: &Path) -> Result<TriangleMesh, RenderError> {
     let file = open_checked(path)?;
     let mut reader = BufReader::new(file);
     let ply = Parser::<DefaultElement>::new()
         .read_ply(&mut reader)
-        .map_err(|e| NodeError::file(path, format!("malformed PLY: {e}")))?;
+        .map_err(|e| RenderError::file(path, format!("malformed PLY: {e}")))?;
     let verts = ply
         .payload
         .get("vertex")
-        .ok_or_else(|| NodeError::file(path, "PLY has no `vertex` element"))?;
+        .ok_or_else(|| RenderError::file(path, "PLY has no `vertex` element"))?;
     let mut positions = Vec::with_capacity(verts.len());
     let mut normals = Some(Vec::with_capacity(verts.len()));
     for (i, v) in verts.iter().enumerate() {
         let (Some(x), Some(y), Some(z)) = (scalar(v, "x"), scalar(v, "y"), scalar(v, "z")) else {
-            return Err(NodeError::file(
+            return Err(RenderError::file(
                 path,
                 format!("PLY vertex {i} lacks a scalar x, y or z property"),
             ));
@@ -201,7 +201,7 @@ pub fn load_ply(path: &Path) -> Result<TriangleMesh, NodeError> {
     let faces = ply
         .payload
         .get("face")
-        .ok_or_else(|| NodeError::file(path, "PLY has no `face` element"))?;
+        .ok_or_else(|| RenderError::file(path, "PLY has no `face` element"))?;
     let mut indices = Vec::with_capacity(faces.len());
     for (f, face) in faces.iter().enumerate() {
         let list = face
@@ -209,7 +209,7 @@ pub fn load_ply(path: &Path) -> Result<TriangleMesh, NodeError> {
             .or_else(|| face.get("vertex_index"))
             .and_then(index_list)
             .ok_or_else(|| {
-                NodeError::file(
+                RenderError::file(
                     path,
                     format!("PLY face {f} has no integer `vertex_indices` list"),
                 )
@@ -218,7 +218,7 @@ pub fn load_ply(path: &Path) -> Result<TriangleMesh, NodeError> {
             .iter()
             .find(|&&i| i < 0 || i as usize >= positions.len())
         {
-            return Err(NodeError::file(
+            return Err(RenderError::file(
                 path,
                 format!(
                     "PLY face {f} refers to vertex {bad}, but there are {}",

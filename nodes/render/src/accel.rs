@@ -429,7 +429,7 @@ impl SceneGeometry {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::trace::shapes::Shape;
+    use crate::shapes::Shape;
 
     fn single() -> TriangleMesh {
         TriangleMesh {
