@@ -14,7 +14,7 @@ it installs from Debian (`apt-get install -y libllvm19`) when none is found, and
 it with DRJIT_LIBLLVM_PATH. If any of that fails, it exits with status 3 and a message saying
 what is missing.
 
-Matching specgraph's conventions (trace/standard.rs, trace/integrator.rs):
+Matching specgraph's conventions (nodes/render/src/standard_scene.rs, integrator.rs):
 - camera: `perspective`, `fov_axis = "y"` (specgraph's `vfov_deg` is vertical), `look_at`;
   film `hdrfilm` with a **box** reconstruction filter (specgraph splats each sample into its own
   pixel; Mitsuba's default is a Gaussian);

@@ -107,7 +107,7 @@ pub fn run_scaling() {
         "# Tracer scaling\n\n\
          Written by `cargo run --release -p specgraph-bench -- trace-scaling` (do not edit by hand).\n\n\
          The standard scene (a (2, 3) torus knot in glossy paint on the synthetic sky, \
-         `trace/standard.rs`) at {w}×{h}, {spp} spp, max_depth {depth}, MIS, CWBVH, on this \
+         `nodes/render/src/standard_scene.rs`) at {w}×{h}, {spp} spp, max_depth {depth}, MIS, CWBVH, on this \
          machine's rayon pool ({} threads, shared with other work: compare ratios, not absolutes). \
          Samples/s = camera paths per second of the render alone (wall clock, and per CPU second of \
          the process, which the load of other work disturbs less); the BVH build is listed apart. \

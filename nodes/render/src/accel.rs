@@ -2,7 +2,7 @@
 //! for shadow rays.
 //!
 //! Two layouts are available: obvhs's compressed wide BVH (CWBVH, 8-wide, Ylitie et al. 2017)
-//! and its binary BVH2. Measured on the standard scene (see `standard.rs`), CWBVH is the default.
+//! and its binary BVH2. Measured on the standard scene (see `standard_scene.rs`), CWBVH is the default.
 //! Triangles are stored in BVH leaf order so traversal reads them without an indirection.
 //!
 //! CWBVH traversal is obvhs's own `traverse!` loop with one of two node tests, picked once at

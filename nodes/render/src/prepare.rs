@@ -132,9 +132,17 @@ pub fn prepare(
     env.check()?;
     let n = env.bands;
     if let Some(s) = samples {
-        if s.bands != n || s.values.len() != s.names.len() * s.bands {
+        if s.bands != n {
             return Err(RenderError::invalid(format!(
                 "the materials have {} bands but the environment has {n}",
+                s.bands
+            )));
+        }
+        if s.values.len() != s.names.len() * s.bands {
+            return Err(RenderError::invalid(format!(
+                "the materials have {} values for {} samples of {} bands",
+                s.values.len(),
+                s.names.len(),
                 s.bands
             )));
         }

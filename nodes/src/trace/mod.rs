@@ -3,7 +3,9 @@
 //!
 //! - [`nband_trace`]: the node (params, ports, checks, evaluation, sharding).
 //! - [`prepare`]: the node's inputs (`env`, `materials`, the scene file) → a renderable scene.
+//! - [`assemble`]: a sharded render's outputs put back together.
 
+pub mod assemble;
 pub mod nband_trace;
 pub mod prepare;
 

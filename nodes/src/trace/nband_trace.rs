@@ -25,21 +25,17 @@
 //! | `time_budget_s` | 0 (none)     | stop after the last whole 8-spp pass that fits in this many seconds (a budgeted render does not shard) |
 //! | `crn`       | false            | common random numbers: band-independent lobe choice, no Russian roulette |
 //!
-//! Adaptive sampling is deterministic: a pixel's stop depends only on its own samples, tested at
-//! fixed sample counts (every multiple of 8 from `min_spp` on). A time budget is not: how many passes fit
-//! depends on the machine and its load. What it guarantees: the image is exactly the image of a
-//! budget-free render with `spp` = the passes completed × 8 (capped by `spp`), bit for bit, for
-//! any thread count; the `nband_trace.passes` attribute says which.
+//! Adaptive sampling is deterministic (a pixel's stop depends only on its own samples); a time
+//! budget is not, but its image is bit for bit that of a budget-free render with `spp` = the
+//! passes completed × 8 (capped by `spp`); the `nband_trace.passes` attribute says which.
 //!
 //! Inputs: `env` (Image, N-band equirectangular, Mitsuba's `envmap` mapping, row 0 = +Y),
 //! `materials` (Samples with N channels; optional if no material names a sample), `guide`
 //! (optional Image of `env`'s width and height, any channel count: the environment is
 //! importance-sampled by its channel sum instead of `env`'s).
 //!
-//! Common random numbers: renders of one scene in different band sets (the evaluation's cases)
-//! given the same `seed`, the same `guide` and `crn: true` take the same sampling decisions,
-//! so their difference is the difference of what they carry, not two independent noises
-//! (see `integrator.rs`). Without them the output is unchanged.
+//! Common random numbers: renders of one scene in different band sets given the same `seed`,
+//! `guide` and `crn: true` take the same sampling decisions (`specgraph_render::integrator`).
 //! Outputs: `image` (N-band Image with `env`'s channel layout and attributes), `mask`
 //! (coverage of objects per pixel, 0..1) and `spp` (samples each pixel took).
 
@@ -50,7 +46,6 @@ use specgraph_core::{
     ChannelLayout, EvalContext, Image, Inputs, Node, NodeError, Outputs, PortSpec, PortType, Shard,
     Value,
 };
-
 use specgraph_render::accel::BvhLayout;
 use specgraph_render::integrator::render_tile_rows;
 use specgraph_render::scene::SceneSource;
@@ -58,6 +53,7 @@ use specgraph_render::settings::{RenderSettings, Strategy, DEFAULT_MIN_SPP};
 use specgraph_render::shards;
 use specgraph_render::standard_scene::standard_scene;
 
+use super::assemble::{assemble_shards, mean_spp};
 use super::prepare::{load_scene, node_error, prepare, scene_files, set_guide};
 
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
@@ -202,69 +198,7 @@ outputs: image (N-band, env's layout), mask (object coverage), spp (samples per 
     }
 
     fn assemble(&self, parts: Vec<Outputs>) -> Result<Outputs, NodeError> {
-        let count = parts.len();
-        if count == 0 {
-            return Err(NodeError::invalid("no shards to assemble"));
-        }
-        let (w, h) = (self.width as usize, self.height as usize);
-        // Each shard's tile rows, in the order its image holds them, as (first, last) image
-        // rows.
-        let mut shard_rows = Vec::with_capacity(count);
-        for index in 0..count {
-            let rows = self.shard_rows(Shard { index, count })?;
-            shard_rows.push(shards::pixel_row_spans(self.height, &rows));
-        }
-        let mut out = Outputs::default();
-        for port in ["image", "mask", "spp"] {
-            let mut images = Vec::with_capacity(count);
-            for (i, p) in parts.iter().enumerate() {
-                match p.map.get(port) {
-                    Some(Value::Image(img)) => images.push(img),
-                    _ => {
-                        return Err(NodeError::invalid(format!(
-                            "shard {i}/{count} has no `{port}` image"
-                        )))
-                    }
-                }
-            }
-            let first = images[0];
-            let c = first.data.len() / (first.width * first.height).max(1);
-            let fits = images.iter().zip(&shard_rows).all(|(img, spans)| {
-                let rows: usize = spans.iter().map(|(a, b)| b - a).sum();
-                img.width == w
-                    && img.height == rows
-                    && img.layout == first.layout
-                    && img.data.len() == w * rows * c
-            });
-            if !fits || c == 0 {
-                return Err(NodeError::invalid(format!(
-                    "the shards' `{port}` images do not tile a {}×{} image",
-                    self.width, self.height
-                )));
-            }
-            let placed: Vec<shards::ShardPart> = images
-                .iter()
-                .zip(&shard_rows)
-                .map(|(img, spans)| shards::ShardPart {
-                    values: &img.data,
-                    spans,
-                })
-                .collect();
-            let data = shards::assemble_rows(w * c, h, &placed);
-            let mut whole = first.clone();
-            whole.height = h;
-            whole.data = std::sync::Arc::new(data);
-            out.map.insert(port.into(), Value::Image(whole));
-        }
-        // The whole image's mean spp, as `render_tiles` writes it (an exact integer sum).
-        if let (Some(Value::Image(spp)), Some(Value::Image(image))) =
-            (out.map.get("spp").cloned(), out.map.get_mut("image"))
-        {
-            image
-                .attrs
-                .insert("nband_trace.mean_spp".into(), mean_spp(&spp.data));
-        }
-        Ok(out)
+        assemble_shards(self.width, self.height, parts)
     }
 }
 
@@ -343,12 +277,6 @@ impl NBandTrace {
             .with("mask", Value::Image(mask))
             .with("spp", Value::Image(spp)))
     }
-}
-
-/// The `nband_trace.mean_spp` attribute: the mean of a per-pixel spp map, to 3 decimals.
-fn mean_spp(spp: &[f32]) -> String {
-    let total: u64 = spp.iter().map(|&s| s as u64).sum();
-    format!("{:.3}", total as f64 / spp.len().max(1) as f64)
 }
 
 #[cfg(test)]
