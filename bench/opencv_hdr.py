@@ -4,13 +4,13 @@
 Usage: python3 bench/opencv_hdr.py FOLDER
        python3 bench/opencv_hdr.py --loo OUT K1,K2,.. FILE:TIME_S...
 
-FOLDER is what `synthetic_capture` wrote (e.g. by
-`cargo run --release -p specgraph-nodes --example capture_bench FOLDER`): exposure_*.png,
+FOLDER is what `synthetic_capture` wrote (e.g. the brackets of
+`cargo run --release -p specgraph-bench -- capture`, which runs this script on them): exposure_*.png,
 exposures.csv (file,time_s) and camera_rgb.pfm (the true linear camera RGB). The script creates
 bench/.venv with opencv-python-headless and numpy on first use (never a runtime dependency of
 specgraph), runs cv2.createCalibrateDebevec + cv2.createMergeDebevec, and prints one JSON line:
 median and p95 relative error after one global scale (the median ratio, as specgraph's
-`relative_errors`), and the times in ms (reading the PNGs, calibrating, merging).
+`relative_errors`, specgraph-capture's metrics.rs), and the times in ms (reading the PNGs, calibrating, merging).
 
 `--loo` is the leave-one-out protocol on real photographs (issue 14), done as an OpenCV user
 would: cv2.imread each file (which applies the EXIF orientation), AlignMTB on the whole series,

@@ -56,7 +56,7 @@ fn hdr_ron_recovers_the_radiance_on_the_absolute_scale_and_writes_the_response()
     // chart's white there is no fitted scale at all, so allow 0.5 % more. Truth: the
     // synthetic_capture camera RGB the bracket was made from.
     let (med, p95) =
-        specgraph_nodes::capture::hdr_merge::absolute_relative_errors(&hdr.data, &truth.data);
+        specgraph_nodes::capture::maths::metrics::absolute_relative_errors(&hdr.data, &truth.data);
     assert!(med <= 0.02 && p95 <= 0.055, "median {med}, p95 {p95}");
 
     // The response table through write_table: 256 codes, increasing relative exposure, and

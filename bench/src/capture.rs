@@ -15,12 +15,16 @@
 
 use std::process::Command;
 
-use specgraph_nodes::capture::evaluation::{hdr_benchmark, HdrResult};
+use loo::loo_code_error;
 use specgraph_nodes::estimation::evaluation::{
     colorchecker_wiener_report, projection_benchmark, virtual_band_table,
 };
+use synthetic::{hdr_benchmark, HdrResult};
 
 use crate::timing::repo;
+
+mod loo;
+mod synthetic;
 
 /// The bracket size of the HDR comparison.
 const HDR_WIDTH: usize = 512;
@@ -318,12 +322,10 @@ impl RealLoo {
 
 fn real_loo(folder: &std::path::Path) -> Result<RealLoo, String> {
     use specgraph_core::{EvalContext, Inputs, Node, SpectralGrid, Value};
-    use specgraph_nodes::capture::align::{
-        apply_shifts, mtb_shifts, shift_exposure, split_shift, subpixel_shifts,
-    };
-    use specgraph_nodes::capture::evaluation::loo_code_error;
+    use specgraph_nodes::capture::adapt::{apply_shifts, frames, shift_exposure};
     use specgraph_nodes::capture::hdr_merge::{Align, HdrMerge};
     use specgraph_nodes::capture::load_exposures::LoadExposures;
+    use specgraph_nodes::capture::maths::align::{mtb_shifts, split_shift, subpixel_shifts};
 
     let ctx = EvalContext::standalone(SpectralGrid::DEFAULT, folder);
     // Times from the EXIF: the graph gives none.
@@ -370,12 +372,12 @@ fn real_loo(folder: &std::path::Path) -> Result<RealLoo, String> {
     // The whole series aligned once (as the OpenCV side aligns once with AlignMTB), then each
     // held-out exposure scored against the merge of the others with the settings given (the
     // shifts passed in: `run_shifted`). Frames MTB cannot measure (too dark or bright:
-    // `align::alignable`) stay in place, as `hdr_merge` keeps them. The held-out frame moves
+    // specgraph-capture `align::alignable`) stay in place, as `hdr_merge` keeps them. The held-out frame moves
     // by whole pixels only (its codes are scored as they are, never interpolated); the others
     // move by their shifts less the held-out frame's remainder, onto its pixel grid.
-    let measured = mtb_shifts(&stack, max_bits, exclude);
+    let measured = mtb_shifts(&frames(&stack), max_bits, exclude);
     let totals: Vec<(f64, f64)> = if subpixel {
-        subpixel_shifts(&stack, &measured)
+        subpixel_shifts(&frames(&stack), &measured)
     } else {
         measured
             .iter()
@@ -429,7 +431,7 @@ fn real_loo(folder: &std::path::Path) -> Result<RealLoo, String> {
     // 1 px residual, OpenCV's AlignMTB as well: exposure 1/60 s of canon_550d measures (0, 1)
     // in both), so the expectation is the residual minus the move.
     let moves = [(-20, 13), (17, -20), (0, 0), (20, 20), (-9, -4)];
-    let residual = mtb_shifts(&aligned, max_bits, exclude);
+    let residual = mtb_shifts(&frames(&aligned), max_bits, exclude);
     let mut moved = aligned.clone();
     let pivot = n / 2;
     let move_of = |j: usize| {
@@ -442,7 +444,7 @@ fn real_loo(folder: &std::path::Path) -> Result<RealLoo, String> {
     for (j, e) in moved.exposures.iter_mut().enumerate() {
         *e = shift_exposure(e, move_of(j));
     }
-    let back = mtb_shifts(&moved, max_bits, exclude);
+    let back = mtb_shifts(&frames(&moved), max_bits, exclude);
     // Over the frames MTB measures (both times: the move does not change that).
     // Exact to a pixel: MTB is not idempotent, and a frame already aligned may also be kept in
     // place (no shift clearly better than none: `None`, taken as no shift).
@@ -542,7 +544,6 @@ fn opencv_loo(
     pairs: &[String],
     stack: &specgraph_core::ExposureStack,
 ) -> Result<(String, Vec<f64>), String> {
-    use specgraph_nodes::capture::evaluation::loo_code_error;
     let held_list = held
         .iter()
         .map(|k| k.to_string())
@@ -557,9 +558,10 @@ fn opencv_loo(
     for &k in held {
         let (pw, ph, rad) = read_pfm(&tmp.join(format!("cv_{k}.pfm")))?;
         let g = ln_response_csv(&tmp.join(format!("cv_{k}_response.csv")))?;
-        let codes =
-            specgraph_nodes::capture::raster::read_codes(&tmp.join(format!("cv_{k}_held.png")))
-                .map_err(|e| e.to_string())?;
+        let codes = specgraph_nodes::capture::maths::raster::read_codes(
+            &tmp.join(format!("cv_{k}_held.png")),
+        )
+        .map_err(|e| e.to_string())?;
         errs.push(loo_code_error(
             &codes.data,
             &rad,

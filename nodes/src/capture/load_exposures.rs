@@ -21,7 +21,9 @@ use specgraph_core::{
     Value,
 };
 
-use super::raster::{exif_exposure_time, read_codes_oriented, Orientation};
+use specgraph_capture::raster::{exif_exposure_time, read_codes_oriented, Orientation};
+
+use super::adapt::raster_error;
 
 pub const DOC: &str = "Reads bracketed exposures (8/16-bit PNG, JPEG, TIFF; paths or globs) with their \
 times (EXIF ExposureTime, else `times`). At least 2 images of one size, channel count and bit depth, \
@@ -169,7 +171,7 @@ impl Node for LoadExposures {
         let mut turned = Vec::new();
         for (i, path) in files.iter().enumerate() {
             ctx.check_cancel()?;
-            let (codes, tag) = read_codes_oriented(path, self.orientation)?;
+            let (codes, tag) = read_codes_oriented(path, self.orientation).map_err(raster_error)?;
             if tag != 1 {
                 turned.push(format!("{} ({tag})", path.display()));
             }

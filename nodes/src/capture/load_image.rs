@@ -30,7 +30,9 @@ use specgraph_core::{
     SpectralGrid, Value,
 };
 
-use super::raster;
+use specgraph_capture::raster;
+
+use super::adapt::raster_error;
 use crate::io::exr as exr_io;
 use crate::spectral::resample::interp_linear;
 
@@ -112,7 +114,8 @@ impl Node for LoadImage {
         let mut img = if is_exr {
             exr_io::read(&path)?
         } else {
-            let (codes, tag) = raster::read_codes_oriented(&path, self.orientation)?;
+            let (codes, tag) =
+                raster::read_codes_oriented(&path, self.orientation).map_err(raster_error)?;
             let max = f32::from(codes.max_code());
             let layout = match codes.channels {
                 1 => ChannelLayout::Mask,

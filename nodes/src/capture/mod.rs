@@ -1,9 +1,15 @@
 //! The capture stage (design.md §1, capture side of Step A): bracketed exposures → HDR camera
 //! RGB (Debevec & Malik 1997), image files in, and a synthetic capture with known ground truth.
+//! The maths is the crate specgraph-capture (`nodes/capture/`, re-exported as [`maths`]); these
+//! are its nodes, and what needs core's values, the camera models, EXR or the spectral tables.
 
-pub mod align;
-pub mod evaluation;
-pub mod raster;
+/// The capture maths (specgraph-capture).
+pub use specgraph_capture as maths;
+
+pub mod adapt;
+pub mod response;
+pub mod response_csv;
+pub mod synthetic_files;
 
 pub mod hdr_merge;
 pub mod load_exposures;

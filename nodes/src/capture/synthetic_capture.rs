@@ -33,20 +33,22 @@
 //! Files in `folder`: `exposure_01.png`…, `exposures.csv` (`file,time_s`), `response.csv`,
 //! `camera_rgb.exr` and `camera_rgb.pfm` (the truth, PFM for scripts), and with `spectral_truth`
 //! `reflectance.exr` (Fichet `T.` channels) and `radiance.exr` (`S0.` channels). All are written
-//! atomically.
+//! atomically (`synthetic_files.rs`). The camera's response and noise and the scene's layout are
+//! specgraph-capture's `synthetic.rs`; the spectra, the camera model and the files are here.
 
 use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
+use specgraph_capture::synthetic::{scene_texel, KneeResponse, Sensor, Texel};
 use specgraph_core::{
-    Cell, ChannelLayout, EvalContext, Exposure, ExposureStack, FileRecord, Image, Inputs,
-    LinearMap, Node, NodeError, Outputs, PortSpec, PortType, SpectralGrid, Table, Value,
+    ChannelLayout, EvalContext, Exposure, ExposureStack, Image, Inputs, LinearMap, Node, NodeError,
+    Outputs, PortSpec, PortType, SpectralGrid, Value,
 };
 
+use super::synthetic_files::{response_table, write_files, Written};
 use crate::estimation::camera::CameraSpec;
 use crate::estimation::wiener::system_matrix;
-use crate::io::exr::{self as exr_io, ExrCompression, SpectralKind};
-use crate::io::write_atomic;
+use crate::io::exr::SpectralKind;
 use crate::spectral::illuminants::{daylight_spd, IlluminantSpec};
 
 pub const DOC: &str = "A known equirectangular scene (sky + sun under daylight, walls of ColorChecker \
@@ -95,137 +97,6 @@ impl Default for SyntheticCapture {
 /// Largest synthetic image side.
 const MAX_SIDE: usize = 1 << 14;
 
-/// The camera response of the synthetic camera: exposure x (1 = full well) → normalised code
-/// value v in 0..1. A power law v = x^(1/γ) (a display-referred camera) with a soft shoulder
-/// above `knee`: v' = k + (1 − k) tanh((v − k)/(1 − k)), continuous with slope 1 at the knee.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct KneeResponse {
-    pub gamma: f64,
-    pub knee: f64,
-}
-
-impl KneeResponse {
-    pub fn forward(&self, x: f64) -> f64 {
-        let v = x.max(0.0).powf(1.0 / self.gamma);
-        let k = self.knee;
-        if v <= k {
-            v
-        } else {
-            k + (1.0 - k) * ((v - k) / (1.0 - k)).tanh()
-        }
-    }
-    /// x = f⁻¹(v) for v in 0..1 (v → 1 is the asymptote of the shoulder).
-    pub fn inverse(&self, v: f64) -> f64 {
-        let k = self.knee;
-        let u = if v <= k {
-            v.max(0.0)
-        } else {
-            let t = ((v - k) / (1.0 - k)).min(1.0 - 1e-12);
-            k + (1.0 - k) * t.atanh()
-        };
-        u.powf(self.gamma)
-    }
-    /// The code an exposure produces (8-bit).
-    pub fn code(&self, x: f64) -> u16 {
-        (self.forward(x).clamp(0.0, 1.0) * 255.0).round() as u16
-    }
-    /// The relative exposure each 8-bit code stands for: f⁻¹ at the code's centre; code 255
-    /// (the shoulder's clipped top) at 254.75/255, inside its quantisation bin.
-    pub fn code_table(&self) -> Vec<f64> {
-        (0..256)
-            .map(|z| {
-                let v = if z == 255 {
-                    254.75 / 255.0
-                } else {
-                    z as f64 / 255.0
-                };
-                self.inverse(v)
-            })
-            .collect()
-    }
-}
-
-/// A counter-based random number: splitmix64 of the key. Noise depends only on (seed, shot,
-/// pixel, channel), so it is the same for any thread count.
-fn splitmix64(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
-/// A standard normal deviate for `key` (Box–Muller on two counter-based uniforms).
-fn gaussian(key: u64) -> f64 {
-    let a = splitmix64(key);
-    let b = splitmix64(a ^ 0x5851_F42D_4C95_7F2D);
-    let u1 = ((a >> 11) as f64 + 0.5) / (1u64 << 53) as f64;
-    let u2 = (b >> 11) as f64 / (1u64 << 53) as f64;
-    (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
-}
-
-/// Which base spectrum a pixel shows, and its scale.
-#[derive(Clone, Copy)]
-struct Texel {
-    material: usize,
-    scale: f64,
-}
-
-/// Materials: 0..24 ColorChecker patches, 24 sky, 25 sun (flat 1).
-const SKY: usize = 24;
-const SUN: usize = 25;
-const NEUTRAL5: usize = 21;
-const DARK_SKIN: usize = 0;
-const BORDER: usize = 22; // neutral 3.5
-
-fn scene_texel(x: usize, y: usize, w: usize, h: usize) -> Texel {
-    use std::f64::consts::PI;
-    let az = (x as f64 + 0.5) / w as f64 * 360.0;
-    let el = 90.0 - (y as f64 + 0.5) / h as f64 * 180.0;
-    // Walls: four azimuth ranges of 60°, elevation −5°..25°.
-    let walls = [(0.0, 1.0), (90.0, 0.7), (180.0, 0.45), (270.0, 0.25)];
-    if (-5.0..25.0).contains(&el) {
-        for (a0, light) in walls {
-            if (a0..a0 + 60.0).contains(&az) {
-                let u = (az - a0) / 60.0 * 6.0; // 6 columns
-                let v = (25.0 - el) / 30.0 * 4.0; // 4 rows, top first
-                let (col, row) = (u.floor() as usize, v.floor() as usize);
-                let (fu, fv) = (u.fract(), v.fract());
-                let border = !(0.08..0.92).contains(&fu) || !(0.08..0.92).contains(&fv);
-                let material = if border {
-                    BORDER
-                } else {
-                    row.min(3) * 6 + col.min(5)
-                };
-                return Texel {
-                    material,
-                    scale: light,
-                };
-            }
-        }
-    }
-    if el < 0.0 {
-        // Checkered ground, darker towards the horizon (more distant, grazing).
-        let cells = (az / 10.0).floor() as i64 + ((-el) / 10.0).floor() as i64;
-        let material = if cells % 2 == 0 { NEUTRAL5 } else { DARK_SKIN };
-        let scale = 0.5 + 0.5 * ((-el) / 90.0);
-        return Texel { material, scale };
-    }
-    // The sun: great-circle distance to (30°, 40°) below 2.5°.
-    let (sa, se) = (30f64.to_radians(), 40f64.to_radians());
-    let (pa, pe) = (az.to_radians(), el.to_radians());
-    let cosd = se.sin() * pe.sin() + se.cos() * pe.cos() * (pa - sa).cos();
-    if cosd.clamp(-1.0, 1.0).acos() < 2.5 * PI / 180.0 {
-        return Texel {
-            material: SUN,
-            scale: 1.0,
-        };
-    }
-    Texel {
-        material: SKY,
-        scale: 0.6 + 0.9 * (1.0 - el.to_radians().sin()),
-    }
-}
-
 /// The scene's base spectra on `grid`: 24 ColorChecker patches, the sky shape (D-series
 /// 12000 K over E, 1 at 560 nm), the sun (flat).
 fn materials(grid: &SpectralGrid, e: &[f64], sun: f64) -> Result<Vec<Vec<f64>>, String> {
@@ -248,17 +119,6 @@ fn materials(grid: &SpectralGrid, e: &[f64], sun: f64) -> Result<Vec<Vec<f64>>, 
     Ok(m)
 }
 
-fn pfm_bytes(img: &Image) -> Vec<u8> {
-    // Portable float map, colour, little-endian (negative scale), rows bottom to top.
-    let mut out = format!("PF\n{} {}\n-1.0\n", img.width, img.height).into_bytes();
-    for y in (0..img.height).rev() {
-        for v in &img.data[y * img.width * 3..(y + 1) * img.width * 3] {
-            out.extend_from_slice(&v.to_le_bytes());
-        }
-    }
-    out
-}
-
 impl SyntheticCapture {
     fn response(&self) -> KneeResponse {
         KneeResponse {
@@ -266,45 +126,6 @@ impl SyntheticCapture {
             knee: self.knee,
         }
     }
-}
-
-/// The true response as a Table `code,R,G,B` (the same curve for every channel).
-pub fn response_table(r: &KneeResponse) -> Table {
-    Table {
-        columns: vec!["code".into(), "R".into(), "G".into(), "B".into()],
-        rows: r
-            .code_table()
-            .iter()
-            .enumerate()
-            .map(|(z, &x)| {
-                vec![
-                    Cell::Num(z as f64),
-                    Cell::Num(x),
-                    Cell::Num(x),
-                    Cell::Num(x),
-                ]
-            })
-            .collect(),
-    }
-}
-
-/// A response table as CSV text.
-pub fn table_csv(t: &Table) -> String {
-    let mut s = t.columns.join(",");
-    s.push('\n');
-    for row in &t.rows {
-        let cells: Vec<String> = row
-            .iter()
-            .map(|c| match c {
-                Cell::Num(v) => format!("{v:e}"),
-                Cell::Text(t) => t.clone(),
-                Cell::Bool(b) => b.to_string(),
-            })
-            .collect();
-        s.push_str(&cells.join(","));
-        s.push('\n');
-    }
-    s
 }
 
 impl Node for SyntheticCapture {
@@ -413,7 +234,12 @@ impl Node for SyntheticCapture {
             .insert("source".into(), "synthetic_capture ground truth".into());
 
         // Bracketed shots: x = rgb·t (+ shot and read noise), v = f(x), Z = round(255 v).
-        let resp = self.response();
+        let sensor = Sensor {
+            response: self.response(),
+            full_well: self.full_well,
+            read_noise: self.read_noise,
+            seed: self.seed,
+        };
         let mut order: Vec<usize> = (0..self.times.len()).collect();
         order.sort_by(|&i, &j| self.times[i].total_cmp(&self.times[j]));
         let camera_name = match &sens.output {
@@ -425,28 +251,7 @@ impl Node for SyntheticCapture {
         for (k, &j) in order.iter().enumerate() {
             ctx.check_cancel()?;
             let t = self.times[j];
-            let shot = k as u64;
-            let mut codes = vec![0u16; w * h * 3];
-            codes
-                .par_chunks_mut(w * 3)
-                .enumerate()
-                .for_each(|(y, row)| {
-                    for x in 0..w {
-                        let p = y * w + x;
-                        for c in 0..3 {
-                            let mean = f64::from(truth.data[p * 3 + c]) * t;
-                            let key = self.seed.wrapping_mul(0x100_0000_01B3)
-                                ^ (shot << 56)
-                                ^ ((p as u64) << 2)
-                                ^ c as u64;
-                            let sd = (mean.max(0.0) / self.full_well
-                                + self.read_noise * self.read_noise)
-                                .sqrt();
-                            let xn = (mean + sd * gaussian(key)).max(0.0);
-                            row[x * 3 + c] = resp.code(xn);
-                        }
-                    }
-                });
+            let codes = sensor.shoot(&truth.data, w, t, k as u64);
             let name = format!("exposure_{:02}.png", k + 1);
             let path = folder
                 .as_ref()
@@ -487,54 +292,20 @@ impl Node for SyntheticCapture {
         };
         let mut radiance = reflectance.then_linear(&diag_e);
         SpectralKind::Emissive.mark(&mut radiance.attrs);
-        let response = response_table(&resp);
+        let response = response_table(&sensor.response);
 
-        let mut files: Vec<FileRecord> = Vec::new();
-        if let Some(folder) = &folder {
-            let mut index = String::from("file,time_s\n");
-            for ex in &exposures {
-                let rgb = Image::new(
-                    w,
-                    h,
-                    ChannelLayout::Named(vec!["R".into(), "G".into(), "B".into()]),
-                    ex.data.iter().map(|&c| f32::from(c) / 255.0).collect(),
-                );
-                let bytes = crate::io::write_image::encode_png(&rgb, 8)
-                    .map_err(|e| NodeError::file(&ex.path, e))?;
-                files.push(write_atomic(&ex.path, &bytes)?);
-                let fname = ex.path.file_name().and_then(|n| n.to_str()).unwrap_or("");
-                index.push_str(&format!("{fname},{:e}\n", ex.time));
-            }
-            files.push(write_atomic(
-                &folder.join("exposures.csv"),
-                index.as_bytes(),
-            )?);
-            files.push(write_atomic(
-                &folder.join("response.csv"),
-                table_csv(&response).as_bytes(),
-            )?);
-            files.push(exr_io::write(
-                &folder.join("camera_rgb.exr"),
-                &truth,
-                ExrCompression::Zip,
-            )?);
-            files.push(write_atomic(
-                &folder.join("camera_rgb.pfm"),
-                &pfm_bytes(&truth),
-            )?);
-            if self.spectral_truth {
-                files.push(exr_io::write(
-                    &folder.join("reflectance.exr"),
-                    &reflectance,
-                    ExrCompression::Zip,
-                )?);
-                files.push(exr_io::write(
-                    &folder.join("radiance.exr"),
-                    &radiance,
-                    ExrCompression::Zip,
-                )?);
-            }
-        }
+        let files = match &folder {
+            Some(folder) => write_files(
+                folder,
+                &Written {
+                    exposures: &exposures,
+                    truth: &truth,
+                    response: &response,
+                    spectral: self.spectral_truth.then_some((&reflectance, &radiance)),
+                },
+            )?,
+            None => Vec::new(),
+        };
         Ok(Outputs::one(
             "exposures",
             Value::Exposures(ExposureStack {
@@ -553,27 +324,10 @@ impl Node for SyntheticCapture {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::io::exr as exr_io;
 
     #[test]
-    fn the_knee_response_inverts_and_is_continuous_at_the_knee() {
-        let r = KneeResponse {
-            gamma: 2.2,
-            knee: 0.8,
-        };
-        for x in [1e-6, 0.01, 0.3, 0.6, 0.9, 1.5] {
-            assert!(
-                (r.inverse(r.forward(x)) - x).abs() < 1e-9 * (1.0 + x),
-                "{x}"
-            );
-        }
-        let xk = 0.8f64.powf(2.2);
-        assert!((r.forward(xk * (1.0 + 1e-9)) - r.forward(xk * (1.0 - 1e-9))).abs() < 1e-8);
-        assert_eq!(r.code(0.0), 0);
-        assert_eq!(r.code(100.0), 255);
-    }
-
-    #[test]
-    fn the_capture_is_deterministic_and_its_noise_has_the_requested_spread() {
+    fn the_capture_is_deterministic_and_writes_its_truth() {
         let dir = tempfile::tempdir().unwrap();
         let ctx = EvalContext::standalone(SpectralGrid::DEFAULT, dir.path());
         let node = SyntheticCapture {
@@ -599,15 +353,10 @@ mod tests {
         };
         let back = exr_io::read(&dir.path().join("cap/reflectance.exr")).unwrap();
         assert_eq!(back.data, refl.data);
-        // Noise statistics (analytic): for a mean exposure m the deviate has σ² = m/full_well +
-        // read²; check the empirical σ of many counter-based deviates.
-        let n = 20000;
-        let g: Vec<f64> = (0..n).map(|k| gaussian(k as u64 * 7919)).collect();
-        let mean = g.iter().sum::<f64>() / n as f64;
-        let var = g.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n as f64;
-        assert!(
-            mean.abs() < 0.03 && (var - 1.0).abs() < 0.04,
-            "{mean} {var}"
-        );
+        // The noise's statistics are specgraph-capture's (`synthetic.rs`).
+        let Some(Value::Files(files)) = a.take("files") else {
+            panic!()
+        };
+        assert_eq!(files.len(), 7 + 6);
     }
 }

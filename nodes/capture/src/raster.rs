@@ -1,9 +1,31 @@
 //! Reading integer-coded image files (8/16-bit PNG, JPEG, TIFF) as camera code values, with the
 //! size checked from the header before the pixels are allocated, and their EXIF exposure time.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use specgraph_core::NodeError;
+/// A file that could not be read as camera codes: its path and why.
+#[derive(Debug, thiserror::Error)]
+#[error("{}: {reason}", path.display())]
+pub struct RasterError {
+    pub path: PathBuf,
+    pub reason: RasterReason,
+}
+
+/// Why a file could not be read as camera codes.
+#[derive(Debug, thiserror::Error)]
+pub enum RasterReason {
+    #[error("cannot open: {0}")]
+    Open(std::io::Error),
+    #[error("cannot read: {0}")]
+    Read(std::io::Error),
+    #[error("not a PNG, JPEG or TIFF image (unrecognised content)")]
+    UnknownFormat,
+    #[error("cannot decode: {0}")]
+    Decode(image::ImageError),
+    /// The pixel type the file decodes to (float or otherwise not 8/16-bit integers).
+    #[error("{0} pixels are not integer camera codes (8/16-bit expected)")]
+    NotCodes(String),
+}
 
 /// Largest width or height of an input raster.
 pub const MAX_SIDE: u32 = 1 << 16;
@@ -33,17 +55,18 @@ impl Codes {
 }
 
 /// Decode a PNG, JPEG or TIFF into code values. Errors name the file.
-pub fn read_codes(path: &Path) -> Result<Codes, NodeError> {
+pub fn read_codes(path: &Path) -> Result<Codes, RasterError> {
     use image::DynamicImage as D;
+    let fail = |reason| RasterError {
+        path: path.to_path_buf(),
+        reason,
+    };
     let reader = image::ImageReader::open(path)
-        .map_err(|e| NodeError::file(path, format!("cannot open: {e}")))?
+        .map_err(|e| fail(RasterReason::Open(e)))?
         .with_guessed_format()
-        .map_err(|e| NodeError::file(path, format!("cannot read: {e}")))?;
+        .map_err(|e| fail(RasterReason::Read(e)))?;
     if reader.format().is_none() {
-        return Err(NodeError::file(
-            path,
-            "not a PNG, JPEG or TIFF image (unrecognised content)",
-        ));
+        return Err(fail(RasterReason::UnknownFormat));
     }
     let mut reader = reader;
     let mut limits = image::Limits::default();
@@ -51,9 +74,7 @@ pub fn read_codes(path: &Path) -> Result<Codes, NodeError> {
     limits.max_image_height = Some(MAX_SIDE);
     limits.max_alloc = Some(MAX_ALLOC);
     reader.limits(limits);
-    let img = reader
-        .decode()
-        .map_err(|e| NodeError::file(path, format!("cannot decode: {e}")))?;
+    let img = reader.decode().map_err(|e| fail(RasterReason::Decode(e)))?;
     let (w, h) = (img.width() as usize, img.height() as usize);
     let (channels, bit_depth, data): (usize, u32, Vec<u16>) = match img {
         D::ImageLuma8(b) => (1, 8, b.into_raw().into_iter().map(u16::from).collect()),
@@ -85,15 +106,7 @@ pub fn read_codes(path: &Path) -> Result<Codes, NodeError> {
                 .flat_map(|p| [p[0], p[1], p[2]])
                 .collect(),
         ),
-        other => {
-            return Err(NodeError::file(
-                path,
-                format!(
-                    "{:?} pixels are not integer camera codes (8/16-bit expected)",
-                    other.color()
-                ),
-            ))
-        }
+        other => return Err(fail(RasterReason::NotCodes(format!("{:?}", other.color())))),
     };
     Ok(Codes {
         width: w,
@@ -177,11 +190,53 @@ pub fn orient(codes: Codes, tag: u16) -> Codes {
 pub fn read_codes_oriented(
     path: &Path,
     orientation: Orientation,
-) -> Result<(Codes, u16), NodeError> {
+) -> Result<(Codes, u16), RasterError> {
     let codes = read_codes(path)?;
     let tag = match orientation {
         Orientation::Apply => exif_orientation(path).unwrap_or(1),
         Orientation::Ignore => 1,
     };
     Ok((orient(codes, tag), tag))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_orientation_puts_the_stored_corner_where_exif_says() {
+        // A 2×1 grey raster [a, b]; EXIF 2.3 §4.6.4: 2 mirrors (b, a), 3 turns 180° (b, a),
+        // 4 flips rows (a, b), 6 turns clockwise (1×2: a over b), 8 anticlockwise (b over a).
+        let codes = Codes {
+            width: 2,
+            height: 1,
+            channels: 1,
+            bit_depth: 8,
+            data: vec![10, 20],
+        };
+        let o = |tag| {
+            let c = orient(codes.clone(), tag);
+            ((c.width, c.height), c.data)
+        };
+        assert_eq!(o(1), ((2, 1), vec![10, 20]));
+        assert_eq!(o(2), ((2, 1), vec![20, 10]));
+        assert_eq!(o(3), ((2, 1), vec![20, 10]));
+        assert_eq!(o(4), ((2, 1), vec![10, 20]));
+        assert_eq!(o(6), ((1, 2), vec![10, 20]));
+        assert_eq!(o(8), ((1, 2), vec![20, 10]));
+        assert_eq!(o(9), ((2, 1), vec![10, 20]));
+        assert_eq!(codes.max_code(), 255);
+    }
+
+    #[test]
+    fn unreadable_files_name_the_file_and_the_reason() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path();
+        let junk = dir.join("junk.bin");
+        std::fs::write(&junk, b"not an image at all").unwrap();
+        let e = read_codes(&junk).unwrap_err().to_string();
+        assert!(e.contains("junk.bin") && e.contains("unrecognised"), "{e}");
+        let e = read_codes(&dir.join("absent.png")).unwrap_err().to_string();
+        assert!(e.contains("absent.png") && e.contains("cannot open"), "{e}");
+    }
 }

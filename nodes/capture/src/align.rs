@@ -25,15 +25,95 @@
 //! remainders reach 0.45 px, and the edges and foliage they blur dominate the leave-one-out
 //! error.
 
-use specgraph_core::{Exposure, ExposureStack};
+use std::borrow::Cow;
+
+use serde::{Deserialize, Serialize};
+
+use crate::Frame;
+
+/// Alignment of handheld brackets before the merge.
+///
+/// On by default (OpenCV's AlignMTB settings), as in the HDR merges of photo tools: a tripod
+/// series measures zero shift and is unchanged. Frames no shift can be trusted for (the
+/// nearly black shortest exposure of a bracket, whose plain MTB shift is spurious) are kept in
+/// place, with a warning.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Align {
+    /// The exposures are used as they are (a tripod, or aligned elsewhere).
+    None,
+    /// Ward's median threshold bitmaps, as OpenCV's AlignMTB: `max_bits` pyramid levels (shifts
+    /// up to ±(2^max_bits − 1) px), pixels within `exclude` codes of the median left out.
+    Mtb {
+        max_bits: u32,
+        exclude: u8,
+        /// Refine each whole-pixel shift to a fraction of a pixel ([`subpixel_shifts`]) and
+        /// interpolate the merge bilinearly there.
+        #[serde(default)]
+        subpixel: bool,
+    },
+}
+
+impl Default for Align {
+    fn default() -> Self {
+        Align::OPENCV_DEFAULTS
+    }
+}
+
+impl Align {
+    /// OpenCV AlignMTB's defaults.
+    pub const OPENCV_DEFAULTS: Align = Align::Mtb {
+        max_bits: 6,
+        exclude: 4,
+        subpixel: false,
+    };
+}
+
+/// The shifts [`measure`] found.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Measured {
+    /// The shift (dx, dy) of each exposure (in stack order) onto the reference, whole pixels
+    /// unless `subpixel`; (0, 0) for the frames left in place.
+    pub totals: Vec<(f64, f64)>,
+    /// Exposures left in place: no shift could be trusted ([`mtb_shifts`]'s `None`).
+    pub unaligned: Vec<usize>,
+}
+
+/// The shifts `align` measures on the stack: none for `Align::None`, else [`mtb_shifts`]
+/// (refined by [`subpixel_shifts`] with `subpixel`). `frames` must pass
+/// [`crate::frame::check_stack`].
+pub fn measure(frames: &[Frame<'_>], align: Align) -> Measured {
+    match align {
+        Align::None => Measured {
+            totals: vec![(0.0, 0.0); frames.len()],
+            unaligned: Vec::new(),
+        },
+        Align::Mtb {
+            max_bits,
+            exclude,
+            subpixel,
+        } => {
+            let measured = mtb_shifts(frames, max_bits, exclude);
+            let unaligned = (0..measured.len())
+                .filter(|&j| measured[j].is_none())
+                .collect();
+            let totals = if subpixel {
+                subpixel_shifts(frames, &measured)
+            } else {
+                let whole = measured.into_iter().map(|s| s.unwrap_or((0, 0)));
+                whole.map(|(x, y)| (x as f64, y as f64)).collect()
+            };
+            Measured { totals, unaligned }
+        }
+    }
+}
 
 /// Grey value of pixel `p` (ITU-R BT.601 luma on 8-bit codes, as OpenCV's `cvtColor` to grey).
-fn grey_of(e: &Exposure) -> Vec<u8> {
+fn grey_of(e: &Frame<'_>) -> Vec<u8> {
     let ch = e.channels;
     let shift = if e.bit_depth == 8 { 0 } else { 8 };
     (0..e.width * e.height)
         .map(|p| {
-            let c = |k: usize| u32::from(e.data[p * ch + k] >> shift);
+            let c = |k: usize| u32::from(e.codes[p * ch + k] >> shift);
             if ch == 1 {
                 c(0) as u8
             } else {
@@ -169,13 +249,14 @@ fn mtb_shift(reference: &[Level], moving: &[Level], exclude: u8) -> ((i64, i64),
     (shift, final_cost, zero_cost)
 }
 
-/// `e` moved by (dx, dy): pixel (x − dx, y − dy) lands on (x, y); pixels from outside are 0.
-pub fn shift_exposure(e: &Exposure, (dx, dy): (i64, i64)) -> Exposure {
+/// The codes of `e` moved by (dx, dy): pixel (x − dx, y − dy) lands on (x, y); pixels from
+/// outside are 0. No move borrows the codes as they are.
+pub fn shift_codes<'a>(e: &Frame<'a>, (dx, dy): (i64, i64)) -> Cow<'a, [u16]> {
     if (dx, dy) == (0, 0) {
-        return e.clone();
+        return Cow::Borrowed(e.codes);
     }
     let (w, h, ch) = (e.width as i64, e.height as i64, e.channels);
-    let mut data = vec![0u16; e.data.len()];
+    let mut data = vec![0u16; e.codes.len()];
     for y in 0..h {
         let sy = y - dy;
         if sy < 0 || sy >= h {
@@ -189,9 +270,9 @@ pub fn shift_exposure(e: &Exposure, (dx, dy): (i64, i64)) -> Exposure {
         let dst = ((y * w + x0) as usize) * ch;
         let src = ((sy * w + x0 - dx) as usize) * ch;
         let n = (x1 - x0) as usize * ch;
-        data[dst..dst + n].copy_from_slice(&e.data[src..src + n]);
+        data[dst..dst + n].copy_from_slice(&e.codes[src..src + n]);
     }
-    Exposure { data, ..e.clone() }
+    Cow::Owned(data)
 }
 
 /// Least share of a frame's pixels that must lie clearly (farther than `exclude` codes) on each
@@ -236,16 +317,15 @@ fn alignable(l: &Level, exclude: u8) -> bool {
 /// reference) is too dark or too bright ([`alignable`]), or its best shift is not clearly better
 /// than none ([`MAX_COST_RATIO`]); the caller keeps such a frame in place and says so. A search
 /// that ends worse than the zero shift gives the zero shift. `max_bits` levels, `exclude` codes
-/// around the median.
-pub fn mtb_shifts(stack: &ExposureStack, max_bits: u32, exclude: u8) -> Vec<Option<(i64, i64)>> {
+/// around the median. `frames` must pass [`crate::frame::check_stack`].
+pub fn mtb_shifts(frames: &[Frame<'_>], max_bits: u32, exclude: u8) -> Vec<Option<(i64, i64)>> {
     use rayon::prelude::*;
-    let pivot = stack.exposures.len() / 2;
+    let pivot = frames.len() / 2;
     let levels = max_bits.max(1) as usize;
-    let pyr = |e: &Exposure| pyramid(grey_of(e), e.width, e.height, levels);
-    let reference = pyr(&stack.exposures[pivot]);
+    let pyr = |e: &Frame<'_>| pyramid(grey_of(e), e.width, e.height, levels);
+    let reference = pyr(&frames[pivot]);
     let reference_ok = alignable(&reference[0], exclude);
-    stack
-        .exposures
+    frames
         .par_iter()
         .enumerate()
         .map(|(j, e)| {
@@ -382,13 +462,12 @@ fn refine_one(w: usize, h: usize, reference: &[u8], moving: &[u8]) -> Option<(f6
 /// refined by [`refine_one`] against the middle exposure, on the full-resolution grey images.
 /// A frame MTB left in place (`None`), or whose refinement finds no minimum, keeps its
 /// whole-pixel shift. A shift (dx, dy) moves pixel (x − dx, y − dy) onto (x, y), as
-/// [`shift_exposure`]'s.
-pub fn subpixel_shifts(stack: &ExposureStack, shifts: &[Option<(i64, i64)>]) -> Vec<(f64, f64)> {
+/// [`shift_codes`]'s. `frames` must pass [`crate::frame::check_stack`].
+pub fn subpixel_shifts(frames: &[Frame<'_>], shifts: &[Option<(i64, i64)>]) -> Vec<(f64, f64)> {
     use rayon::prelude::*;
-    let pivot = stack.exposures.len() / 2;
-    let reference = grey_of(&stack.exposures[pivot]);
-    stack
-        .exposures
+    let pivot = frames.len() / 2;
+    let reference = grey_of(&frames[pivot]);
+    frames
         .par_iter()
         .zip(shifts)
         .enumerate()
@@ -398,7 +477,7 @@ pub fn subpixel_shifts(stack: &ExposureStack, shifts: &[Option<(i64, i64)>]) -> 
             if j == pivot || s.is_none() {
                 return as_f;
             }
-            let moved = grey_of(&shift_exposure(e, whole));
+            let moved = grey_of(&e.with_codes(&shift_codes(e, whole)));
             match refine_one(e.width, e.height, &reference, &moved) {
                 Some((fx, fy)) => (as_f.0 + fx, as_f.1 + fy),
                 None => as_f,
@@ -407,7 +486,7 @@ pub fn subpixel_shifts(stack: &ExposureStack, shifts: &[Option<(i64, i64)>]) -> 
         .collect()
 }
 
-/// A real shift split into the whole-pixel part [`shift_exposure`] applies (the nearest
+/// A real shift split into the whole-pixel part [`shift_codes`] applies (the nearest
 /// integer) and the remainder (within ±0.5) the merge interpolates. A whole shift has a
 /// remainder of exactly 0.
 pub fn split_shift((dx, dy): (f64, f64)) -> ((i64, i64), (f64, f64)) {
@@ -415,25 +494,37 @@ pub fn split_shift((dx, dy): (f64, f64)) -> ((i64, i64), (f64, f64)) {
     ((ix as i64, iy as i64), (dx - ix, dy - iy))
 }
 
-/// The stack with every exposure moved by its shift.
-pub fn apply_shifts(stack: &ExposureStack, shifts: &[(i64, i64)]) -> ExposureStack {
-    ExposureStack {
-        exposures: stack
-            .exposures
-            .iter()
-            .zip(shifts)
-            .map(|(e, &s)| shift_exposure(e, s))
-            .collect(),
-        camera: stack.camera.clone(),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    /// An owned 8-bit RGB exposure of a test: its time and codes.
+    struct Shot {
+        time: f64,
+        w: usize,
+        h: usize,
+        data: Vec<u16>,
+    }
+
+    impl Shot {
+        fn frame(&self) -> Frame<'_> {
+            Frame {
+                time: self.time,
+                width: self.w,
+                height: self.h,
+                channels: 3,
+                bit_depth: 8,
+                codes: &self.data,
+            }
+        }
+    }
+
+    fn frames(shots: &[Shot]) -> Vec<Frame<'_>> {
+        shots.iter().map(Shot::frame).collect()
+    }
+
     /// A textured 8-bit RGB exposure: smooth gradients plus blocks, so the MTB has edges.
-    fn scene(w: usize, h: usize, gain: f64) -> Exposure {
+    fn scene(w: usize, h: usize, gain: f64) -> Shot {
         let mut data = Vec::with_capacity(w * h * 3);
         for y in 0..h {
             for x in 0..w {
@@ -445,13 +536,10 @@ mod tests {
                 }
             }
         }
-        Exposure {
-            path: "s.png".into(),
+        Shot {
             time: gain,
-            width: w,
-            height: h,
-            channels: 3,
-            bit_depth: 8,
+            w,
+            h,
             data,
         }
     }
@@ -461,19 +549,19 @@ mod tests {
         // Frames moved by known offsets (ground truth by construction) must measure the
         // opposite offset, whatever their exposure. 320×240 keeps 5 pyramid levels (±31 px).
         let moves = [(7, -3), (-20, 20), (0, 0), (13, 5), (20, -20)];
-        let base: Vec<Exposure> = (0..5)
+        let base: Vec<Shot> = (0..5)
             .map(|j| scene(320, 240, 0.3 + 0.2 * j as f64))
             .collect();
-        let stack = ExposureStack {
-            exposures: base
-                .iter()
-                .zip(moves)
-                .map(|(e, m)| shift_exposure(e, m))
-                .collect(),
-            camera: "c".into(),
-        };
+        let moved: Vec<Shot> = base
+            .iter()
+            .zip(moves)
+            .map(|(e, m)| Shot {
+                data: shift_codes(&e.frame(), m).into_owned(),
+                ..*e
+            })
+            .collect();
         // The reference is the middle exposure (index 2, not moved).
-        let shifts = mtb_shifts(&stack, 6, 4);
+        let shifts = mtb_shifts(&frames(&moved), 6, 4);
         for (j, (s, m)) in shifts.iter().zip(moves).enumerate() {
             assert_eq!(*s, Some((-m.0, -m.1)), "exposure {j}");
         }
@@ -491,12 +579,9 @@ mod tests {
                 *v = if keep { 200 } else { 0 };
             }
         }
-        let stack = ExposureStack {
-            exposures: vec![dark, scene(320, 240, 0.5), scene(320, 240, 0.7)],
-            camera: "c".into(),
-        };
+        let stack = [dark, scene(320, 240, 0.5), scene(320, 240, 0.7)];
         assert_eq!(
-            mtb_shifts(&stack, 6, 4),
+            mtb_shifts(&frames(&stack), 6, 4),
             vec![None, Some((0, 0)), Some((0, 0))]
         );
     }
@@ -504,7 +589,7 @@ mod tests {
     /// [`scene`]'s picture moved by (dx, dy) (a real offset: pixel (x, y) shows the scene at
     /// (x − dx, y − dy)), each pixel the mean of 4×4 point samples over its area, as a sensor
     /// integrates, so a fractional move is what a camera would record.
-    fn scene_moved(w: usize, h: usize, gain: f64, (dx, dy): (f64, f64)) -> Exposure {
+    fn scene_moved(w: usize, h: usize, gain: f64, (dx, dy): (f64, f64)) -> Shot {
         let value = |x: f64, y: f64, c: usize| {
             let block = (((x / 9.0).floor() + (y / 7.0).floor()).rem_euclid(3.0)) * 0.25;
             let wave = 0.5 + 0.4 * ((x * 0.11).sin() * (y * 0.07).cos());
@@ -523,13 +608,10 @@ mod tests {
                 }
             }
         }
-        Exposure {
-            path: "m.png".into(),
+        Shot {
             time: gain,
-            width: w,
-            height: h,
-            channels: 3,
-            bit_depth: 8,
+            w,
+            h,
             data,
         }
     }
@@ -546,14 +628,12 @@ mod tests {
             (5.0, -2.0),
             (12.5, 9.75),
         ];
-        let stack = ExposureStack {
-            exposures: moves
-                .iter()
-                .enumerate()
-                .map(|(j, &m)| scene_moved(320, 240, 0.3 + 0.2 * j as f64, m))
-                .collect(),
-            camera: "c".into(),
-        };
+        let shots: Vec<Shot> = moves
+            .iter()
+            .enumerate()
+            .map(|(j, &m)| scene_moved(320, 240, 0.3 + 0.2 * j as f64, m))
+            .collect();
+        let stack = frames(&shots);
         let whole = mtb_shifts(&stack, 6, 4);
         let fine = subpixel_shifts(&stack, &whole);
         // A parabola through whole-pixel costs is drawn towards whole pixels ("pixel locking"
@@ -580,5 +660,24 @@ mod tests {
             })
             .fold(0.0, f64::max);
         assert!(whole_err > 0.45, "{whole_err}");
+    }
+
+    #[test]
+    fn codes_move_by_whole_pixels_and_the_edge_fills_with_zero() {
+        // A 3×2 grey frame moved by (1, −1): pixel (x − 1, y + 1) lands on (x, y) (by hand).
+        let codes = [1u16, 2, 3, 4, 5, 6];
+        let f = Frame {
+            time: 1.0,
+            width: 3,
+            height: 2,
+            channels: 1,
+            bit_depth: 8,
+            codes: &codes,
+        };
+        assert_eq!(&*shift_codes(&f, (1, -1)), &[0, 4, 5, 0, 0, 0]);
+        assert!(matches!(shift_codes(&f, (0, 0)), Cow::Borrowed(_)));
+        assert_eq!(split_shift((2.25, -0.5)), ((2, -1), (0.25, 0.5)));
+        let m = measure(&[f, f], Align::None);
+        assert_eq!((m.totals, m.unaligned), (vec![(0.0, 0.0); 2], vec![]));
     }
 }
