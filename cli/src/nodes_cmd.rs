@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use specgraph_core::node::NodeOrigin;
 
 pub fn nodes(json: bool, plugins: &[PathBuf]) -> u8 {
-    let reg = match crate::run_cmd::registry(plugins) {
+    let reg = match crate::run_steps::registry(plugins) {
         Ok(r) => r,
         Err(c) => return c,
     };

@@ -1,128 +1,14 @@
 //! `specgraph run`, `validate` and `dot`.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use specgraph_core::cache::Layers;
-use specgraph_core::exec::{Engine, NodeStatus, RunOptions, RunReport, ShardMode};
-use specgraph_core::graph::{self, Graph, Override};
-use specgraph_core::Registry;
+use specgraph_core::exec::{Engine, ShardMode};
+use specgraph_core::graph::{self, Graph};
 
+use crate::args::{GraphArgs, RunArgs};
 use crate::diagnostics::print_load_error;
 use crate::progress::Progress;
-use crate::{GraphArgs, RunArgs};
-
-/// The built-in nodes plus every plugin named on the command line or found on
-/// SPECGRAPH_PLUGIN_PATH. Errors are printed; the caller exits with 2.
-pub fn registry(plugins: &[PathBuf]) -> Result<Registry, u8> {
-    let mut reg = Registry::new();
-    if let Err(e) = specgraph_nodes::register_builtins(&mut reg) {
-        eprintln!("error: {e}");
-        return Err(2);
-    }
-    // Plugins named with --plugin first, then every library in the SPECGRAPH_PLUGIN_PATH
-    // folders. Every plugin is tried, so all load errors are reported at once.
-    let mut all: Vec<PathBuf> = plugins.to_vec();
-    if let Some(list) = std::env::var_os("SPECGRAPH_PLUGIN_PATH") {
-        all.extend(specgraph_core::plugin::plugins_in_path_list(
-            &list.to_string_lossy(),
-        ));
-    }
-    let mut failed = false;
-    for p in &all {
-        match specgraph_core::plugin::register_plugin(&mut reg, p) {
-            Ok(Some(warning)) => eprintln!("warning: {warning}"),
-            Ok(None) => {}
-            Err(e) => {
-                eprintln!("error: {e}");
-                failed = true;
-            }
-        }
-    }
-    if failed {
-        return Err(2);
-    }
-    Ok(reg)
-}
-
-pub fn overrides(set: &[String]) -> Result<Vec<Override>, u8> {
-    set.iter()
-        .map(|s| Override::parse(s))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| {
-            eprintln!("error: {e}");
-            2
-        })
-}
-
-/// Load and validate a graph, printing every diagnostic on failure.
-pub fn load(args: &GraphArgs, reg: &Registry) -> Result<Graph, u8> {
-    let ov = overrides(&args.set)?;
-    graph::load_file(&args.graph, reg, &ov).map_err(|e| {
-        print_load_error(&e);
-        2
-    })
-}
-
-/// The persistent caches a run uses (`specgraph_app::cache`: the folder beside the graph,
-/// `--cache`, `--local-cache`, `--cache-size`, `--no-cache`). Errors are printed; the caller
-/// exits 2.
-pub fn open_cache(args: &RunArgs, graph_path: &Path) -> Result<Layers, u8> {
-    args.cache_config().open(graph_path).map_err(|e| {
-        eprintln!("error: {e}");
-        2
-    })
-}
-
-pub fn run_options(args: &RunArgs) -> RunOptions {
-    RunOptions {
-        targets: args.targets.clone(),
-        threads: args.threads,
-        checked: args.checked,
-        shard: ShardMode::Whole,
-    }
-}
-
-/// Print a run's warnings and summary, write its stats; the exit code.
-pub fn finish_run(report: &RunReport, args: &RunArgs) -> u8 {
-    for n in &report.nodes {
-        for note in &n.notes {
-            eprintln!("note: node `{}`: {note}", n.id);
-        }
-        for w in &n.warnings {
-            eprintln!("warning: node `{}`: {w}", n.id);
-        }
-        if let NodeStatus::Failed(m) = &n.status {
-            eprintln!("error: node `{}` ({}): {m}", n.id, n.type_name);
-        }
-    }
-    let count = |w: &str| report.nodes.iter().filter(|n| n.status.word() == w).count();
-    // Hits from a remote store, by store.
-    let mut remote: std::collections::BTreeMap<&str, usize> = Default::default();
-    for n in &report.nodes {
-        if let Some(from) = n.cache_from.as_deref().filter(|f| f.contains("://")) {
-            *remote.entry(from).or_default() += 1;
-        }
-    }
-    let from: String = remote
-        .iter()
-        .map(|(url, k)| format!(" ({k} from {url})"))
-        .collect();
-    println!(
-        "{} computed, {} cached{from}, {} failed, {} skipped in {:.1} ms",
-        count("computed"),
-        count("cached"),
-        count("failed"),
-        count("skipped"),
-        report.total_ms
-    );
-    if let Some(p) = &args.stats_json {
-        if let Err(e) = specgraph_core::atomic::write_atomic(p, report.stats_json().as_bytes()) {
-            eprintln!("error: {}: cannot write stats: {e}", p.display());
-            return 2;
-        }
-    }
-    u8::from(report.failed())
-}
+use crate::run_steps::{finish_run, load, open_cache, registry, run_options};
 
 pub fn run(args: &RunArgs) -> u8 {
     let reg = match registry(&args.graph.plugins) {

@@ -11,10 +11,10 @@ use specgraph_core::files::resolve;
 use specgraph_core::graph::{self, Graph, Override};
 use specgraph_core::Registry;
 
+use crate::args::RunArgs;
 use crate::diagnostics::print_load_error;
 use crate::progress::Progress;
-use crate::run_cmd::{finish_run, open_cache, overrides, run_options};
-use crate::RunArgs;
+use crate::run_steps::{finish_run, open_cache, overrides, run_options};
 
 /// A PNG sink's id, its path, and the (label, file) of each value's image.
 type Sheet = (String, PathBuf, Vec<(String, PathBuf)>);

@@ -8,9 +8,9 @@ use std::time::Duration;
 use notify::{RecursiveMode, Watcher};
 use specgraph_core::exec::{Engine, NodeStatus};
 
+use crate::args::RunArgs;
 use crate::progress::Progress;
-use crate::run_cmd::{finish_run, load, open_cache, registry, run_options};
-use crate::RunArgs;
+use crate::run_steps::{finish_run, load, open_cache, registry, run_options};
 
 pub fn watch(args: &RunArgs, max_runs: Option<usize>) -> u8 {
     let reg = match registry(&args.graph.plugins) {

@@ -24,3 +24,4 @@ pub mod feed;
 pub mod files;
 pub mod graph;
 pub mod plugin;
+pub mod suggest;

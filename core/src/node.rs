@@ -539,7 +539,7 @@ pub fn describe_ron_error(code: &ron::Error) -> (String, Option<String>) {
         }
         | ron::Error::NoSuchEnumVariant {
             expected, found, ..
-        } => crate::registry::nearest(found, expected.iter().copied())
+        } => crate::suggest::nearest(found, expected.iter().copied())
             .map(|n| format!("did you mean `{n}`?")),
         _ => None,
     };

@@ -4,6 +4,7 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 
 use crate::node::{Builtin, Node, NodeOrigin, NodeType};
+pub use crate::suggest::nearest;
 
 /// Two sources tried to register the same node type name.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -69,13 +70,4 @@ impl Registry {
     pub fn nearest(&self, name: &str) -> Option<&str> {
         nearest(name, self.names())
     }
-}
-
-/// The candidate nearest to `name` by Jaro-Winkler similarity, if it is reasonably close.
-pub fn nearest<'a>(name: &str, candidates: impl Iterator<Item = &'a str>) -> Option<&'a str> {
-    candidates
-        .map(|c| (strsim::jaro_winkler(name, c), c))
-        .filter(|(s, _)| *s > 0.7)
-        .max_by(|a, b| a.0.total_cmp(&b.0))
-        .map(|(_, c)| c)
 }

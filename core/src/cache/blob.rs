@@ -167,7 +167,17 @@ pub(crate) fn deserialize_hook(bytes: &[u8]) -> Option<Result<Arc<Vec<f32>>, Str
             return None;
         };
         Some(match bytes.split_first() {
-            Some((&TAG_INLINE, raw)) => crate::raw::f32_from_le(raw).map(Arc::new),
+            // Decoded here as `crate::raw::f32_from_le` does (same message): `raw` calls into
+            // this module, so the cache does not call back into it (no import circle).
+            Some((&TAG_INLINE, raw)) if !raw.len().is_multiple_of(4) => Err(format!(
+                "pixel buffer of {} bytes is not a whole number of f32 values",
+                raw.len()
+            )),
+            Some((&TAG_INLINE, raw)) => Ok(Arc::new(
+                raw.chunks_exact(4)
+                    .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+                    .collect(),
+            )),
             Some((&TAG_BLOB, r)) if r.len() == 40 => {
                 let mut h = [0u8; 32];
                 h.copy_from_slice(&r[..32]);
