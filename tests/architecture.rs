@@ -29,6 +29,9 @@
 //!    or through other crates: the maths crates are the workspace packages whose manifest lies
 //!    under `nodes/` but which are not `specgraph-nodes`, and `specgraph-types` (`core/types`).
 //!    Read from `cargo metadata`'s resolve graph, so transitive dependencies count.
+//! 3. **No source file over 800 lines** (`.rs` anywhere in the workspace, tests included),
+//!    but those of [`LONG_FILES_BEING_SPLIT`], which must each still be over, so that list too
+//!    can only shrink.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -262,4 +265,66 @@ fn maths_crates_that_reach_core_are_reported() {
         {"id": "core", "name": "specgraph-core", "manifest_path": "/ws/core/Cargo.toml", "dependencies": []}],
         "resolve": {"nodes": [{"id": "core", "deps": []}]}});
     assert!(maths_violations(&meta, root).is_empty());
+}
+
+/// The source files over [`MAX_LINES`] today, in the parts being restructured on other branches
+/// (issue 22). Remove an entry when its file is split (the test says so); never add one.
+const LONG_FILES_BEING_SPLIT: &[&str] = &[
+    "bench/src/trace.rs",
+    "nodes/src/capture/hdr_merge.rs",
+    "nodes/src/display/encode.rs",
+    "nodes/src/estimation/optimise_bands.rs",
+    "nodes/src/trace/nband_trace.rs",
+];
+
+/// Issue 22: no source file over ~800 lines (test files count too).
+const MAX_LINES: usize = 800;
+
+/// Every `.rs` file of the workspace (not `target/`, not hidden folders), relative to `root`.
+fn rust_files(root: &Path, dir: &Path, out: &mut Vec<PathBuf>) {
+    let Ok(entries) = std::fs::read_dir(root.join(dir)) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().to_string();
+        let rel = dir.join(&name);
+        if e.path().is_dir() {
+            let skip = name.starts_with('.') || (dir.as_os_str().is_empty() && name == "target");
+            if !skip {
+                rust_files(root, &rel, out);
+            }
+        } else if name.ends_with(".rs") {
+            out.push(rel);
+        }
+    }
+}
+
+#[test]
+fn no_source_file_is_over_800_lines() {
+    let root = workspace_root();
+    let mut files = Vec::new();
+    rust_files(&root, Path::new(""), &mut files);
+    let mut long: Vec<(String, usize)> = files
+        .iter()
+        .filter_map(|f| {
+            let n = std::fs::read_to_string(root.join(f)).ok()?.lines().count();
+            (n > MAX_LINES).then(|| (circles::slash(f), n))
+        })
+        .collect();
+    long.sort();
+    let mut problems: Vec<String> = long
+        .iter()
+        .filter(|(f, _)| !LONG_FILES_BEING_SPLIT.contains(&f.as_str()))
+        .map(|(f, n)| {
+            format!("{f}: {n} lines (at most {MAX_LINES}: split it, one concept per file)")
+        })
+        .collect();
+    for k in LONG_FILES_BEING_SPLIT {
+        if !long.iter().any(|(f, _)| f == k) {
+            problems.push(format!(
+                "LONG_FILES_BEING_SPLIT lists {k}, which is no longer over {MAX_LINES} lines; remove it"
+            ));
+        }
+    }
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
 }
