@@ -4,6 +4,7 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 
 use crate::node::{Builtin, Node, NodeOrigin, NodeType};
+pub use crate::suggest::nearest;
 
 /// Two sources tried to register the same node type name.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -70,5 +71,3 @@ impl Registry {
         nearest(name, self.names())
     }
 }
-
-pub use specgraph_types::suggest::nearest;
