@@ -11,9 +11,9 @@ use std::path::{Path, PathBuf};
 
 use common::*;
 use specgraph_core::{ChannelLayout, SpectralGrid};
+use specgraph_formats::exr;
 use specgraph_nodes::estimation::camera::CameraSpec;
 use specgraph_nodes::estimation::wiener::system_matrix;
-use specgraph_nodes::io::exr;
 use specgraph_nodes::spectral::illuminants::IlluminantSpec;
 
 fn copy_dir(from: &Path, to: &Path) {

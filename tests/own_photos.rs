@@ -18,8 +18,8 @@ use std::path::Path;
 
 use common::{repo, specgraph};
 use specgraph_core::ChannelLayout;
+use specgraph_formats::exr;
 use specgraph_nodes::colour::lab::xyz_to_lab;
-use specgraph_nodes::io::exr;
 
 const CAPTURE: &str = r#"(
     grid: (start: 380, end: 780, step: 5),

@@ -154,9 +154,8 @@ fn bad_files_and_options_are_clear_errors_and_leave_no_output() {
         specgraph_core::ChannelLayout::CameraRgb { camera: "x".into() },
         vec![0.25; 12],
     );
-    let bytes =
-        specgraph_nodes::io::exr::encode(&plain, specgraph_nodes::io::exr::ExrCompression::Zip)
-            .unwrap();
+    let bytes = specgraph_formats::exr::encode(&plain, specgraph_formats::exr::ExrCompression::Zip)
+        .unwrap();
     std::fs::write(d.path().join("plain.exr"), bytes).unwrap();
     // An existing output must survive every failed relight untouched.
     std::fs::write(d.path().join("keep.png"), b"previous").unwrap();

@@ -38,7 +38,7 @@ fn shipped_trace_graph_writes_a_six_band_exr_and_relights_without_re_rendering()
     // The N-band EXR: 24×16 (the `--set` sizes), 6 channels in band order carrying the
     // virtual camera (issue 5: "channel names zero-padded so that they sort in band order").
     let exr = d.path().join("out/trace.exr");
-    let img = specgraph_nodes::io::exr::read(&exr).unwrap();
+    let img = specgraph_formats::exr::read(&exr).unwrap();
     assert_eq!((img.width, img.height, img.channels()), (24, 16, 6));
     assert!(img.data.iter().all(|v| v.is_finite() && *v >= 0.0));
     let names = img.layout.channel_names();

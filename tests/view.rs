@@ -251,7 +251,7 @@ fn the_page_relights_like_specgraph_relight_served_and_self_contained() {
 
     // The probe under A vs the graph's own to_xyz under A (out/xyz_A.exr).
     select(&mut d, "A");
-    let xyz = specgraph_nodes::io::exr::read(&dir.join("out/xyz_A.exr")).unwrap();
+    let xyz = specgraph_formats::exr::read(&dir.join("out/xyz_A.exr")).unwrap();
     let xyz = xyz.materialize();
     for (x, y) in [(48usize, 32usize), (10, 50), (80, 5)] {
         let pr = d.js(&format!("return window.specgraph.probe({x}, {y})"));
@@ -274,7 +274,7 @@ fn the_page_relights_like_specgraph_relight_served_and_self_contained() {
 
     // A/B through the UI: A = A, B = D65, shown as the ΔE00 heat map. The expectation is
     // Rust's `delta_e_ciede2000` of CIELAB of relight's XYZ, each side against its own white.
-    let render = specgraph_nodes::io::exr::read(&dir.join("out/render.exr")).unwrap();
+    let render = specgraph_formats::exr::read(&dir.join("out/render.exr")).unwrap();
     d.click("//input[@id='ab']");
     d.click("//select[@id='illuminantB']/option[text()='D65']");
     d.click("//select[@id='abmode']/option[@value='deltae']");
@@ -447,13 +447,13 @@ fn bad_input_is_refused_before_anything_is_served() {
     let exr = std::fs::read(dir.join("out/render.exr")).unwrap();
     std::fs::write(dir.join("truncated.exr"), &exr[..exr.len() / 2]).unwrap();
     // Bands without the reconstruction matrix, and an image over the limit (4097 wide).
-    let good = specgraph_nodes::io::exr::read(&dir.join("out/render.exr")).unwrap();
+    let good = specgraph_formats::exr::read(&dir.join("out/render.exr")).unwrap();
     let mut bare = good.clone();
     bare.attrs.clear();
     specgraph_nodes::io::exr::write(
         &dir.join("bare.exr"),
         &bare,
-        specgraph_nodes::io::exr::ExrCompression::Zip,
+        specgraph_formats::exr::ExrCompression::Zip,
     )
     .unwrap();
     let mut wide = specgraph_core::Image::new(4097, 1, good.layout.clone(), vec![0.1; 4097 * 6]);
@@ -461,7 +461,7 @@ fn bad_input_is_refused_before_anything_is_served() {
     specgraph_nodes::io::exr::write(
         &dir.join("wide.exr"),
         &wide,
-        specgraph_nodes::io::exr::ExrCompression::Zip,
+        specgraph_formats::exr::ExrCompression::Zip,
     )
     .unwrap();
     let busy = std::net::TcpListener::bind("127.0.0.1:0").unwrap();

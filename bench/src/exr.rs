@@ -15,11 +15,11 @@ use std::process::Command;
 use std::time::Instant;
 
 use specgraph_core::{EvalContext, Image, Inputs, Node, SpectralGrid, Value};
+use specgraph_formats::exr::{encode, exr_channel_names, ExrCompression, SpectralKind};
 use specgraph_nodes::capture::synthetic_capture::SyntheticCapture;
 use specgraph_nodes::estimation::sensitivity::SensitivityNode;
 use specgraph_nodes::estimation::wiener_estimate::WienerEstimate;
 use specgraph_nodes::estimation::wiener_matrix::WienerMatrixNode;
-use specgraph_nodes::io::exr::{encode, exr_channel_names, ExrCompression, SpectralKind};
 use specgraph_nodes::spectral::illuminant::Illuminant;
 use specgraph_nodes::spectral::spectra::Spectra;
 

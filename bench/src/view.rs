@@ -46,12 +46,8 @@ pub fn run() {
     let dir = tempfile::tempdir().expect("temp dir");
     let render = band_render(w, h, false);
     let file = dir.path().join("render.exr");
-    specgraph_nodes::io::exr::write(
-        &file,
-        &render,
-        specgraph_nodes::io::exr::ExrCompression::Zip,
-    )
-    .expect("EXR written");
+    specgraph_nodes::io::exr::write(&file, &render, specgraph_formats::exr::ExrCompression::Zip)
+        .expect("EXR written");
 
     // CPU: the relight kernel on the same image, daylight:3000 (the slider's first stop).
     let (deferred, enc) = relit(&render, "daylight:3000");

@@ -19,7 +19,7 @@ use std::time::Duration;
 
 use base64::Engine as _;
 use rayon::prelude::*;
-use specgraph_core::{ChannelLayout, Image, NodeError, SpectralGrid};
+use specgraph_core::{ChannelLayout, Image, SpectralGrid};
 use specgraph_nodes::colour::observer::Observer;
 use specgraph_nodes::colour::xyz::uv_prime;
 use specgraph_nodes::display::deferred::{png_bytes, DisplayEncoding};
@@ -186,10 +186,7 @@ impl Viewer {
             file: file.to_path_buf(),
             message,
         };
-        let image = specgraph_nodes::io::exr::read(file).map_err(|e| match e {
-            NodeError::File { message, .. } => in_err(message),
-            other => in_err(other.to_string()),
-        })?;
+        let image = specgraph_formats::exr::read(file).map_err(|e| in_err(e.message))?;
         let n = image.stored_channels();
         if image.width > MAX_SIDE || image.height > MAX_SIDE || n > MAX_CHANNELS {
             return Err(in_err(format!(

@@ -714,7 +714,7 @@ fn _relight<'py>(
     base_dir: PathBuf,
 ) -> PyResult<(Bound<'py, PyAny>, Vec<String>, usize)> {
     let image = match source.extract::<PathBuf>() {
-        Ok(path) => match specgraph_nodes::io::exr::read(&path) {
+        Ok(path) => match specgraph_formats::exr::read(&path) {
             Ok(i) => i,
             Err(e) => return Err(PyValueError::new_err(e.to_string())),
         },
@@ -800,7 +800,7 @@ fn _relight<'py>(
 #[pyfunction]
 fn read_exr<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyAny>> {
     let img = py
-        .detach(|| specgraph_nodes::io::exr::read(&path))
+        .detach(|| specgraph_formats::exr::read(&path))
         .map_err(|e| PyValueError::new_err(e.to_string()))?;
     value_to_py(py, &Arc::new(Value::Image(img)))
 }
@@ -815,7 +815,8 @@ fn write_exr(
     compression: &str,
     kind: Option<&str>,
 ) -> PyResult<u64> {
-    use specgraph_nodes::io::exr::{write, ExrCompression, SpectralKind};
+    use specgraph_formats::exr::{ExrCompression, SpectralKind};
+    use specgraph_nodes::io::exr::write;
     let Value::Image(mut img) = py_to_value(image, Some(specgraph_core::PortType::Image))? else {
         return Err(PyTypeError::new_err("write_exr takes an image"));
     };

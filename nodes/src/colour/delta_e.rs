@@ -206,7 +206,7 @@ impl Node for DeltaENode {
                     if !self.heatmap.as_os_str().is_empty() {
                         let rgb: Vec<u8> =
                             d.iter().flat_map(|&v| hot(v / self.heatmap_max)).collect();
-                        let png = crate::display::png::rgb8_png(a.width, a.height, &rgb)
+                        let png = specgraph_formats::png::rgb8_png(a.width, a.height, &rgb)
                             .map_err(|e| NodeError::file(ctx.resolve(&self.heatmap), e))?;
                         files.push(crate::io::write_atomic(&ctx.resolve(&self.heatmap), &png)?);
                     }

@@ -348,7 +348,7 @@ impl Node for ChromaticityPlot {
         let buf = self
             .render(&sets, &profiles)
             .map_err(|e| NodeError::file(&path, e))?;
-        let png = super::png::rgb8_png(self.width as usize, self.height as usize, &buf)
+        let png = specgraph_formats::png::rgb8_png(self.width as usize, self.height as usize, &buf)
             .map_err(|e| NodeError::file(&path, e))?;
         let rec = crate::io::write_atomic(&path, &png)?;
         Ok(Outputs::one("out", Value::Files(vec![rec])))

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use plotters::prelude::*;
 
 use super::chromaticity_plot::register_font;
-use super::png::rgb8_png;
+use specgraph_formats::png::rgb8_png;
 
 /// Height of the label band under each tile, in pixels.
 const LABEL: usize = 30;
@@ -77,7 +77,7 @@ pub fn contact_sheet(tiles: &[(String, PathBuf)], columns: usize) -> Result<Vec<
         root.present()
             .map_err(|e| format!("cannot draw the sheet: {e}"))?;
     }
-    rgb8_png(w, h, &buf)
+    rgb8_png(w, h, &buf).map_err(|e| e.to_string())
 }
 
 #[cfg(test)]

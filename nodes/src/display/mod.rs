@@ -3,7 +3,6 @@
 
 pub mod deferred;
 pub mod encode;
-pub mod png;
 pub mod profile;
 pub mod relight;
 

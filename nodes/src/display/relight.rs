@@ -348,11 +348,8 @@ pub fn relight_file(
         file: input.to_path_buf(),
         message: m,
     };
-    let image = crate::io::exr::read(input).map_err(|e| match e {
-        // `exr::read` already names the file.
-        NodeError::File { message, .. } => in_err(message),
-        other => in_err(other.to_string()),
-    })?;
+    // `exr::read`'s message already names what is wrong; the file is `input`.
+    let image = specgraph_formats::exr::read(input).map_err(|e| in_err(e.message))?;
     reconstruction(&image).map_err(in_err)?;
     let (deferred, warnings) = relight_image(&image, opts, base_dir)?;
     let enc = DisplayEncoding::of(&deferred)

@@ -707,7 +707,7 @@ pub fn band_shapes_png(sets: &[(String, Vec<f64>, Vec<f64>)]) -> Result<Vec<u8>,
         }
         root.present().map_err(|x| e(&x))?;
     }
-    crate::display::png::rgb8_png(w as usize, h as usize, &buf).map_err(|e| e.to_string())
+    specgraph_formats::png::rgb8_png(w as usize, h as usize, &buf).map_err(|e| e.to_string())
 }
 
 impl Node for OptimiseBands {

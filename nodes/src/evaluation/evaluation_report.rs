@@ -350,7 +350,7 @@ impl Node for EvaluationReport {
                 .render_plot(&rows)
                 .map_err(|e| NodeError::file(&path, e))?;
             let png =
-                crate::display::png::rgb8_png(self.width as usize, self.height as usize, &rgb)
+                specgraph_formats::png::rgb8_png(self.width as usize, self.height as usize, &rgb)
                     .map_err(|e| NodeError::file(&path, e))?;
             files.push(crate::io::write_atomic(&path, &png)?);
         }

@@ -114,7 +114,7 @@ pub fn heatmap_png(
         .map_err(|x| e(&x))?;
         root.present().map_err(|x| e(&x))?;
     }
-    crate::display::png::rgb8_png(cw, ch, &buf)
+    specgraph_formats::png::rgb8_png(cw, ch, &buf).map_err(|e| e.to_string())
 }
 
 /// "2.500" → "2.5", "5.000" → "5".

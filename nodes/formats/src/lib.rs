@@ -1,0 +1,10 @@
+//! specgraph-formats: the file formats of specgraph's images, as bytes — OpenEXR with the
+//! spectral layout of Fichet et al. 2021 and the `specgraph.*` header of a relightable image
+//! ([`exr`]), and PNG ([`png`]). See README.md.
+//!
+//! **Architecture Invariant:** this crate depends on `specgraph-types` and never on
+//! `specgraph-core` or `specgraph-nodes`; it encodes and decodes bytes and may read a file a
+//! caller names, but never writes one (the sinks in `specgraph-nodes` write atomically).
+
+pub mod exr;
+pub mod png;
