@@ -14,7 +14,7 @@ use specgraph_core::{ChannelLayout, SpectralGrid};
 use specgraph_formats::exr;
 use specgraph_nodes::estimation::camera::CameraSpec;
 use specgraph_nodes::estimation::wiener::system_matrix;
-use specgraph_nodes::spectral::illuminants::IlluminantSpec;
+use specgraph_spectra::spectral::illuminants::IlluminantSpec;
 
 fn copy_dir(from: &Path, to: &Path) {
     std::fs::create_dir_all(to).unwrap();

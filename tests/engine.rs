@@ -135,7 +135,7 @@ fn resaving_a_csv_with_the_same_numbers_cuts_off_downstream() {
 /// 5 nm points as CIE 015 prescribes.
 fn reference_xyz(illuminant: &str) -> Vec<(String, [f64; 3])> {
     fn read(file: &str) -> (Vec<String>, Vec<Vec<f64>>) {
-        let text = std::fs::read_to_string(repo().join("nodes/data").join(file)).unwrap();
+        let text = std::fs::read_to_string(repo().join("nodes/spectra/data").join(file)).unwrap();
         let mut lines = text.lines();
         let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
         let rows = lines

@@ -19,7 +19,7 @@ use std::path::Path;
 use common::{repo, specgraph};
 use specgraph_core::ChannelLayout;
 use specgraph_formats::exr;
-use specgraph_nodes::colour::lab::xyz_to_lab;
+use specgraph_spectra::colour::lab::xyz_to_lab;
 
 const CAPTURE: &str = r#"(
     grid: (start: 380, end: 780, step: 5),

@@ -23,10 +23,10 @@ use std::time::Instant;
 
 use common::{bin, specgraph};
 use specgraph_core::Image;
-use specgraph_nodes::colour::difference::delta_e_ciede2000;
-use specgraph_nodes::colour::lab::xyz_to_lab;
-use specgraph_nodes::colour::xyz::uv_prime;
 use specgraph_nodes::display::relight::{relight_plan, RelightOptions};
+use specgraph_spectra::colour::difference::delta_e_ciede2000;
+use specgraph_spectra::colour::lab::xyz_to_lab;
+use specgraph_spectra::colour::xyz::uv_prime;
 use webdriver::{http, Driver};
 
 /// The toy relighting graph's own nodes (common::toy_relight_graph): the graph's Step B under A

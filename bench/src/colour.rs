@@ -21,19 +21,19 @@ use std::path::Path;
 use specgraph_core::{
     ChannelLayout, EvalContext, Illuminant, Inputs, Node, SampleSet, SpectralGrid, Value,
 };
-use specgraph_nodes::colour::adaptation::{mat3_vec, Cat};
-use specgraph_nodes::colour::cct::{xy_to_cct, CctMethod};
-use specgraph_nodes::colour::difference::{delta_e_ciede2000, SHARMA_2005};
 use specgraph_nodes::colour::illuminant_cct::illuminant_cct;
-use specgraph_nodes::colour::lab::xyz_to_lab;
-use specgraph_nodes::colour::observer::Observer;
 use specgraph_nodes::colour::to_xyz::ToXyz;
-use specgraph_nodes::colour::xyz::{chromaticity, Integration, TristimulusWeights};
 use specgraph_nodes::display::profile::DisplayProfile;
 use specgraph_nodes::display::to_display::Display;
 use specgraph_nodes::spectral::illuminant::Illuminant as IlluminantNode;
-use specgraph_nodes::spectral::illuminants::daylight_xy;
 use specgraph_nodes::spectral::spectra::Spectra;
+use specgraph_spectra::colour::adaptation::{mat3_vec, Cat};
+use specgraph_spectra::colour::cct::{xy_to_cct, CctMethod};
+use specgraph_spectra::colour::difference::{delta_e_ciede2000, SHARMA_2005};
+use specgraph_spectra::colour::lab::xyz_to_lab;
+use specgraph_spectra::colour::observer::Observer;
+use specgraph_spectra::colour::xyz::{chromaticity, Integration, TristimulusWeights};
+use specgraph_spectra::spectral::illuminants::daylight_xy;
 
 const XYZ_FIXTURE: &str =
     include_str!("../../nodes/tests/fixtures/colorchecker_xyz_colour_science.csv");

@@ -20,11 +20,11 @@ use std::time::Duration;
 use base64::Engine as _;
 use rayon::prelude::*;
 use specgraph_core::{ChannelLayout, Image, SpectralGrid};
-use specgraph_nodes::colour::observer::Observer;
-use specgraph_nodes::colour::xyz::uv_prime;
 use specgraph_nodes::display::deferred::{png_bytes, DisplayEncoding};
 use specgraph_nodes::display::relight::{relight_image, relight_plan, RelightOptions, RelightPlan};
-use specgraph_nodes::spectral::illuminants::table_names;
+use specgraph_spectra::colour::observer::Observer;
+use specgraph_spectra::colour::xyz::uv_prime;
+use specgraph_spectra::spectral::illuminants::table_names;
 
 /// The page, as vite built it (`viewer/dist/`). `index.html` loads `/app.js`.
 const INDEX_HTML: &str = include_str!("../../viewer/dist/index.html");
@@ -560,7 +560,7 @@ mod tests {
             (600.0, 0.62704, 0.37249),
         ] {
             let p = l.iter().find(|p| p[0] == nm).unwrap();
-            let (u, v) = specgraph_nodes::colour::xyz::xy_to_uv_prime(x, y);
+            let (u, v) = specgraph_spectra::colour::xyz::xy_to_uv_prime(x, y);
             assert!(
                 (p[1] - u).abs() < 1e-4 && (p[2] - v).abs() < 1e-4,
                 "{nm} nm: {p:?} vs ({u}, {v})"

@@ -13,15 +13,15 @@ use std::path::Path;
 use specgraph_core::{
     ChannelLayout, EvalContext, Illuminant, Image, Inputs, Node, SampleSet, SpectralGrid, Value,
 };
-use specgraph_nodes::colour::difference::delta_e_ciede2000;
-use specgraph_nodes::colour::lab::xyz_to_lab;
 use specgraph_nodes::colour::to_xyz::ToXyz;
-use specgraph_nodes::colour::xyz::Integration;
 use specgraph_nodes::display::deferred;
 use specgraph_nodes::display::profile::{DisplayProfile, Transfer};
 use specgraph_nodes::display::to_display::Display;
 use specgraph_nodes::spectral::illuminant::Illuminant as IlluminantNode;
 use specgraph_nodes::spectral::spectra::Spectra;
+use specgraph_spectra::colour::difference::delta_e_ciede2000;
+use specgraph_spectra::colour::lab::xyz_to_lab;
+use specgraph_spectra::colour::xyz::Integration;
 
 fn fixture(name: &str) -> Vec<csv::StringRecord> {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -211,21 +211,21 @@ fn cct_of_d65() {
     // Reference: colour-science uv_to_CCT_Ohno2013 / _Robertson1968 of the D65 table's
     // chromaticity (5 nm, CIE 1931 2°): 6502.97 K and 6502.36 K. The nominal 6504 K is the
     // CCT of the published rounded chromaticity (0.3127, 0.3290) (CIE 015:2018 Table 11.3).
-    use specgraph_nodes::colour::cct::{xy_to_cct, CctMethod};
     use specgraph_nodes::colour::illuminant_cct::illuminant_cct;
+    use specgraph_spectra::colour::cct::{xy_to_cct, CctMethod};
     let misc: std::collections::HashMap<String, f64> = fixture("misc_colour_science.csv")
         .iter()
         .map(|r| (r[0].to_string(), r[1].parse().unwrap()))
         .collect();
     // Like for like: the chromaticity by the same 5 nm summation as the fixture.
-    let w = specgraph_nodes::colour::xyz::TristimulusWeights::for_illuminant(
-        specgraph_nodes::colour::observer::Observer::CIE1931_2,
+    let w = specgraph_spectra::colour::xyz::TristimulusWeights::for_illuminant(
+        specgraph_spectra::colour::observer::Observer::CIE1931_2,
         &illuminant("D65", 5.0),
         Path::new("."),
         Integration::Grid,
     )
     .unwrap();
-    let (x, y) = specgraph_nodes::colour::xyz::chromaticity(w.white);
+    let (x, y) = specgraph_spectra::colour::xyz::chromaticity(w.white);
     assert!(
         (x - misc["d65_x"]).abs() < 1e-9 && (y - misc["d65_y"]).abs() < 1e-9,
         "{x} {y}"
@@ -253,7 +253,7 @@ fn cct_of_d65() {
 
 #[test]
 fn cct_to_uv_matches_colour_science() {
-    use specgraph_nodes::colour::cct::{cct_to_uv_ohno2013, cct_to_uv_robertson1968};
+    use specgraph_spectra::colour::cct::{cct_to_uv_ohno2013, cct_to_uv_robertson1968};
     let misc: std::collections::HashMap<String, f64> = fixture("misc_colour_science.csv")
         .iter()
         .map(|r| (r[0].to_string(), r[1].parse().unwrap()))
@@ -314,9 +314,9 @@ fn adapted_colorchecker_under_a_matches_colour_science_in_write_table_and_displa
     // (D65) by each von Kries-type CAT, as linear sRGB: `write_table`'s `srgb_*_lin` columns and
     // `display` (encoding Linear) against colour-science's chromatic_adaptation_VonKries +
     // XYZ_to_RGB (fixture colorchecker_adapted_colour_science.csv), to 1e-3.
-    use specgraph_nodes::colour::adaptation::Cat;
     use specgraph_nodes::display::to_display::Encoding;
     use specgraph_nodes::io::write_table::WriteTable;
+    use specgraph_spectra::colour::adaptation::Cat;
     let want = fixture("colorchecker_adapted_colour_science.csv");
     let samples = xyz("A", 5.0, Integration::default());
     let dir = tempfile::tempdir().unwrap();
@@ -382,7 +382,8 @@ fn babelcolor_chart_agrees_with_its_published_chromaticities() {
     // from colour.CCS_COLOURCHECKERS["BabelColor Average"]) vs XYZ computed here from the
     // BabelColor spectra under D50 (10 nm data, 380–730 nm, end values held to 780 nm).
     let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("data/colorchecker_chromaticities_xyY.csv"),
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("spectra/data/colorchecker_chromaticities_xyY.csv"),
     )
     .unwrap();
     let mut rdr = csv::Reader::from_reader(text.as_bytes());
@@ -496,13 +497,14 @@ fn xyz_to_rgb_matrices_match_the_standards() {
 fn profile_from_primary_spectra_round_trips_through_chromaticities() {
     // Round trip: the matrix from the Apple Studio Display's measured primary SPDs equals the
     // matrix rebuilt from those primaries' chromaticities and their sum's white (RP 177).
-    let t =
-        specgraph_nodes::spectral::data::table("display_spd_apple_studio_display_380_780_5nm.csv")
-            .unwrap();
+    let t = specgraph_spectra::spectral::data::table(
+        "display_spd_apple_studio_display_380_780_5nm.csv",
+    )
+    .unwrap();
     let a = DisplayProfile::from_primary_spectra(
         "apple",
         t,
-        specgraph_nodes::colour::observer::Observer::CIE1931_2,
+        specgraph_spectra::colour::observer::Observer::CIE1931_2,
         Transfer::Srgb,
     )
     .unwrap();
@@ -520,9 +522,9 @@ fn profile_from_primary_spectra_round_trips_through_chromaticities() {
 #[test]
 fn sprague_matches_colour_science() {
     // colour-science SpragueInterpolator of two Ohta patches, 5 nm → 1 nm.
-    use specgraph_nodes::spectral::resample::{resample, Interpolation};
+    use specgraph_spectra::spectral::resample::{resample, Interpolation};
     let t =
-        specgraph_nodes::spectral::data::table("reflectance_colorchecker_n_ohta_380_780_5nm.csv")
+        specgraph_spectra::spectral::data::table("reflectance_colorchecker_n_ohta_380_780_5nm.csv")
             .unwrap();
     let rows = fixture("sprague_colour_science.csv");
     for (k, name) in ["dark skin", "blue"].iter().enumerate() {

@@ -22,8 +22,8 @@ use specgraph_core::{
     SampleSet, Table, Value,
 };
 
-use super::difference::DeltaE;
-use super::lab::xyz_to_lab;
+use specgraph_spectra::colour::difference::DeltaE;
+use specgraph_spectra::colour::lab::xyz_to_lab;
 
 pub const DOC: &str = "Colour differences (CIE76, CIE94, CIEDE2000) between two XYZ sample sets \
 or two XYZ images → statistics table (mean, median, p95, max), per-sample/pixel ΔE, optional CSV \

@@ -25,9 +25,9 @@ use specgraph_core::{
     Cell, EvalContext, Inputs, Node, NodeError, Outputs, PortSpec, PortType, Table, Value,
 };
 
-use super::cct::{xy_to_cct, xy_to_uv1960, CctMethod};
-use super::observer::Observer;
-use super::xyz::{chromaticity, Integration, TristimulusWeights};
+use specgraph_spectra::colour::cct::{xy_to_cct, xy_to_uv1960, CctMethod};
+use specgraph_spectra::colour::observer::Observer;
+use specgraph_spectra::colour::xyz::{chromaticity, Integration, TristimulusWeights};
 
 pub const DOC: &str = "Reports an illuminant's chromaticity, correlated colour temperature and \
 Duv (CIE 1931 2°, Ohno 2013 or Robertson 1968) as a table: from the SPD, and for CIE illuminants \
@@ -65,10 +65,10 @@ pub fn illuminant_cct_with(
 }
 
 /// The CIE's published chromaticity of a named illuminant for the CIE 1931 2° observer
-/// (CIE 015:2018 Tables 11.3–11.4, as rounded there; `nodes/data/illuminant_whitepoints_xy.csv`).
+/// (CIE 015:2018 Tables 11.3–11.4, as rounded there; `nodes/spectra/data/illuminant_whitepoints_xy.csv`).
 /// Names are matched without case and with `F` for `FL` (`F11` = `FL11`).
 pub fn published_xy(name: &str) -> Option<(f64, f64)> {
-    let text = crate::spectral::data::text("illuminant_whitepoints_xy.csv")?;
+    let text = specgraph_spectra::spectral::data::text("illuminant_whitepoints_xy.csv")?;
     let canon = |s: &str| {
         let u = s.trim().to_ascii_uppercase();
         match u.strip_prefix("FL") {

@@ -1,12 +1,8 @@
 //! Colorimetry: observers (CMFs), tristimulus integration, CIELAB, CCT, chromatic adaptation,
 //! colour differences, and the nodes `to_xyz`, `illuminant_multiply`, `illuminant_cct`, `delta_e`.
 
-pub mod adaptation;
-pub mod cct;
-pub mod difference;
-pub mod lab;
-pub mod observer;
-pub mod xyz;
+// The maths is `specgraph_spectra::colour`; re-exported for capture/ and trace/.
+pub use specgraph_spectra::colour::{adaptation, cct, difference, lab, observer, xyz};
 
 pub mod delta_e;
 pub mod illuminant_cct;

@@ -27,8 +27,8 @@ use specgraph_core::{
 
 use crate::io::exr::SpectralKind;
 
-use super::observer::Observer;
-use super::xyz::{Integration, TristimulusWeights};
+use specgraph_spectra::colour::observer::Observer;
+use specgraph_spectra::colour::xyz::{Integration, TristimulusWeights};
 
 pub const DOC: &str = "Spectra × illuminant × CIE observer → XYZ, normalised so the perfect \
 reflecting diffuser has Y = 100 (CIE 015:2018 eq. 7.1–7.3). `integration: Auto` (default) is the \
@@ -166,7 +166,7 @@ mod tests {
         // 7.1 regrouped), so the two routes agree to rounding.
         let g = SpectralGrid::DEFAULT;
         let ctx = EvalContext::standalone(g, Path::new("."));
-        let e = crate::spectral::illuminants::IlluminantSpec::parse("F11")
+        let e = specgraph_spectra::spectral::illuminants::IlluminantSpec::parse("F11")
             .unwrap()
             .spd(&g, Path::new("."))
             .unwrap();

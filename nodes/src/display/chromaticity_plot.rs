@@ -13,7 +13,7 @@
 //! filled with its own sRGB colour (hue-preserving gamut mapping, no adaptation). The spectral
 //! locus is the CIE 1931 2° observer's, 380–700 nm, closed by the purple line. Which samples
 //! lie outside which gamut goes to `write_table`'s `<profile>_in_gamut` columns. The font is
-//! DejaVu Sans (shipped in `nodes/data/fonts`, Bitstream Vera licence).
+//! DejaVu Sans (shipped in `nodes/spectra/data/fonts`, Bitstream Vera licence).
 
 use std::path::PathBuf;
 use std::sync::OnceLock;
@@ -28,15 +28,15 @@ use specgraph_core::{
 
 use super::encode::{DisplayEncoder, Gamut};
 use super::profile::DisplayProfile;
-use crate::colour::adaptation::mat3_vec;
-use crate::colour::observer::Observer;
-use crate::colour::xyz::{uv_prime, xy_to_uv_prime};
+use specgraph_spectra::colour::adaptation::mat3_vec;
+use specgraph_spectra::colour::observer::Observer;
+use specgraph_spectra::colour::xyz::{uv_prime, xy_to_uv_prime};
 
 pub const DOC: &str = "Draws a CIE 1976 u′v′ chromaticity diagram PNG: spectral locus, gamut \
 triangles of display profiles (sRGB and Adobe RGB by default), and up to four XYZ sample sets \
 in their own colours. Params: path, profiles, title, width, height, labels.";
 
-const FONT: &[u8] = include_bytes!("../../data/fonts/DejaVuSans.ttf");
+const FONT: &[u8] = include_bytes!("../../spectra/data/fonts/DejaVuSans.ttf");
 const SET_PORTS: [&str; 4] = ["colours", "colours_2", "colours_3", "colours_4"];
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -177,7 +177,7 @@ impl ChromaticityPlot {
                     continue;
                 };
                 let m = srgb.xyz_to_linear_rgb_matrix(
-                    crate::colour::adaptation::Cat::None,
+                    specgraph_spectra::colour::adaptation::Cat::None,
                     *white,
                     white[1],
                 );
@@ -393,7 +393,11 @@ mod tests {
         assert_eq!(png.dimensions(), (400, 400));
         let srgb = DisplayProfile::builtin("srgb").unwrap();
         let enc = DisplayEncoder::new(srgb.transfer.clone(), Gamut::PreserveHue, srgb.luminance());
-        let m = srgb.xyz_to_linear_rgb_matrix(crate::colour::adaptation::Cat::None, white, 100.0);
+        let m = srgb.xyz_to_linear_rgb_matrix(
+            specgraph_spectra::colour::adaptation::Cat::None,
+            white,
+            100.0,
+        );
         for i in 0..set.len() {
             let r = set.row(i);
             let lin = enc.map(mat3_vec(&m, [r[0], r[1], r[2]]));

@@ -24,12 +24,12 @@ use std::sync::Arc;
 
 use specgraph_core::SpectralGrid;
 
-use crate::colour::adaptation::{mat3_inverse, mat3_mul, mat3_vec, Mat3};
-use crate::colour::observer::Observer;
-use crate::colour::xyz::{chromaticity, xy_to_xyz};
-use crate::spectral::data;
-use crate::spectral::resample::interp_linear;
-use crate::spectral::table::{SpectralTable, TableError};
+use specgraph_spectra::colour::adaptation::{mat3_inverse, mat3_mul, mat3_vec, Mat3};
+use specgraph_spectra::colour::observer::Observer;
+use specgraph_spectra::colour::xyz::{chromaticity, xy_to_xyz};
+use specgraph_spectra::spectral::data;
+use specgraph_spectra::spectral::resample::interp_linear;
+use specgraph_spectra::spectral::table::{SpectralTable, TableError};
 
 /// Why a profile or transfer curve could not be made.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -484,33 +484,16 @@ impl DisplayProfile {
     /// `src_white` with `cat`: the 3×3 of the whole linear part.
     pub fn xyz_to_linear_rgb_matrix(
         &self,
-        cat: crate::colour::adaptation::Cat,
+        cat: specgraph_spectra::colour::adaptation::Cat,
         src_white: [f64; 3],
         y_white: f64,
     ) -> Mat3 {
-        let a = crate::colour::adaptation::adaptation_matrix(cat, src_white, self.white_xyz());
+        let a = specgraph_spectra::colour::adaptation::adaptation_matrix(
+            cat,
+            src_white,
+            self.white_xyz(),
+        );
         let m = mat3_mul(&self.xyz_to_rgb, &a);
         m.map(|r| r.map(|v| v / y_white))
-    }
-}
-
-impl SpectralTable {
-    /// Read a numeric CSV from disk whose first column is `key` (see [`SpectralTable::parse_keyed`]).
-    pub fn read_keyed(path: &Path, key: &str) -> Result<SpectralTable, TableError> {
-        let file = path.display().to_string();
-        let io = |e: std::io::Error| TableError::Io {
-            file: file.clone(),
-            message: e.to_string(),
-        };
-        let len = std::fs::metadata(path).map_err(io)?.len();
-        if len > 64 << 20 {
-            return Err(TableError::TooLarge { file, bytes: len });
-        }
-        let bytes = std::fs::read(path).map_err(io)?;
-        let text = String::from_utf8(bytes).map_err(|_| TableError::Io {
-            file: file.clone(),
-            message: "not UTF-8 text".into(),
-        })?;
-        SpectralTable::parse_keyed(&text, &file, key)
     }
 }

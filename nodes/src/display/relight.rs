@@ -29,15 +29,15 @@ use specgraph_core::{
 use super::deferred::{png_bytes, DisplayEncoding};
 use super::encode::Gamut;
 use super::to_display::{Display, Encoding};
-use crate::colour::adaptation::Cat;
 use crate::colour::illuminant_multiply::IlluminantMultiply;
-use crate::colour::observer::Observer;
 use crate::colour::to_xyz::ToXyz;
-use crate::colour::xyz::Integration;
 use crate::estimation::wiener_estimate::WienerEstimate;
 use crate::io::exr::SpectralKind;
 use crate::io::write_image::RECONSTRUCTION_ATTR;
 use crate::spectral::illuminant::Illuminant;
+use specgraph_spectra::colour::adaptation::Cat;
+use specgraph_spectra::colour::observer::Observer;
+use specgraph_spectra::colour::xyz::Integration;
 
 /// How to relight: the parameters of the Step B nodes (defaults = the nodes' defaults, so a
 /// relight equals a graph using default `to_xyz` and `display` params).
@@ -370,13 +370,13 @@ pub fn relight_file(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::colour::xyz::TristimulusWeights;
     use crate::display::deferred::encode_u8;
     use crate::display::profile::{DisplayProfile, Transfer};
     use crate::estimation::camera::CameraSpec;
     use crate::estimation::wiener::{solve, Noise, Prior};
-    use crate::spectral::illuminants::IlluminantSpec;
     use specgraph_core::{SampleSet, SpectralGrid};
+    use specgraph_spectra::colour::xyz::TristimulusWeights;
+    use specgraph_spectra::spectral::illuminants::IlluminantSpec;
 
     /// A small N-band render: pixels = S_v · r for smooth positive spectra (some above 1, as
     /// highlights are), carrying the Wiener matrix of S_v.

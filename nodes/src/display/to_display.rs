@@ -40,9 +40,9 @@ use super::encode::{
     DisplayEncoder, Gamut,
 };
 use super::profile::{DisplayProfile, Transfer};
-use crate::colour::adaptation::Cat;
-use crate::colour::observer::Observer;
-use crate::colour::xyz::{Integration, TristimulusWeights};
+use specgraph_spectra::colour::adaptation::Cat;
+use specgraph_spectra::colour::observer::Observer;
+use specgraph_spectra::colour::xyz::{Integration, TristimulusWeights};
 
 pub const DOC: &str = "XYZ or spectral samples/images → display RGB: display profile (built-in \
 sRGB, Adobe RGB, Display P3, Rec.2020, or measured primary spectra), chromatic adaptation, gamut \

@@ -29,7 +29,7 @@ use specgraph_core::{
 
 use super::deferred::ATTR as DISPLAY_ENCODING;
 use super::profile::{DisplayProfile, Transfer};
-use crate::colour::adaptation::mat3_vec;
+use specgraph_spectra::colour::adaptation::mat3_vec;
 
 pub const DOC: &str =
     "A viewable sRGB image from HDR data (an hdr_merge, camera RGB, linear RGB or \

@@ -3,7 +3,7 @@
 //!
 //! Grammar (the `sensitivity` node's `camera` param):
 //! - `builtin:nikon_d5100`, `builtin:canon_5d_mark_ii`, `builtin:sigma_sd_merrill`: measured
-//!   RGB sensitivities shipped in `nodes/data` (provenance there). Resampled linearly onto the
+//!   RGB sensitivities shipped in `nodes/spectra/data` (provenance there). Resampled linearly onto the
 //!   grid and taken as **zero outside the measured range** (a sensor's response is not
 //!   extrapolated: the Sigma data stops at 400 and 680 nm). Scaled by one factor for all
 //!   channels so that the brightest channel's weights sum to 1: a perfect white under a flat
@@ -49,13 +49,13 @@ use std::sync::Arc;
 
 use specgraph_core::{BandSet, ChannelLayout, Sensitivity, SpectralGrid};
 
-use crate::colour::observer::Observer;
 use crate::display::profile::DisplayProfile;
-use crate::spectral::builtin;
-use crate::spectral::data;
-use crate::spectral::illuminants::IlluminantSpec;
-use crate::spectral::resample::{resample, Interpolation};
-use crate::spectral::table::SpectralTable;
+use specgraph_spectra::colour::observer::Observer;
+use specgraph_spectra::spectral::builtin;
+use specgraph_spectra::spectral::data;
+use specgraph_spectra::spectral::illuminants::IlluminantSpec;
+use specgraph_spectra::spectral::resample::{resample, Interpolation};
+use specgraph_spectra::spectral::table::SpectralTable;
 
 /// A parsed camera spec.
 #[derive(Clone, Debug, PartialEq)]
@@ -91,7 +91,7 @@ pub enum CameraSpec {
 pub const DISPLAY_REFERRED: &[&str] = &["srgb", "display_p3"];
 
 /// Whether a camera name (a `CameraRgb` layout's `camera`) is a measured raw sensor shipped
-/// in `nodes/data` — the wrong model for display-referred JPEG/PNG brackets.
+/// in `nodes/spectra/data` — the wrong model for display-referred JPEG/PNG brackets.
 pub fn is_raw_sensor(name: &str) -> bool {
     builtin::CAMERAS.iter().any(|(n, _, _)| *n == name)
 }
@@ -616,7 +616,7 @@ mod tests {
             let xyz = [&cmfs.x, &cmfs.y, &cmfs.z]
                 .map(|b| b.iter().zip(&r).map(|(a, v)| a * v).sum::<f64>());
             let y_d65: f64 = cmfs.y.iter().zip(&d65).map(|(a, e)| a * e).sum::<f64>();
-            let want = crate::colour::adaptation::mat3_vec(&p.xyz_to_rgb, xyz);
+            let want = specgraph_spectra::colour::adaptation::mat3_vec(&p.xyz_to_rgb, xyz);
             for (c, w) in want.iter().enumerate() {
                 let got: f64 = s.row(c).iter().zip(&r).map(|(a, v)| a * v).sum();
                 assert!((got - w / y_d65).abs() < 1e-9 * w.abs().max(1.0));

@@ -13,12 +13,12 @@ use specgraph_core::{
 
 use super::camera::CameraSpec;
 use super::wiener::{apply_to_image, apply_to_samples, solve, system_matrix, Noise, Prior};
-use crate::colour::difference::delta_e_ciede2000;
-use crate::colour::lab::xyz_to_lab;
-use crate::colour::observer::Observer;
-use crate::colour::xyz::TristimulusWeights;
-use crate::spectral::illuminants::IlluminantSpec;
 use crate::spectral::spectra::Spectra;
+use specgraph_spectra::colour::difference::delta_e_ciede2000;
+use specgraph_spectra::colour::lab::xyz_to_lab;
+use specgraph_spectra::colour::observer::Observer;
+use specgraph_spectra::colour::xyz::TristimulusWeights;
+use specgraph_spectra::spectral::illuminants::IlluminantSpec;
 
 /// Spectral RMSE and ΔE00 statistics of estimated spectra against the truth.
 #[derive(Clone, Debug, PartialEq)]

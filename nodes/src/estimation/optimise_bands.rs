@@ -59,11 +59,11 @@ use specgraph_core::{
 
 use super::camera::{gaussian_bands, gaussian_row};
 use super::evaluation::{training_set, without_colorchecker};
-use crate::colour::difference::delta_e_ciede2000;
-use crate::colour::lab::xyz_to_lab;
-use crate::colour::observer::Observer;
-use crate::colour::xyz::TristimulusWeights;
-use crate::spectral::illuminants::IlluminantSpec;
+use specgraph_spectra::colour::difference::delta_e_ciede2000;
+use specgraph_spectra::colour::lab::xyz_to_lab;
+use specgraph_spectra::colour::observer::Observer;
+use specgraph_spectra::colour::xyz::TristimulusWeights;
+use specgraph_spectra::spectral::illuminants::IlluminantSpec;
 
 pub const DOC: &str = "Optimised virtual cameras: N Gaussian bands (centres, FWHMs) and their \
 ridge least-squares reconstruction W_v minimising the mean ΔE00 of relighting training \

@@ -117,7 +117,7 @@ mod tests {
             .unwrap()
             .sensitivity("builtin:nikon_d5100", &grid, Path::new("."))
             .unwrap();
-        let e = crate::spectral::illuminants::IlluminantSpec::parse("A")
+        let e = specgraph_spectra::spectral::illuminants::IlluminantSpec::parse("A")
             .unwrap()
             .spd(&grid, Path::new("."))
             .unwrap();

@@ -38,9 +38,9 @@ use specgraph_core::{
     SampleSet, Value,
 };
 
-use crate::colour::observer::Observer;
-use crate::colour::xyz::{Integration, TristimulusWeights};
 use crate::estimation::wiener::system_matrix;
+use specgraph_spectra::colour::observer::Observer;
+use specgraph_spectra::colour::xyz::{Integration, TristimulusWeights};
 
 pub const DOC: &str = "Conventional RGB IBL relighting as one camera RGB → XYZ map: von Kries \
 white balance in camera space from the capture illuminant to the target (D = diag(w_t/w_c)), then \
@@ -202,7 +202,7 @@ mod tests {
     use std::path::Path;
 
     fn illuminant(spec: &str, grid: SpectralGrid) -> Illuminant {
-        let values = crate::spectral::illuminants::IlluminantSpec::parse(spec)
+        let values = specgraph_spectra::spectral::illuminants::IlluminantSpec::parse(spec)
             .unwrap()
             .spd(&grid, Path::new("."))
             .unwrap();

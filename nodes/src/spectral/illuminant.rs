@@ -16,7 +16,7 @@ use specgraph_core::{
     PortType, Value,
 };
 
-use super::illuminants::IlluminantSpec;
+use specgraph_spectra::spectral::illuminants::IlluminantSpec;
 
 pub const DOC: &str = "An illuminant spectrum E(λ) on the graph's grid: a CIE table (`A`, `D65`, \
 `F11`, `LED-B3`, …), `E`, `daylight:<K>[:unrounded]`, `blackbody:<K>` or `csv:<path>[#column]`. \
@@ -107,9 +107,9 @@ impl Node for Illuminant {
             }
             Normalisation::Y100 => {
                 // Luminance from the SPD at its source resolution (1 nm), Δλ in nm.
-                let fine = crate::spectral::resample::fine_grid(&ctx.grid);
+                let fine = specgraph_spectra::spectral::resample::fine_grid(&ctx.grid);
                 let on_fine = spec.spd(&fine, &ctx.base_dir).map_err(NodeError::invalid)?;
-                let cmfs = crate::colour::observer::Observer::CIE1931_2
+                let cmfs = specgraph_spectra::colour::observer::Observer::CIE1931_2
                     .cmfs(&fine)
                     .map_err(NodeError::invalid)?;
                 let y: f64 =

@@ -2,11 +2,8 @@
 //! the run's grid, and the nodes that produce spectra: `spectra` (reflectance sets) and
 //! `illuminant` (E(λ)).
 
-pub mod builtin;
-pub mod data;
-pub mod illuminants;
-pub mod resample;
-pub mod table;
+// The maths is `specgraph_spectra::spectral`; re-exported for capture/ and trace/.
+pub use specgraph_spectra::spectral::{builtin, data, illuminants, resample, table};
 
 pub mod illuminant;
 pub mod spectra;

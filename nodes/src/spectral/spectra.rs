@@ -22,10 +22,10 @@ use specgraph_core::{
     Value,
 };
 
-use super::builtin;
-use super::data;
-use super::resample::Interpolation;
-use super::table::SpectralTable;
+use specgraph_spectra::spectral::builtin;
+use specgraph_spectra::spectral::data;
+use specgraph_spectra::spectral::resample::Interpolation;
+use specgraph_spectra::spectral::table::SpectralTable;
 
 pub const DOC: &str =
     "A set of named spectra (reflectances) from a shipped table (`builtin:<set>`) \

@@ -26,7 +26,7 @@
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
-use specgraph_core::{ChannelLayout, Illuminant, LinearMap, SpectralGrid};
+use specgraph_types::{ChannelLayout, Illuminant, LinearMap, SpectralGrid};
 
 use super::observer::{Cmfs, Observer};
 use crate::spectral::illuminants::{fine_spd, IlluminantSpec};

@@ -19,7 +19,7 @@
 
 use std::path::{Path, PathBuf};
 
-use specgraph_core::SpectralGrid;
+use specgraph_types::SpectralGrid;
 
 use super::data;
 use super::resample::{resample, Interpolation};
@@ -162,7 +162,7 @@ impl IlluminantSpec {
                 let mut cands: Vec<&str> = names.iter().map(|n| n.as_str()).collect();
                 cands.extend(["daylight:6504", "blackbody:2856"]);
                 let suggestion =
-                    specgraph_core::registry::nearest(s, cands.into_iter()).map(str::to_string);
+                    specgraph_types::suggest::nearest(s, cands.into_iter()).map(str::to_string);
                 Err(IlluminantError::Unknown {
                     spec: spec.into(),
                     suggestion,
@@ -174,7 +174,7 @@ impl IlluminantSpec {
     /// The file a CSV spec reads, resolved against `base`.
     pub fn file(&self, base: &Path) -> Option<PathBuf> {
         match self {
-            IlluminantSpec::Csv { path, .. } => Some(specgraph_core::files::resolve(base, path)),
+            IlluminantSpec::Csv { path, .. } => Some(specgraph_types::files::resolve(base, path)),
             _ => None,
         }
     }
@@ -191,7 +191,7 @@ impl IlluminantSpec {
             IlluminantSpec::Daylight { cct, round } => Ok(daylight_spd(*cct, grid, *round)),
             IlluminantSpec::Blackbody { cct } => Ok(blackbody_spd(*cct, grid)),
             IlluminantSpec::Csv { path, column } => {
-                let path = specgraph_core::files::resolve(base, path);
+                let path = specgraph_types::files::resolve(base, path);
                 let t = SpectralTable::read(&path)?;
                 t.check_overlap(grid)?;
                 let col = match column {
@@ -220,7 +220,7 @@ impl IlluminantSpec {
             )),
             IlluminantSpec::Equal | IlluminantSpec::Blackbody { .. } => Ok(None),
             IlluminantSpec::Csv { path, .. } => {
-                let path = specgraph_core::files::resolve(base, path);
+                let path = specgraph_types::files::resolve(base, path);
                 Ok(Some(SpectralTable::read(&path)?.wavelengths))
             }
         }
@@ -315,7 +315,7 @@ pub fn blackbody_spd(t: f64, grid: &SpectralGrid) -> Vec<f64> {
 /// Otherwise (an SPD computed by another node, a missing file) the grid values are
 /// interpolated linearly, which is exact when the grid is already the fine grid.
 pub fn fine_spd(
-    illum: &specgraph_core::Illuminant,
+    illum: &specgraph_types::Illuminant,
     base: &Path,
     fine: &SpectralGrid,
 ) -> (Vec<f64>, FineSource) {

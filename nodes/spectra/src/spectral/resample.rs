@@ -4,7 +4,7 @@
 //! lines must not ring), use Sprague (CIE 167:2005) for smooth data such as reflectances and
 //! CMFs when the source step is uniform; outside a table's range repeat the end values.
 
-use specgraph_core::SpectralGrid;
+use specgraph_types::SpectralGrid;
 
 use super::table::{SpectralTable, TableError};
 

@@ -12,7 +12,7 @@
 
 use std::sync::OnceLock;
 
-use specgraph_core::SpectralGrid;
+use specgraph_types::SpectralGrid;
 
 use super::observer::{Cmfs, Observer};
 use crate::spectral::illuminants::C2;

@@ -1,7 +1,7 @@
 //! CIE standard colorimetric observers: colour-matching functions x̄, ȳ, z̄ on a grid.
 
 use serde::{Deserialize, Serialize};
-use specgraph_core::SpectralGrid;
+use specgraph_types::SpectralGrid;
 
 use crate::spectral::data;
 use crate::spectral::resample::{resample, Interpolation};

@@ -1,5 +1,5 @@
 //! The data tables shipped with specgraph (copied from the project's reference data, exported
-//! from colour-science 0.4.7; provenance in `nodes/data/README.md` and `manifest.csv`). They are
+//! from colour-science 0.4.7; provenance in `nodes/spectra/data/README.md` and `manifest.csv`). They are
 //! embedded in the binary, so a run never depends on files outside the repository.
 
 use std::sync::OnceLock;

@@ -1,4 +1,4 @@
-//! Tabulated spectral data: the CSV format of `nodes/data/` (and of users' files), parsed with
+//! Tabulated spectral data: the CSV format of `nodes/spectra/data/` (and of users' files), parsed with
 //! errors that name the file, the line and the column.
 //!
 //! Format: a header row whose first column is `wavelength_nm`, then one column per sample or
@@ -234,6 +234,27 @@ impl SpectralTable {
             .windows(2)
             .all(|w| ((w[1] - w[0]) - step).abs() < 1e-6)
             .then_some(step)
+    }
+}
+
+impl SpectralTable {
+    /// Read a numeric CSV from disk whose first column is `key` (see [`SpectralTable::parse_keyed`]).
+    pub fn read_keyed(path: &Path, key: &str) -> Result<SpectralTable, TableError> {
+        let file = path.display().to_string();
+        let io = |e: std::io::Error| TableError::Io {
+            file: file.clone(),
+            message: e.to_string(),
+        };
+        let len = std::fs::metadata(path).map_err(io)?.len();
+        if len > 64 << 20 {
+            return Err(TableError::TooLarge { file, bytes: len });
+        }
+        let bytes = std::fs::read(path).map_err(io)?;
+        let text = String::from_utf8(bytes).map_err(|_| TableError::Io {
+            file: file.clone(),
+            message: "not UTF-8 text".into(),
+        })?;
+        SpectralTable::parse_keyed(&text, &file, key)
     }
 }
 
