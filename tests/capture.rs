@@ -12,8 +12,8 @@ use std::path::{Path, PathBuf};
 use common::*;
 use specgraph_core::{ChannelLayout, SpectralGrid};
 use specgraph_formats::exr;
-use specgraph_nodes::estimation::camera::CameraSpec;
-use specgraph_nodes::estimation::wiener::system_matrix;
+use specgraph_spectra::estimation::camera::CameraSpec;
+use specgraph_spectra::estimation::wiener::system_matrix;
 use specgraph_spectra::spectral::illuminants::IlluminantSpec;
 
 fn copy_dir(from: &Path, to: &Path) {

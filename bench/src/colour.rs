@@ -23,7 +23,6 @@ use specgraph_core::{
 };
 use specgraph_nodes::colour::illuminant_cct::illuminant_cct;
 use specgraph_nodes::colour::to_xyz::ToXyz;
-use specgraph_nodes::display::profile::DisplayProfile;
 use specgraph_nodes::display::to_display::Display;
 use specgraph_nodes::spectral::illuminant::Illuminant as IlluminantNode;
 use specgraph_nodes::spectral::spectra::Spectra;
@@ -33,6 +32,7 @@ use specgraph_spectra::colour::difference::{delta_e_ciede2000, SHARMA_2005};
 use specgraph_spectra::colour::lab::xyz_to_lab;
 use specgraph_spectra::colour::observer::Observer;
 use specgraph_spectra::colour::xyz::{chromaticity, Integration, TristimulusWeights};
+use specgraph_spectra::display::profile::DisplayProfile;
 use specgraph_spectra::spectral::illuminants::daylight_xy;
 
 const XYZ_FIXTURE: &str =

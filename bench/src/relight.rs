@@ -19,10 +19,10 @@ use std::process::Command;
 use std::time::Instant;
 
 use specgraph_core::{EvalContext, Image, Inputs, Node, Value};
-use specgraph_nodes::display::deferred::{encode_u8, DisplayEncoding};
-use specgraph_nodes::display::encode::{encode_image_u8, DisplayEncoder, Gamut};
-use specgraph_nodes::display::profile::DisplayProfile;
 use specgraph_nodes::display::relight::{relight_image, RelightOptions};
+use specgraph_spectra::display::deferred::{encode_u8, DisplayEncoding};
+use specgraph_spectra::display::encode::{encode_image_u8, DisplayEncoder, Gamut};
+use specgraph_spectra::display::profile::DisplayProfile;
 
 /// On-CPU nanoseconds of every thread of this process so far.
 fn cpu_ns() -> u64 {

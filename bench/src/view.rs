@@ -17,7 +17,7 @@ use std::io::{BufRead, BufReader};
 use std::path::Path;
 use std::process::{Command, Stdio};
 
-use specgraph_nodes::display::deferred::encode_u8;
+use specgraph_spectra::display::deferred::encode_u8;
 
 use crate::relight::{band_render, relit};
 

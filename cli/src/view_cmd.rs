@@ -20,10 +20,11 @@ use std::time::Duration;
 use base64::Engine as _;
 use rayon::prelude::*;
 use specgraph_core::{ChannelLayout, Image, SpectralGrid};
-use specgraph_nodes::display::deferred::{png_bytes, DisplayEncoding};
+use specgraph_formats::png::png_bytes;
 use specgraph_nodes::display::relight::{relight_image, relight_plan, RelightOptions, RelightPlan};
 use specgraph_spectra::colour::observer::Observer;
 use specgraph_spectra::colour::xyz::uv_prime;
+use specgraph_spectra::display::deferred::DisplayEncoding;
 use specgraph_spectra::spectral::illuminants::table_names;
 
 /// The page, as vite built it (`viewer/dist/`). `index.html` loads `/app.js`.

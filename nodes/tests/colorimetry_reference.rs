@@ -14,14 +14,14 @@ use specgraph_core::{
     ChannelLayout, EvalContext, Illuminant, Image, Inputs, Node, SampleSet, SpectralGrid, Value,
 };
 use specgraph_nodes::colour::to_xyz::ToXyz;
-use specgraph_nodes::display::deferred;
-use specgraph_nodes::display::profile::{DisplayProfile, Transfer};
 use specgraph_nodes::display::to_display::Display;
 use specgraph_nodes::spectral::illuminant::Illuminant as IlluminantNode;
 use specgraph_nodes::spectral::spectra::Spectra;
 use specgraph_spectra::colour::difference::delta_e_ciede2000;
 use specgraph_spectra::colour::lab::xyz_to_lab;
 use specgraph_spectra::colour::xyz::Integration;
+use specgraph_spectra::display::deferred;
+use specgraph_spectra::display::profile::{DisplayProfile, Transfer};
 
 fn fixture(name: &str) -> Vec<csv::StringRecord> {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -314,9 +314,9 @@ fn adapted_colorchecker_under_a_matches_colour_science_in_write_table_and_displa
     // (D65) by each von Kries-type CAT, as linear sRGB: `write_table`'s `srgb_*_lin` columns and
     // `display` (encoding Linear) against colour-science's chromatic_adaptation_VonKries +
     // XYZ_to_RGB (fixture colorchecker_adapted_colour_science.csv), to 1e-3.
-    use specgraph_nodes::display::to_display::Encoding;
     use specgraph_nodes::io::write_table::WriteTable;
     use specgraph_spectra::colour::adaptation::Cat;
+    use specgraph_spectra::display::deferred::Encoding;
     let want = fixture("colorchecker_adapted_colour_science.csv");
     let samples = xyz("A", 5.0, Integration::default());
     let dir = tempfile::tempdir().unwrap();
@@ -347,7 +347,7 @@ fn adapted_colorchecker_under_a_matches_colour_science_in_write_table_and_displa
         let Some(Value::Samples(lin)) = Display {
             adaptation: cat,
             encoding: Encoding::Linear,
-            gamut: specgraph_nodes::display::encode::Gamut::Clip,
+            gamut: specgraph_spectra::display::encode::Gamut::Clip,
             ..Default::default()
         }
         .evaluate(

@@ -165,8 +165,9 @@ fn malformed_response_luts_are_located() {
         lut.push_str(&format!("{d},{l},{l},{l}\n"));
     }
     std::fs::write(dir.path().join("lut.csv"), lut).unwrap();
-    let t = specgraph_nodes::display::profile::Transfer::parse("lut:lut.csv", dir.path()).unwrap();
-    let g = specgraph_nodes::display::profile::Transfer::Gamma(2.2);
+    let t =
+        specgraph_spectra::display::profile::Transfer::parse("lut:lut.csv", dir.path()).unwrap();
+    let g = specgraph_spectra::display::profile::Transfer::Gamma(2.2);
     for v in [0.05, 0.18, 0.5, 0.9] {
         assert!((t.encode(1, v) - g.encode(1, v)).abs() < 2e-3, "{v}");
     }

@@ -30,8 +30,8 @@ use specgraph_core::{
     Cell, ChannelLayout, Illuminant, Image, LinearMap, PortType, SampleSet, Sensitivity,
     SpectralGrid, Table, Value,
 };
-use specgraph_nodes::display::deferred::{self, DisplayEncoding};
-use specgraph_nodes::display::to_display::Encoding;
+use specgraph_spectra::display::deferred::Encoding;
+use specgraph_spectra::display::deferred::{self, DisplayEncoding};
 
 /// Keeps an engine value alive for the numpy arrays that view it.
 #[pyclass(frozen, module = "specgraph._specgraph")]

@@ -755,7 +755,7 @@ fn _relight<'py>(
         y_white,
         ..Default::default()
     };
-    use specgraph_nodes::display::deferred::{self, DisplayEncoding};
+    use specgraph_spectra::display::deferred::{self, DisplayEncoding};
     let (deferred_img, warnings) = py
         .detach(|| relight_image(&image, &opts, &base_dir))
         .map_err(|e| PyValueError::new_err(e.to_string()))?;

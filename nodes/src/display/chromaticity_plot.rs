@@ -26,11 +26,11 @@ use specgraph_core::{
     SpectralGrid, Value,
 };
 
-use super::encode::{DisplayEncoder, Gamut};
-use super::profile::DisplayProfile;
 use specgraph_spectra::colour::adaptation::mat3_vec;
 use specgraph_spectra::colour::observer::Observer;
 use specgraph_spectra::colour::xyz::{uv_prime, xy_to_uv_prime};
+use specgraph_spectra::display::encode::{DisplayEncoder, Gamut};
+use specgraph_spectra::display::profile::DisplayProfile;
 
 pub const DOC: &str = "Draws a CIE 1976 u′v′ chromaticity diagram PNG: spectral locus, gamut \
 triangles of display profiles (sRGB and Adobe RGB by default), and up to four XYZ sample sets \

@@ -26,8 +26,6 @@ use specgraph_core::{
     ChannelLayout, EvalContext, FileRecord, Image, Inputs, LinearMap, Node, NodeError, Value,
 };
 
-use super::deferred::{png_bytes, DisplayEncoding};
-use super::encode::Gamut;
 use super::to_display::{Display, Encoding};
 use crate::colour::illuminant_multiply::IlluminantMultiply;
 use crate::colour::to_xyz::ToXyz;
@@ -35,9 +33,12 @@ use crate::estimation::wiener_estimate::WienerEstimate;
 use crate::io::exr::SpectralKind;
 use crate::io::write_image::RECONSTRUCTION_ATTR;
 use crate::spectral::illuminant::Illuminant;
+use specgraph_formats::png::png_bytes;
 use specgraph_spectra::colour::adaptation::Cat;
 use specgraph_spectra::colour::observer::Observer;
 use specgraph_spectra::colour::xyz::Integration;
+use specgraph_spectra::display::deferred::DisplayEncoding;
+use specgraph_spectra::display::encode::Gamut;
 
 /// How to relight: the parameters of the Step B nodes (defaults = the nodes' defaults, so a
 /// relight equals a graph using default `to_xyz` and `display` params).
@@ -370,12 +371,12 @@ pub fn relight_file(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::display::deferred::encode_u8;
-    use crate::display::profile::{DisplayProfile, Transfer};
-    use crate::estimation::camera::CameraSpec;
-    use crate::estimation::wiener::{solve, Noise, Prior};
     use specgraph_core::{SampleSet, SpectralGrid};
     use specgraph_spectra::colour::xyz::TristimulusWeights;
+    use specgraph_spectra::display::deferred::encode_u8;
+    use specgraph_spectra::display::profile::{DisplayProfile, Transfer};
+    use specgraph_spectra::estimation::camera::CameraSpec;
+    use specgraph_spectra::estimation::wiener::{solve, Noise, Prior};
     use specgraph_spectra::spectral::illuminants::IlluminantSpec;
 
     /// A small N-band render: pixels = S_v · r for smooth positive spectra (some above 1, as

@@ -34,31 +34,24 @@ use specgraph_core::{
     PortType, SampleSet, Table, Value,
 };
 
-use super::deferred::{DisplayEncoding, TransferData, ATTR as DISPLAY_ENCODING};
-use super::encode::{
-    count_out_of_gamut, encode_image_f32, encode_image_u16, encode_image_u8, out_of_gamut,
-    DisplayEncoder, Gamut,
-};
-use super::profile::{DisplayProfile, Transfer};
 use specgraph_spectra::colour::adaptation::Cat;
 use specgraph_spectra::colour::observer::Observer;
 use specgraph_spectra::colour::xyz::{Integration, TristimulusWeights};
+pub use specgraph_spectra::display::deferred::Encoding;
+use specgraph_spectra::display::deferred::{
+    DisplayEncoding, TransferData, ATTR as DISPLAY_ENCODING,
+};
+use specgraph_spectra::display::encode::{
+    count_out_of_gamut, encode_image_f32, encode_image_u16, encode_image_u8, out_of_gamut,
+    DisplayEncoder, Gamut,
+};
+use specgraph_spectra::display::profile::{DisplayProfile, Transfer};
 
 pub const DOC: &str = "XYZ or spectral samples/images → display RGB: display profile (built-in \
 sRGB, Adobe RGB, Display P3, Rec.2020, or measured primary spectra), chromatic adaptation, gamut \
 handling (Clip, PreserveHue), response curve and 8/16-bit or float encoding, in one fused pass; \
 reports the out-of-gamut fraction. Params: profile, transfer, adaptation, gamut, encoding, \
 y_white, observer.";
-
-/// Output encoding. In RON a bare identifier: `encoding: U16`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
-pub enum Encoding {
-    #[default]
-    U8,
-    U16,
-    F32,
-    Linear,
-}
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -353,7 +346,7 @@ impl Display {
             .checked_mul(3)
             .ok_or_else(|| NodeError::invalid("image too large"))?;
         let mut out = vec![0f32; n];
-        let bad = |e: super::encode::EncodeError| NodeError::invalid(e);
+        let bad = |e: specgraph_spectra::display::encode::EncodeError| NodeError::invalid(e);
         let oog = match self.encoding {
             Encoding::U8 => {
                 let mut codes = vec![0u8; n];

@@ -27,9 +27,9 @@ use specgraph_core::{
     ChannelLayout, EvalContext, Image, Inputs, Node, NodeError, Outputs, PortSpec, PortType, Value,
 };
 
-use super::deferred::ATTR as DISPLAY_ENCODING;
-use super::profile::{DisplayProfile, Transfer};
 use specgraph_spectra::colour::adaptation::mat3_vec;
+use specgraph_spectra::display::deferred::ATTR as DISPLAY_ENCODING;
+use specgraph_spectra::display::profile::{DisplayProfile, Transfer};
 
 pub const DOC: &str =
     "A viewable sRGB image from HDR data (an hdr_merge, camera RGB, linear RGB or \

@@ -11,13 +11,15 @@ use specgraph_core::{
     ChannelLayout, EvalContext, Image, Inputs, Node, SampleSet, SpectralGrid, Value,
 };
 
-use super::camera::CameraSpec;
-use super::wiener::{apply_to_image, apply_to_samples, solve, system_matrix, Noise, Prior};
 use crate::spectral::spectra::Spectra;
 use specgraph_spectra::colour::difference::delta_e_ciede2000;
 use specgraph_spectra::colour::lab::xyz_to_lab;
 use specgraph_spectra::colour::observer::Observer;
 use specgraph_spectra::colour::xyz::TristimulusWeights;
+use specgraph_spectra::estimation::camera::CameraSpec;
+use specgraph_spectra::estimation::wiener::{
+    apply_to_image, apply_to_samples, solve, system_matrix, Noise, Prior,
+};
 use specgraph_spectra::spectral::illuminants::IlluminantSpec;
 
 /// Spectral RMSE and ΔE00 statistics of estimated spectra against the truth.

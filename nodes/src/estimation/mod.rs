@@ -3,9 +3,9 @@
 //! Both `wiener_estimate` and `band_project` are per-pixel linear maps: on images they compose
 //! into the image's pending map (design.md §3.3) instead of materialising.
 
-pub mod camera;
+// The maths is `specgraph_spectra::estimation`; re-exported for capture/ and trace/.
+pub use specgraph_spectra::estimation::{camera, wiener};
 pub mod evaluation;
-pub mod wiener;
 
 pub mod band_project;
 pub mod optimise_bands;

@@ -15,7 +15,7 @@ use std::path::PathBuf;
 use serde::{Deserialize, Serialize};
 use specgraph_core::{EvalContext, Inputs, Node, NodeError, Outputs, PortSpec, PortType, Value};
 
-use super::camera::CameraSpec;
+use specgraph_spectra::estimation::camera::CameraSpec;
 
 pub const DOC: &str = "The spectral sensitivity of a camera on the graph's grid: measured \
 (`builtin:nikon_d5100`, `builtin:canon_5d_mark_ii`, `builtin:sigma_sd_merrill`, `csv:<path>`), \

@@ -19,7 +19,7 @@
 use serde::{Deserialize, Serialize};
 use specgraph_core::{EvalContext, Inputs, Node, NodeError, Outputs, PortSpec, PortType, Value};
 
-use super::wiener::{apply_to_image, apply_to_samples, check_input};
+use specgraph_spectra::estimation::wiener::{apply_to_image, apply_to_samples, check_input};
 
 pub const DOC: &str = "Spectra from camera or band values through a Wiener matrix (r̂ = W c). On \
 images it composes into the pending per-pixel map (no L-band image is allocated); on Samples it \
@@ -51,7 +51,9 @@ pub fn apply_map(
         ctx.warn(w);
     }
     if let Value::Image(i) = input {
-        if let Some(w) = super::camera::raw_sensor_warning(&i.attrs, &layout, &map.input) {
+        if let Some(w) =
+            specgraph_spectra::estimation::camera::raw_sensor_warning(&i.attrs, &layout, &map.input)
+        {
             ctx.warn(w);
         }
     }
@@ -97,8 +99,8 @@ impl Node for WienerEstimate {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::estimation::camera::CAPTURE_FORMAT_ATTR;
     use specgraph_core::{ChannelLayout, Image, LinearMap, SpectralGrid};
+    use specgraph_spectra::estimation::camera::CAPTURE_FORMAT_ATTR;
     use std::path::Path;
 
     fn warnings(format: Option<&str>, image_camera: &str, map_camera: &str) -> Vec<String> {

@@ -20,7 +20,7 @@
 use serde::{Deserialize, Serialize};
 use specgraph_core::{EvalContext, Inputs, Node, NodeError, Outputs, PortSpec, PortType, Value};
 
-use super::wiener::{solve, Noise, Prior};
+use specgraph_spectra::estimation::wiener::{solve, Noise, Prior};
 
 pub const DOC: &str = "The Wiener estimation matrix W = K Aᵀ (A K Aᵀ + σ² I)⁻¹ (A = S·diag(E)) from a \
 camera sensitivity, an optional capture illuminant and a prior (`Training(centred)` on the \

@@ -21,7 +21,7 @@ use specgraph_core::{
     Value,
 };
 
-use crate::estimation::wiener::system_matrix;
+use specgraph_spectra::estimation::wiener::system_matrix;
 
 pub const DOC: &str = "The RGB albedo of reflectances for a conventional RGB renderer: the \
 capture camera's response under the capture illuminant, per channel relative to the perfect \
@@ -113,7 +113,7 @@ mod tests {
         // in every channel whatever the camera and light (A k1 = k A 1).
         let grid = SpectralGrid::DEFAULT;
         let ctx = EvalContext::standalone(grid, Path::new("."));
-        let cam = crate::estimation::camera::CameraSpec::parse("builtin:nikon_d5100")
+        let cam = specgraph_spectra::estimation::camera::CameraSpec::parse("builtin:nikon_d5100")
             .unwrap()
             .sensitivity("builtin:nikon_d5100", &grid, Path::new("."))
             .unwrap();

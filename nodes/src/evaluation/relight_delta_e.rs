@@ -39,12 +39,12 @@ use specgraph_core::{
 };
 
 use crate::colour::delta_e::{percentile, stats};
-use crate::estimation::camera::is_identity;
-use crate::estimation::wiener::is_homogeneous;
 use specgraph_spectra::colour::difference::delta_e_ciede2000;
 use specgraph_spectra::colour::lab::xyz_to_lab;
 use specgraph_spectra::colour::observer::Observer;
 use specgraph_spectra::colour::xyz::{Integration, TristimulusWeights};
+use specgraph_spectra::estimation::camera::is_identity;
+use specgraph_spectra::estimation::wiener::is_homogeneous;
 
 use super::heatmap::{heatmap_png, HeatmapCaption};
 
@@ -414,11 +414,11 @@ impl Node for RelightDeltaE {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::estimation::camera::CameraSpec;
     use crate::estimation::evaluation::builtin_set;
-    use crate::estimation::wiener::{solve, Noise, Prior};
     use specgraph_core::{Illuminant, SpectralGrid};
     use specgraph_spectra::colour::difference::delta_e_ciede2000 as ciede2000;
+    use specgraph_spectra::estimation::camera::CameraSpec;
+    use specgraph_spectra::estimation::wiener::{solve, Noise, Prior};
     use std::path::Path;
 
     const GRID: SpectralGrid = SpectralGrid::DEFAULT;

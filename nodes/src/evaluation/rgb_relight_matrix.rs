@@ -38,9 +38,9 @@ use specgraph_core::{
     SampleSet, Value,
 };
 
-use crate::estimation::wiener::system_matrix;
 use specgraph_spectra::colour::observer::Observer;
 use specgraph_spectra::colour::xyz::{Integration, TristimulusWeights};
+use specgraph_spectra::estimation::wiener::system_matrix;
 
 pub const DOC: &str = "Conventional RGB IBL relighting as one camera RGB → XYZ map: von Kries \
 white balance in camera space from the capture illuminant to the target (D = diag(w_t/w_c)), then \
@@ -216,7 +216,7 @@ mod tests {
     fn run(capture: &str, target: &str, white_preserving: bool) -> (LinearMap, SampleSet) {
         let grid = SpectralGrid::DEFAULT;
         let ctx = EvalContext::standalone(grid, Path::new("."));
-        let cam = crate::estimation::camera::CameraSpec::parse("builtin:nikon_d5100")
+        let cam = specgraph_spectra::estimation::camera::CameraSpec::parse("builtin:nikon_d5100")
             .unwrap()
             .sensitivity("builtin:nikon_d5100", &grid, Path::new("."))
             .unwrap();
@@ -247,7 +247,7 @@ mod tests {
         // Module doc: D maps w_c to w_t and the constrained M maps w_t to T_t·1, so the
         // captured white (camera RGB A_c·1) must come out as the target's white XYZ.
         let grid = SpectralGrid::DEFAULT;
-        let cam = crate::estimation::camera::CameraSpec::parse("builtin:nikon_d5100")
+        let cam = specgraph_spectra::estimation::camera::CameraSpec::parse("builtin:nikon_d5100")
             .unwrap()
             .sensitivity("builtin:nikon_d5100", &grid, Path::new("."))
             .unwrap();
@@ -281,7 +281,7 @@ mod tests {
         // = 0). The white-preserving fit has a larger, but not much larger, residual.
         let grid = SpectralGrid::DEFAULT;
         let l = grid.len();
-        let cam = crate::estimation::camera::CameraSpec::parse("builtin:nikon_d5100")
+        let cam = specgraph_spectra::estimation::camera::CameraSpec::parse("builtin:nikon_d5100")
             .unwrap()
             .sensitivity("builtin:nikon_d5100", &grid, Path::new("."))
             .unwrap();

@@ -33,7 +33,8 @@ use specgraph_core::{
 };
 
 use super::exr::{self as exr_io, ExrCompression};
-use crate::display::deferred::{png_bytes, DisplayEncoding};
+use specgraph_formats::png::png_bytes;
+use specgraph_spectra::display::deferred::DisplayEncoding;
 
 pub const DOC: &str =
     "Writes an image to OpenEXR (f32; ZIP/PIZ/none; spectral images in the Fichet \

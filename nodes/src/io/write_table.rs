@@ -29,12 +29,12 @@ use specgraph_core::{
     Value,
 };
 
-use crate::display::encode::{out_of_gamut, DisplayEncoder, Gamut};
-use crate::display::profile::DisplayProfile;
 use specgraph_spectra::colour::adaptation::{mat3_vec, Cat};
 use specgraph_spectra::colour::cct::{xy_to_cct, CctMethod};
 use specgraph_spectra::colour::lab::xyz_to_lab;
 use specgraph_spectra::colour::xyz::{chromaticity, uv_prime};
+use specgraph_spectra::display::encode::{out_of_gamut, DisplayEncoder, Gamut};
+use specgraph_spectra::display::profile::DisplayProfile;
 
 pub const DOC: &str = "Writes a CSV `name,X,Y,Z,x,y,L,a,b,u_prime,v_prime` of XYZ samples (CIELAB \
 relative to the illuminant's white), then per display profile linear RGB, 8-bit codes and an \

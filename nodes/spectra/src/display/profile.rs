@@ -22,14 +22,14 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use specgraph_core::SpectralGrid;
+use specgraph_types::SpectralGrid;
 
-use specgraph_spectra::colour::adaptation::{mat3_inverse, mat3_mul, mat3_vec, Mat3};
-use specgraph_spectra::colour::observer::Observer;
-use specgraph_spectra::colour::xyz::{chromaticity, xy_to_xyz};
-use specgraph_spectra::spectral::data;
-use specgraph_spectra::spectral::resample::interp_linear;
-use specgraph_spectra::spectral::table::{SpectralTable, TableError};
+use crate::colour::adaptation::{mat3_inverse, mat3_mul, mat3_vec, Mat3};
+use crate::colour::observer::Observer;
+use crate::colour::xyz::{chromaticity, xy_to_xyz};
+use crate::spectral::data;
+use crate::spectral::resample::interp_linear;
+use crate::spectral::table::{SpectralTable, TableError};
 
 /// Why a profile or transfer curve could not be made.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -187,7 +187,7 @@ impl Transfer {
                 })?;
             Ok(Transfer::Bt1886 { gamma, lw, lb })
         } else if let Some(p) = s.strip_prefix("lut:") {
-            let path = specgraph_core::files::resolve(base, Path::new(p));
+            let path = specgraph_types::files::resolve(base, Path::new(p));
             Ok(Transfer::Lut(Arc::new(ResponseLut::read(&path)?)))
         } else {
             Err(ProfileError::UnknownTransfer(spec.to_string()))
@@ -428,7 +428,7 @@ impl DisplayProfile {
     /// Parse a profile spec (module doc) with an optional transfer override ("" = default).
     pub fn parse(spec: &str, transfer: &str, base: &Path) -> Result<DisplayProfile, ProfileError> {
         let mut p = if let Some(path) = spec.trim().strip_prefix("primaries:") {
-            let path = specgraph_core::files::resolve(base, Path::new(path));
+            let path = specgraph_types::files::resolve(base, Path::new(path));
             let t = SpectralTable::read(&path)?;
             let tr = if transfer.trim().is_empty() {
                 Transfer::Srgb
@@ -466,7 +466,7 @@ impl DisplayProfile {
             .collect();
         v.extend(Transfer::file(transfer));
         v.into_iter()
-            .map(|p| specgraph_core::files::resolve(base, &p))
+            .map(|p| specgraph_types::files::resolve(base, &p))
             .collect()
     }
 
@@ -484,15 +484,11 @@ impl DisplayProfile {
     /// `src_white` with `cat`: the 3×3 of the whole linear part.
     pub fn xyz_to_linear_rgb_matrix(
         &self,
-        cat: specgraph_spectra::colour::adaptation::Cat,
+        cat: crate::colour::adaptation::Cat,
         src_white: [f64; 3],
         y_white: f64,
     ) -> Mat3 {
-        let a = specgraph_spectra::colour::adaptation::adaptation_matrix(
-            cat,
-            src_white,
-            self.white_xyz(),
-        );
+        let a = crate::colour::adaptation::adaptation_matrix(cat, src_white, self.white_xyz());
         let m = mat3_mul(&self.xyz_to_rgb, &a);
         m.map(|r| r.map(|v| v / y_white))
     }

@@ -17,16 +17,25 @@
 //! writing u8 codes directly.
 
 use serde::{Deserialize, Serialize};
-use specgraph_core::{ChannelLayout, Image};
+use specgraph_types::{ChannelLayout, Image};
 
 use super::encode::{
     encode_image_f32, encode_image_u16, encode_image_u8, DisplayEncoder, EncodeError, Gamut,
 };
 use super::profile::{ResponseLut, Transfer};
-use super::to_display::Encoding;
 
 /// The image attr that carries a deferred display encoding.
 pub const ATTR: &str = "display_encoding";
+
+/// Output encoding. In RON a bare identifier: `encoding: U16`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum Encoding {
+    #[default]
+    U8,
+    U16,
+    F32,
+    Linear,
+}
 
 /// A serialisable copy of a [`Transfer`] (LUTs embedded).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -226,71 +235,4 @@ pub fn encoded_image(image: &Image, enc: &DisplayEncoding) -> Result<Image, Defe
     out.attrs = image.attrs.clone();
     out.attrs.remove(ATTR);
     Ok(out)
-}
-
-/// PNG bytes of a deferred display image. `bits`: 0 = as the display's encoding says (U8 → 8,
-/// U16 → 16, F32/Linear → 16), or 8/16 to force. The 8-bit path is the fused kernel.
-pub fn png_bytes(
-    image: &Image,
-    enc: &DisplayEncoding,
-    bits: u32,
-) -> Result<(Vec<u8>, usize), DeferredError> {
-    use image::ImageEncoder;
-    let bits = match (bits, enc.encoding) {
-        (0, Encoding::U8) => 8,
-        (0, _) => 16,
-        (b, _) => b,
-    };
-    let (w, h) = (
-        u32::try_from(image.width).map_err(|_| DeferredError::Png("image too wide".into()))?,
-        u32::try_from(image.height).map_err(|_| DeferredError::Png("image too tall".into()))?,
-    );
-    let (raw, color, oog): (Vec<u8>, _, usize) = match (bits, enc.encoding) {
-        (8, Encoding::U8 | Encoding::U16) => {
-            let (c, n) = encode_u8(image, enc)?;
-            (c, image::ExtendedColorType::Rgb8, n)
-        }
-        (16, Encoding::U8 | Encoding::U16) => {
-            let (c, n) = encode_u16(image, enc)?;
-            // PNG stores 16-bit samples big-endian; the encoder takes native-endian bytes.
-            let bytes = c.iter().flat_map(|v| v.to_ne_bytes()).collect();
-            (bytes, image::ExtendedColorType::Rgb16, n)
-        }
-        (8 | 16, _) => {
-            let f = encode_f32(image, enc)?;
-            let max = if bits == 8 { 255.0 } else { 65535.0 };
-            let q = |v: f32| (v.clamp(0.0, 1.0) * max).round();
-            if bits == 8 {
-                (
-                    f.iter().map(|&v| q(v) as u8).collect(),
-                    image::ExtendedColorType::Rgb8,
-                    0,
-                )
-            } else {
-                (
-                    f.iter()
-                        .flat_map(|&v| (q(v) as u16).to_ne_bytes())
-                        .collect(),
-                    image::ExtendedColorType::Rgb16,
-                    0,
-                )
-            }
-        }
-        (b, _) => {
-            return Err(DeferredError::Png(format!(
-                "PNG bits must be 8 or 16, not {b}"
-            )))
-        }
-    };
-    let mut out = Vec::new();
-    // Fast deflate: the PNG is written on every relight, and zlib's default level costs far
-    // more than the whole colour pipeline (still lossless and deterministic).
-    image::codecs::png::PngEncoder::new_with_quality(
-        &mut out,
-        image::codecs::png::CompressionType::Fast,
-        image::codecs::png::FilterType::Sub,
-    )
-    .write_image(&raw, w, h, color)
-    .map_err(|e| DeferredError::Png(format!("cannot encode PNG: {e}")))?;
-    Ok((out, oog))
 }

@@ -38,7 +38,7 @@ use std::sync::Arc;
 
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
-use specgraph_core::{ChannelLayout, Image, LinearMap, SampleSet, Sensitivity, SpectralGrid};
+use specgraph_types::{ChannelLayout, Image, LinearMap, SampleSet, Sensitivity, SpectralGrid};
 
 /// The name of the constant input channel of a homogeneous (affine) map.
 pub const HOMOGENEOUS_CHANNEL: &str = "1";

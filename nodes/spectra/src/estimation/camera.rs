@@ -47,15 +47,15 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use specgraph_core::{BandSet, ChannelLayout, Sensitivity, SpectralGrid};
+use specgraph_types::{BandSet, ChannelLayout, Sensitivity, SpectralGrid};
 
+use crate::colour::observer::Observer;
 use crate::display::profile::DisplayProfile;
-use specgraph_spectra::colour::observer::Observer;
-use specgraph_spectra::spectral::builtin;
-use specgraph_spectra::spectral::data;
-use specgraph_spectra::spectral::illuminants::IlluminantSpec;
-use specgraph_spectra::spectral::resample::{resample, Interpolation};
-use specgraph_spectra::spectral::table::SpectralTable;
+use crate::spectral::builtin;
+use crate::spectral::data;
+use crate::spectral::illuminants::IlluminantSpec;
+use crate::spectral::resample::{resample, Interpolation};
+use crate::spectral::table::SpectralTable;
 
 /// A parsed camera spec.
 #[derive(Clone, Debug, PartialEq)]
@@ -200,7 +200,7 @@ impl CameraSpec {
                     .iter()
                     .map(|(n, _, _)| *n)
                     .chain(DISPLAY_REFERRED.iter().copied());
-                let hint = specgraph_core::registry::nearest(name, names)
+                let hint = specgraph_types::suggest::nearest(name, names)
                     .map(|n| format!(" (did you mean `builtin:{n}`?)"))
                     .unwrap_or_default();
                 bad(spec, format!("unknown builtin camera{hint}"))
@@ -277,7 +277,7 @@ impl CameraSpec {
             }
             CameraSpec::DisplayReferred { name } => display_referred(name, grid),
             CameraSpec::Csv { path } => {
-                let p = specgraph_core::files::resolve(base, path);
+                let p = specgraph_types::files::resolve(base, path);
                 let t = SpectralTable::read(&p).map_err(|e| e.to_string())?;
                 t.check_overlap(grid).map_err(|e| e.to_string())?;
                 let stem = p
@@ -616,7 +616,7 @@ mod tests {
             let xyz = [&cmfs.x, &cmfs.y, &cmfs.z]
                 .map(|b| b.iter().zip(&r).map(|(a, v)| a * v).sum::<f64>());
             let y_d65: f64 = cmfs.y.iter().zip(&d65).map(|(a, e)| a * e).sum::<f64>();
-            let want = specgraph_spectra::colour::adaptation::mat3_vec(&p.xyz_to_rgb, xyz);
+            let want = crate::colour::adaptation::mat3_vec(&p.xyz_to_rgb, xyz);
             for (c, w) in want.iter().enumerate() {
                 let got: f64 = s.row(c).iter().zip(&r).map(|(a, v)| a * v).sum();
                 assert!((got - w / y_d65).abs() < 1e-9 * w.abs().max(1.0));

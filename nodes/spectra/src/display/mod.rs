@@ -1,0 +1,6 @@
+//! Display maths: display profiles and transfer curves, the fused matrix → gamut → curve → code
+//! kernel, and the deferred display encoding an image carries to its writer.
+
+pub mod deferred;
+pub mod encode;
+pub mod profile;
