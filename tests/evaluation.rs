@@ -19,7 +19,7 @@ mod common;
 use std::path::Path;
 
 use common::{repo, specgraph};
-use specgraph_nodes::evaluation::{
+use specgraph_spectra::evaluation::report::{
     convergence_table, extract_between, markdown_table, parse_csv, EvaluationRow, TABLE_2X_BEGIN,
     TABLE_2X_END, TABLE_BEGIN, TABLE_END,
 };

@@ -1,7 +1,7 @@
 //! specgraph-spectra: the colour science of specgraph as plain functions over
 //! `specgraph-types` values — spectral tables, resampling and the shipped data
 //! ([`spectral`]), colorimetry ([`colour`]), cameras and the Wiener matrix ([`estimation`]), display
-//! profiles and encoding ([`display`]). See README.md.
+//! profiles and encoding ([`display`]), the ΔE study's table format ([`evaluation`]). See README.md.
 //!
 //! **Architecture Invariant:** this crate depends on `specgraph-types` and never on
 //! `specgraph-core` or `specgraph-nodes`: it knows no node, no evaluation context and no cache,
@@ -10,4 +10,5 @@
 pub mod colour;
 pub mod display;
 pub mod estimation;
+pub mod evaluation;
 pub mod spectral;

@@ -7,16 +7,18 @@
 
 use std::path::Path;
 
-use specgraph_core::{
-    ChannelLayout, EvalContext, Image, Inputs, Node, SampleSet, SpectralGrid, Value,
-};
+use specgraph_core::{ChannelLayout, Image, SampleSet, SpectralGrid};
 
-use crate::spectral::spectra::Spectra;
 use specgraph_spectra::colour::difference::delta_e_ciede2000;
 use specgraph_spectra::colour::lab::xyz_to_lab;
 use specgraph_spectra::colour::observer::Observer;
 use specgraph_spectra::colour::xyz::TristimulusWeights;
 use specgraph_spectra::estimation::camera::CameraSpec;
+use specgraph_spectra::estimation::training::rms;
+pub use specgraph_spectra::estimation::training::{
+    builtin_set, colorchecker_free_training, training_set, without_colorchecker, EXCLUSION_RMS,
+    TRAINING,
+};
 use specgraph_spectra::estimation::wiener::{
     apply_to_image, apply_to_samples, solve, system_matrix, Noise, Prior,
 };
@@ -65,75 +67,6 @@ pub fn colour_errors(
         mean_de00: sum_de / truth.len() as f64,
         max_de00: max_de,
     })
-}
-
-/// A shipped reflectance set on `grid` (the `spectra` node's `builtin:` sets).
-pub fn builtin_set(name: &str, grid: SpectralGrid) -> Result<SampleSet, String> {
-    let ctx = EvalContext::standalone(grid, Path::new("."));
-    let node = Spectra {
-        source: format!("builtin:{name}"),
-        ..Default::default()
-    };
-    match node
-        .evaluate(&ctx, &Inputs::new())
-        .map_err(|e| e.to_string())?
-        .take("out")
-    {
-        Some(Value::Samples(s)) => Ok(s),
-        _ => Err("spectra produced no samples".into()),
-    }
-}
-
-/// Several builtin sets concatenated into one training set.
-pub fn training_set(names: &[&str], grid: SpectralGrid) -> Result<SampleSet, String> {
-    let mut all = SampleSet::new(ChannelLayout::Spectral(grid), Vec::new(), Vec::new());
-    for n in names {
-        let s = builtin_set(n, grid)?;
-        all.names.extend(s.names.iter().map(|x| format!("{n}/{x}")));
-        all.data.extend_from_slice(&s.data);
-    }
-    Ok(all)
-}
-
-/// The shipped sets the ColorChecker-free prior is trained on.
-pub const TRAINING: &[&str] = &["ces99", "cri_tcs", "rawtoaces_190"];
-
-/// Training spectra closer than this (RMS reflectance) to any ColorChecker patch are removed.
-pub const EXCLUSION_RMS: f64 = 0.05;
-
-/// A prior training set that excludes the ColorChecker: CES99 (CIE 224:2017), the CIE 13.3
-/// TCS01-14 and the RAW to ACES 190 patches, minus every spectrum within [`EXCLUSION_RMS`] of a
-/// ColorChecker patch (N. Ohta or BabelColor average). The data README warns that 11 of the 24
-/// BabelColor patches have a RAW to ACES neighbour within 0.02 RMS; the 0.05 cut is stricter
-/// than that. CQS VS is left out (VS1 is 0.007 RMS from the ColorChecker's red). Returns the set
-/// and how many spectra the cut removed.
-pub fn colorchecker_free_training(grid: SpectralGrid) -> Result<(SampleSet, usize), String> {
-    without_colorchecker(&training_set(TRAINING, grid)?, grid)
-}
-
-/// `all` minus every spectrum within [`EXCLUSION_RMS`] of a ColorChecker patch (N. Ohta or
-/// BabelColor average), and how many that removed.
-pub fn without_colorchecker(
-    all: &SampleSet,
-    grid: SpectralGrid,
-) -> Result<(SampleSet, usize), String> {
-    let cc = builtin_set("colorchecker_n_ohta", grid)?;
-    let bc = builtin_set("colorchecker_babelcolor", grid)?;
-    let mut kept = SampleSet::new(all.layout.clone(), Vec::new(), Vec::new());
-    let mut removed = 0;
-    for j in 0..all.len() {
-        let r = all.row(j);
-        let near = (0..cc.len())
-            .map(|i| rms(cc.row(i), r).min(rms(bc.row(i), r)))
-            .fold(f64::INFINITY, f64::min);
-        if near <= EXCLUSION_RMS {
-            removed += 1;
-        } else {
-            kept.names.push(all.names[j].clone());
-            kept.data.extend_from_slice(r);
-        }
-    }
-    Ok((kept, removed))
 }
 
 /// Camera RGB of a set under an illuminant: c = A r with A from [`system_matrix`].
@@ -230,10 +163,6 @@ pub fn colorchecker_wiener_report() -> Result<String, String> {
         training.len()
     ));
     Ok(s)
-}
-
-fn rms(a: &[f64], b: &[f64]) -> f64 {
-    (a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>() / a.len() as f64).sqrt()
 }
 
 /// The virtual cameras of the N-band table.

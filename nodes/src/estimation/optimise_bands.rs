@@ -57,12 +57,12 @@ use specgraph_core::{
     PortType, SampleSet, Sensitivity, SpectralGrid, Table, Value,
 };
 
-use super::evaluation::{training_set, without_colorchecker};
 use specgraph_spectra::colour::difference::delta_e_ciede2000;
 use specgraph_spectra::colour::lab::xyz_to_lab;
 use specgraph_spectra::colour::observer::Observer;
 use specgraph_spectra::colour::xyz::TristimulusWeights;
 use specgraph_spectra::estimation::camera::{gaussian_bands, gaussian_row};
+use specgraph_spectra::estimation::training::{training_set, without_colorchecker};
 use specgraph_spectra::spectral::illuminants::IlluminantSpec;
 
 pub const DOC: &str = "Optimised virtual cameras: N Gaussian bands (centres, FWHMs) and their \

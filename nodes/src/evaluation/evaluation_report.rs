@@ -25,8 +25,10 @@ use specgraph_core::{
     Cell, EvalContext, Inputs, Node, NodeError, Outputs, PortSpec, PortType, Table, Value,
 };
 
-use super::{csv_text, illuminants, markdown_table, parse_csv, rows_from_table, EvaluationRow};
 use crate::display::chromaticity_plot::register_font;
+use specgraph_spectra::evaluation::report::{
+    csv_text, illuminants, markdown_table, parse_csv, rows_from_table, EvaluationRow, CSV_HEADER,
+};
 
 pub const DOC: &str =
     "Collects relight_delta_e rows (the list input rows: [\"a.stats\", …]) into a CSV \
@@ -355,7 +357,7 @@ impl Node for EvaluationReport {
             files.push(crate::io::write_atomic(&path, &png)?);
         }
         let table = Table {
-            columns: super::CSV_HEADER.split(',').map(String::from).collect(),
+            columns: CSV_HEADER.split(',').map(String::from).collect(),
             rows: rows
                 .iter()
                 .map(|r| {

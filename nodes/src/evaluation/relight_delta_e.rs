@@ -414,10 +414,10 @@ impl Node for RelightDeltaE {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::estimation::evaluation::builtin_set;
     use specgraph_core::{Illuminant, SpectralGrid};
     use specgraph_spectra::colour::difference::delta_e_ciede2000 as ciede2000;
     use specgraph_spectra::estimation::camera::CameraSpec;
+    use specgraph_spectra::estimation::training::builtin_set;
     use specgraph_spectra::estimation::wiener::{solve, Noise, Prior};
     use std::path::Path;
 

@@ -220,7 +220,7 @@ mod tests {
             .unwrap()
             .sensitivity("builtin:nikon_d5100", &grid, Path::new("."))
             .unwrap();
-        let training = crate::estimation::evaluation::builtin_set("ces99", grid).unwrap();
+        let training = specgraph_spectra::estimation::training::builtin_set("ces99", grid).unwrap();
         let node = RgbRelightMatrix {
             white_preserving,
             ..Default::default()

@@ -1,0 +1,3 @@
+//! The maths of the ΔE study: its table format.
+
+pub mod report;
