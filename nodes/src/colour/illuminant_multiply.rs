@@ -22,7 +22,7 @@ use specgraph_core::{
     Value,
 };
 
-use crate::io::exr::SpectralKind;
+use specgraph_formats::exr::SpectralKind;
 
 pub const DOC: &str = "Reflectance × illuminant, I(λ) = F(λ) E(λ) (seed paper eq. 1–3). On images \
 diag(E) is composed into the pending per-pixel map (no L-band image is allocated); on Samples it \

@@ -25,7 +25,7 @@ use specgraph_core::{
     Value,
 };
 
-use crate::io::exr::SpectralKind;
+use specgraph_formats::exr::SpectralKind;
 
 use specgraph_spectra::colour::observer::Observer;
 use specgraph_spectra::colour::xyz::{Integration, TristimulusWeights};

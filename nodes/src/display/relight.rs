@@ -30,9 +30,9 @@ use super::to_display::{Display, Encoding};
 use crate::colour::illuminant_multiply::IlluminantMultiply;
 use crate::colour::to_xyz::ToXyz;
 use crate::estimation::wiener_estimate::WienerEstimate;
-use crate::io::exr::SpectralKind;
 use crate::io::write_image::RECONSTRUCTION_ATTR;
 use crate::spectral::illuminant::Illuminant;
+use specgraph_formats::exr::SpectralKind;
 use specgraph_formats::png::png_bytes;
 use specgraph_spectra::colour::adaptation::Cat;
 use specgraph_spectra::colour::observer::Observer;
@@ -581,7 +581,9 @@ mod tests {
             vec![0.5; 12],
         );
         let plain = dir.path().join("plain.exr");
-        let mut bytes = crate::io::exr::encode(&rgb, crate::io::exr::ExrCompression::Zip).unwrap();
+        let mut bytes =
+            specgraph_formats::exr::encode(&rgb, specgraph_formats::exr::ExrCompression::Zip)
+                .unwrap();
         std::fs::write(&plain, &bytes).unwrap();
         let e = relight_file(&plain, &out, &RelightOptions::default(), dir.path()).unwrap_err();
         assert!(matches!(e, RelightError::Input { .. }), "{e}");
@@ -590,7 +592,8 @@ mod tests {
         let (mut img, _) = render(4, 3, false);
         img.attrs.clear();
         let bare = dir.path().join("bare.exr");
-        bytes = crate::io::exr::encode(&img, crate::io::exr::ExrCompression::Zip).unwrap();
+        bytes = specgraph_formats::exr::encode(&img, specgraph_formats::exr::ExrCompression::Zip)
+            .unwrap();
         std::fs::write(&bare, &bytes).unwrap();
         let e = relight_file(&bare, &out, &RelightOptions::default(), dir.path()).unwrap_err();
         assert!(e.to_string().contains("reconstruction"), "{e}");

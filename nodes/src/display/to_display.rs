@@ -200,7 +200,8 @@ impl Display {
 }
 
 fn is_emissive(attrs: &std::collections::BTreeMap<String, String>) -> bool {
-    crate::io::exr::SpectralKind::of(attrs) == crate::io::exr::SpectralKind::Emissive
+    specgraph_formats::exr::SpectralKind::of(attrs)
+        == specgraph_formats::exr::SpectralKind::Emissive
 }
 
 fn gamut_table(count: usize, out: usize) -> Table {
