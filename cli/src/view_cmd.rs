@@ -19,12 +19,13 @@ use std::time::Duration;
 
 use base64::Engine as _;
 use rayon::prelude::*;
-use specgraph_core::{ChannelLayout, Image, NodeError, SpectralGrid};
-use specgraph_nodes::colour::observer::Observer;
-use specgraph_nodes::colour::xyz::uv_prime;
-use specgraph_nodes::display::deferred::{png_bytes, DisplayEncoding};
+use specgraph_core::{ChannelLayout, Image, SpectralGrid};
+use specgraph_formats::png::png_bytes;
 use specgraph_nodes::display::relight::{relight_image, relight_plan, RelightOptions, RelightPlan};
-use specgraph_nodes::spectral::illuminants::table_names;
+use specgraph_spectra::colour::observer::Observer;
+use specgraph_spectra::colour::xyz::uv_prime;
+use specgraph_spectra::display::deferred::DisplayEncoding;
+use specgraph_spectra::spectral::illuminants::table_names;
 
 /// The page, as vite built it (`viewer/dist/`). `index.html` loads `/app.js`.
 const INDEX_HTML: &str = include_str!("../../viewer/dist/index.html");
@@ -186,10 +187,7 @@ impl Viewer {
             file: file.to_path_buf(),
             message,
         };
-        let image = specgraph_nodes::io::exr::read(file).map_err(|e| match e {
-            NodeError::File { message, .. } => in_err(message),
-            other => in_err(other.to_string()),
-        })?;
+        let image = specgraph_formats::exr::read(file).map_err(|e| in_err(e.message))?;
         let n = image.stored_channels();
         if image.width > MAX_SIDE || image.height > MAX_SIDE || n > MAX_CHANNELS {
             return Err(in_err(format!(
@@ -539,7 +537,7 @@ mod tests {
             (600.0, 0.62704, 0.37249),
         ] {
             let p = l.iter().find(|p| p[0] == nm).unwrap();
-            let (u, v) = specgraph_nodes::colour::xyz::xy_to_uv_prime(x, y);
+            let (u, v) = specgraph_spectra::colour::xyz::xy_to_uv_prime(x, y);
             assert!(
                 (p[1] - u).abs() < 1e-4 && (p[2] - v).abs() < 1e-4,
                 "{nm} nm: {p:?} vs ({u}, {v})"

@@ -13,7 +13,7 @@ use crate::convert::{py_to_value, value_to_py};
 #[pyfunction]
 pub(super) fn read_exr<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyAny>> {
     let img = py
-        .detach(|| specgraph_nodes::io::exr::read(&path))
+        .detach(|| specgraph_formats::exr::read(&path))
         .map_err(|e| PyValueError::new_err(e.to_string()))?;
     value_to_py(py, &Arc::new(Value::Image(img)))
 }
@@ -28,7 +28,8 @@ pub(super) fn write_exr(
     compression: &str,
     kind: Option<&str>,
 ) -> PyResult<u64> {
-    use specgraph_nodes::io::exr::{write, ExrCompression, SpectralKind};
+    use specgraph_formats::exr::{ExrCompression, SpectralKind};
+    use specgraph_nodes::io::exr::write;
     let Value::Image(mut img) = py_to_value(image, Some(specgraph_core::PortType::Image))? else {
         return Err(PyTypeError::new_err("write_exr takes an image"));
     };

@@ -28,7 +28,7 @@ pub(super) fn _relight<'py>(
     base_dir: PathBuf,
 ) -> PyResult<(Bound<'py, PyAny>, Vec<String>, usize)> {
     let image = match source.extract::<PathBuf>() {
-        Ok(path) => match specgraph_nodes::io::exr::read(&path) {
+        Ok(path) => match specgraph_formats::exr::read(&path) {
             Ok(i) => i,
             Err(e) => return Err(PyValueError::new_err(e.to_string())),
         },
@@ -69,7 +69,7 @@ pub(super) fn _relight<'py>(
         y_white,
         ..Default::default()
     };
-    use specgraph_nodes::display::deferred::{self, DisplayEncoding};
+    use specgraph_spectra::display::deferred::{self, DisplayEncoding};
     let (deferred_img, warnings) = py
         .detach(|| relight_image(&image, &opts, &base_dir))
         .map_err(|e| PyValueError::new_err(e.to_string()))?;

@@ -26,18 +26,19 @@ use specgraph_core::{
     ChannelLayout, EvalContext, FileRecord, Image, Inputs, LinearMap, Node, NodeError, Value,
 };
 
-use super::deferred::{png_bytes, DisplayEncoding};
-use super::encode::Gamut;
 use super::to_display::{Display, Encoding};
-use crate::colour::adaptation::Cat;
 use crate::colour::illuminant_multiply::IlluminantMultiply;
-use crate::colour::observer::Observer;
 use crate::colour::to_xyz::ToXyz;
-use crate::colour::xyz::Integration;
 use crate::estimation::wiener_estimate::WienerEstimate;
-use crate::io::exr::SpectralKind;
 use crate::io::write_image::RECONSTRUCTION_ATTR;
 use crate::spectral::illuminant::Illuminant;
+use specgraph_formats::exr::SpectralKind;
+use specgraph_formats::png::png_bytes;
+use specgraph_spectra::colour::adaptation::Cat;
+use specgraph_spectra::colour::observer::Observer;
+use specgraph_spectra::colour::xyz::Integration;
+use specgraph_spectra::display::deferred::DisplayEncoding;
+use specgraph_spectra::display::encode::Gamut;
 
 /// How to relight: the parameters of the Step B nodes (defaults = the nodes' defaults, so a
 /// relight equals a graph using default `to_xyz` and `display` params).
@@ -348,11 +349,8 @@ pub fn relight_file(
         file: input.to_path_buf(),
         message: m,
     };
-    let image = crate::io::exr::read(input).map_err(|e| match e {
-        // `exr::read` already names the file.
-        NodeError::File { message, .. } => in_err(message),
-        other => in_err(other.to_string()),
-    })?;
+    // `exr::read`'s message already names what is wrong; the file is `input`.
+    let image = specgraph_formats::exr::read(input).map_err(|e| in_err(e.message))?;
     reconstruction(&image).map_err(in_err)?;
     let (deferred, warnings) = relight_image(&image, opts, base_dir)?;
     let enc = DisplayEncoding::of(&deferred)
@@ -373,13 +371,13 @@ pub fn relight_file(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::colour::xyz::TristimulusWeights;
-    use crate::display::deferred::encode_u8;
-    use crate::display::profile::{DisplayProfile, Transfer};
-    use crate::estimation::camera::CameraSpec;
-    use crate::estimation::wiener::{solve, Noise, Prior};
-    use crate::spectral::illuminants::IlluminantSpec;
     use specgraph_core::{SampleSet, SpectralGrid};
+    use specgraph_spectra::colour::xyz::TristimulusWeights;
+    use specgraph_spectra::display::deferred::encode_u8;
+    use specgraph_spectra::display::profile::{DisplayProfile, Transfer};
+    use specgraph_spectra::estimation::camera::CameraSpec;
+    use specgraph_spectra::estimation::wiener::{solve, Noise, Prior};
+    use specgraph_spectra::spectral::illuminants::IlluminantSpec;
 
     /// A small N-band render: pixels = S_v · r for smooth positive spectra (some above 1, as
     /// highlights are), carrying the Wiener matrix of S_v.
@@ -583,7 +581,9 @@ mod tests {
             vec![0.5; 12],
         );
         let plain = dir.path().join("plain.exr");
-        let mut bytes = crate::io::exr::encode(&rgb, crate::io::exr::ExrCompression::Zip).unwrap();
+        let mut bytes =
+            specgraph_formats::exr::encode(&rgb, specgraph_formats::exr::ExrCompression::Zip)
+                .unwrap();
         std::fs::write(&plain, &bytes).unwrap();
         let e = relight_file(&plain, &out, &RelightOptions::default(), dir.path()).unwrap_err();
         assert!(matches!(e, RelightError::Input { .. }), "{e}");
@@ -592,7 +592,8 @@ mod tests {
         let (mut img, _) = render(4, 3, false);
         img.attrs.clear();
         let bare = dir.path().join("bare.exr");
-        bytes = crate::io::exr::encode(&img, crate::io::exr::ExrCompression::Zip).unwrap();
+        bytes = specgraph_formats::exr::encode(&img, specgraph_formats::exr::ExrCompression::Zip)
+            .unwrap();
         std::fs::write(&bare, &bytes).unwrap();
         let e = relight_file(&bare, &out, &RelightOptions::default(), dir.path()).unwrap_err();
         assert!(e.to_string().contains("reconstruction"), "{e}");

@@ -57,13 +57,13 @@ use specgraph_core::{
     PortType, SampleSet, Sensitivity, SpectralGrid, Table, Value,
 };
 
-use super::camera::{gaussian_bands, gaussian_row};
-use super::evaluation::{training_set, without_colorchecker};
-use crate::colour::difference::delta_e_ciede2000;
-use crate::colour::lab::xyz_to_lab;
-use crate::colour::observer::Observer;
-use crate::colour::xyz::TristimulusWeights;
-use crate::spectral::illuminants::IlluminantSpec;
+use specgraph_spectra::colour::difference::delta_e_ciede2000;
+use specgraph_spectra::colour::lab::xyz_to_lab;
+use specgraph_spectra::colour::observer::Observer;
+use specgraph_spectra::colour::xyz::TristimulusWeights;
+use specgraph_spectra::estimation::camera::{gaussian_bands, gaussian_row};
+use specgraph_spectra::estimation::training::{training_set, without_colorchecker};
+use specgraph_spectra::spectral::illuminants::IlluminantSpec;
 
 pub const DOC: &str = "Optimised virtual cameras: N Gaussian bands (centres, FWHMs) and their \
 ridge least-squares reconstruction W_v minimising the mean ΔE00 of relighting training \
@@ -707,7 +707,7 @@ pub fn band_shapes_png(sets: &[(String, Vec<f64>, Vec<f64>)]) -> Result<Vec<u8>,
         }
         root.present().map_err(|x| e(&x))?;
     }
-    crate::display::png::rgb8_png(w as usize, h as usize, &buf).map_err(|e| e.to_string())
+    specgraph_formats::png::rgb8_png(w as usize, h as usize, &buf).map_err(|e| e.to_string())
 }
 
 impl Node for OptimiseBands {

@@ -22,7 +22,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use specgraph_core::SpectralGrid;
+use specgraph_types::SpectralGrid;
 
 use crate::colour::adaptation::{mat3_inverse, mat3_mul, mat3_vec, Mat3};
 use crate::colour::observer::Observer;
@@ -187,7 +187,7 @@ impl Transfer {
                 })?;
             Ok(Transfer::Bt1886 { gamma, lw, lb })
         } else if let Some(p) = s.strip_prefix("lut:") {
-            let path = specgraph_core::files::resolve(base, Path::new(p));
+            let path = specgraph_types::files::resolve(base, Path::new(p));
             Ok(Transfer::Lut(Arc::new(ResponseLut::read(&path)?)))
         } else {
             Err(ProfileError::UnknownTransfer(spec.to_string()))
@@ -428,7 +428,7 @@ impl DisplayProfile {
     /// Parse a profile spec (module doc) with an optional transfer override ("" = default).
     pub fn parse(spec: &str, transfer: &str, base: &Path) -> Result<DisplayProfile, ProfileError> {
         let mut p = if let Some(path) = spec.trim().strip_prefix("primaries:") {
-            let path = specgraph_core::files::resolve(base, Path::new(path));
+            let path = specgraph_types::files::resolve(base, Path::new(path));
             let t = SpectralTable::read(&path)?;
             let tr = if transfer.trim().is_empty() {
                 Transfer::Srgb
@@ -466,7 +466,7 @@ impl DisplayProfile {
             .collect();
         v.extend(Transfer::file(transfer));
         v.into_iter()
-            .map(|p| specgraph_core::files::resolve(base, &p))
+            .map(|p| specgraph_types::files::resolve(base, &p))
             .collect()
     }
 
@@ -491,26 +491,5 @@ impl DisplayProfile {
         let a = crate::colour::adaptation::adaptation_matrix(cat, src_white, self.white_xyz());
         let m = mat3_mul(&self.xyz_to_rgb, &a);
         m.map(|r| r.map(|v| v / y_white))
-    }
-}
-
-impl SpectralTable {
-    /// Read a numeric CSV from disk whose first column is `key` (see [`SpectralTable::parse_keyed`]).
-    pub fn read_keyed(path: &Path, key: &str) -> Result<SpectralTable, TableError> {
-        let file = path.display().to_string();
-        let io = |e: std::io::Error| TableError::Io {
-            file: file.clone(),
-            message: e.to_string(),
-        };
-        let len = std::fs::metadata(path).map_err(io)?.len();
-        if len > 64 << 20 {
-            return Err(TableError::TooLarge { file, bytes: len });
-        }
-        let bytes = std::fs::read(path).map_err(io)?;
-        let text = String::from_utf8(bytes).map_err(|_| TableError::Io {
-            file: file.clone(),
-            message: "not UTF-8 text".into(),
-        })?;
-        SpectralTable::parse_keyed(&text, &file, key)
     }
 }

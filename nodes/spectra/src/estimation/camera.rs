@@ -3,7 +3,7 @@
 //!
 //! Grammar (the `sensitivity` node's `camera` param):
 //! - `builtin:nikon_d5100`, `builtin:canon_5d_mark_ii`, `builtin:sigma_sd_merrill`: measured
-//!   RGB sensitivities shipped in `nodes/data` (provenance there). Resampled linearly onto the
+//!   RGB sensitivities shipped in `nodes/spectra/data` (provenance there). Resampled linearly onto the
 //!   grid and taken as **zero outside the measured range** (a sensor's response is not
 //!   extrapolated: the Sigma data stops at 400 and 680 nm). Scaled by one factor for all
 //!   channels so that the brightest channel's weights sum to 1: a perfect white under a flat
@@ -47,7 +47,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use specgraph_core::{BandSet, ChannelLayout, Sensitivity, SpectralGrid};
+use specgraph_types::{BandSet, ChannelLayout, Sensitivity, SpectralGrid};
 
 use crate::colour::observer::Observer;
 use crate::display::profile::DisplayProfile;
@@ -91,7 +91,7 @@ pub enum CameraSpec {
 pub const DISPLAY_REFERRED: &[&str] = &["srgb", "display_p3"];
 
 /// Whether a camera name (a `CameraRgb` layout's `camera`) is a measured raw sensor shipped
-/// in `nodes/data` — the wrong model for display-referred JPEG/PNG brackets.
+/// in `nodes/spectra/data` — the wrong model for display-referred JPEG/PNG brackets.
 pub fn is_raw_sensor(name: &str) -> bool {
     builtin::CAMERAS.iter().any(|(n, _, _)| *n == name)
 }
@@ -200,7 +200,7 @@ impl CameraSpec {
                     .iter()
                     .map(|(n, _, _)| *n)
                     .chain(DISPLAY_REFERRED.iter().copied());
-                let hint = specgraph_core::registry::nearest(name, names)
+                let hint = specgraph_types::suggest::nearest(name, names)
                     .map(|n| format!(" (did you mean `builtin:{n}`?)"))
                     .unwrap_or_default();
                 bad(spec, format!("unknown builtin camera{hint}"))
@@ -277,7 +277,7 @@ impl CameraSpec {
             }
             CameraSpec::DisplayReferred { name } => display_referred(name, grid),
             CameraSpec::Csv { path } => {
-                let p = specgraph_core::files::resolve(base, path);
+                let p = specgraph_types::files::resolve(base, path);
                 let t = SpectralTable::read(&p).map_err(|e| e.to_string())?;
                 t.check_overlap(grid).map_err(|e| e.to_string())?;
                 let stem = p
