@@ -53,11 +53,7 @@ use modules::module_tree;
 /// The circles in `nodes/` today, being removed by the restructure of `nodes/` (issue 22).
 /// Each entry is one circle as reported: its members, sorted, joined by ` <-> `; a folder ends
 /// in `/`. Remove an entry when its circle is gone (the test says so); never add one.
-const KNOWN_CIRCLES_BEING_FIXED: &[&str] = &[
-    "nodes/src/colour/ <-> nodes/src/display/ <-> nodes/src/estimation/ <-> nodes/src/io/ <-> nodes/src/spectral/",
-    "nodes/src/display/deferred.rs <-> nodes/src/display/to_display.rs",
-    "nodes/src/estimation/evaluation.rs <-> nodes/src/estimation/optimise_bands.rs",
-];
+const KNOWN_CIRCLES_BEING_FIXED: &[&str] = &[];
 
 /// Where circles are tolerated, through [`KNOWN_CIRCLES_BEING_FIXED`] only.
 const BEING_RESTRUCTURED: &str = "nodes/";
@@ -269,13 +265,7 @@ fn maths_crates_that_reach_core_are_reported() {
 
 /// The source files over [`MAX_LINES`] today, in the parts being restructured on other branches
 /// (issue 22). Remove an entry when its file is split (the test says so); never add one.
-const LONG_FILES_BEING_SPLIT: &[&str] = &[
-    "bench/src/trace.rs",
-    "nodes/src/capture/hdr_merge.rs",
-    "nodes/src/display/encode.rs",
-    "nodes/src/estimation/optimise_bands.rs",
-    "nodes/src/trace/nband_trace.rs",
-];
+const LONG_FILES_BEING_SPLIT: &[&str] = &[];
 
 /// Issue 22: no source file over ~800 lines (test files count too).
 const MAX_LINES: usize = 800;
