@@ -70,7 +70,10 @@ fn node_files_and_source_files_stay_within_their_sizes() {
         let text = std::fs::read_to_string(repo().join(p)).unwrap_or_default();
         let all = text.lines().count();
         if all > FILE_LINES {
-            problems.push(format!("{}: {all} lines (at most {FILE_LINES})", p.display()));
+            problems.push(format!(
+                "{}: {all} lines (at most {FILE_LINES})",
+                p.display()
+            ));
         }
         if is_node_file(p) {
             nodes += 1;

@@ -1,7 +1,9 @@
 //! Adaptive sampling against uniform spp at equal wall time (issue 10), with a heat map of
 //! samples per pixel.
 
-use super::*;
+use super::common::*;
+use super::convergence::*;
+use super::error_metrics::*;
 
 /// The adaptive run whose spp per pixel the heat map shows (at the 64-spp budget): the loosest
 /// threshold, the one that beats uniform sampling at equal time.

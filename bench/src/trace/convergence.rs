@@ -1,7 +1,9 @@
 //! Time to equal relMSE against each renderer's own reference, ours (cached by settings in
 //! `out/bench_trace/`) and Mitsuba's samplers; printed and written into README.md.
 
-use super::*;
+use super::common::*;
+use super::error_metrics::*;
+use super::mitsuba::*;
 
 /// The convergence comparison: resolutions, spp of each half of a reference (each renderer's
 /// reference is the mean of two independent halves, seeds [`CONV_REF_SEEDS`]), test spp.

@@ -78,7 +78,7 @@ mod tests {
     #[test]
     fn environment_exr_round_trips() {
         // Written with exr, read back with exr: same size, channels and values.
-        let env = super::super::synthetic_environment(3, 16, 8);
+        let env = super::super::common::synthetic_environment(3, 16, 8);
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("env.exr");
         write_environment_exr(&p, &env).unwrap();

@@ -1,6 +1,6 @@
 //! Running Mitsuba 3 (`bench/mitsuba_trace.py`) and reading what it wrote.
 
-use super::*;
+use super::common::*;
 
 /// What `mitsuba_trace.py` reported, or why it could not run.
 pub(super) struct Peer {

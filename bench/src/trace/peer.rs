@@ -2,7 +2,10 @@
 //! their agreement on a grey scene, and the cost per illuminant (Mitsuba re-rendering each,
 //! specgraph rendering once and relighting).
 
-use super::*;
+use super::common::*;
+use super::convergence::*;
+use super::export::*;
+use super::mitsuba::*;
 
 /// Linear sRGB of the perfect white under `e`, relative to D65's (sRGB white = 1, 1, 1): the RGB
 /// scale an RGB renderer can apply to an environment for "illuminant `e`".

@@ -1,7 +1,7 @@
 //! Samples/s for N = 3, 6, 12, 81 bands and 10k, 100k, 1M triangles, as ratios to the N = 6,
 //! 100k row; written to `docs/trace_scaling.md`.
 
-use super::*;
+use super::common::*;
 
 /// One scaling row: the standard scene with ≈ `tris` triangles in `n` bands at w×h.
 pub(super) struct ScalingRow {

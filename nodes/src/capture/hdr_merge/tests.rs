@@ -72,8 +72,7 @@ fn recover_meets_the_issue_bounds_on_synthetic_brackets() {
     );
     assert_eq!(stats, MergeStats::default());
     std::fs::write(dir.path().join("true.csv"), table_csv(&resp)).unwrap();
-    let (csv, _, _) =
-        merge_stack(&stack, &Response::Csv("true.csv".into()), dir.path()).unwrap();
+    let (csv, _, _) = merge_stack(&stack, &Response::Csv("true.csv".into()), dir.path()).unwrap();
     let (cmed, cp95) = relative_errors(&csv.data, &truth.data);
     assert!(
         cmed <= 0.015 && cp95 <= 0.05,
@@ -182,8 +181,7 @@ fn without_sensor_noise_the_true_response_beats_the_recovered_one() {
     let (rec, _, _) = merge_stack(&stack, &Response::default(), dir.path()).unwrap();
     let (med, p95) = relative_errors(&rec.data, &truth.data);
     std::fs::write(dir.path().join("true.csv"), table_csv(&resp)).unwrap();
-    let (csv, _, _) =
-        merge_stack(&stack, &Response::Csv("true.csv".into()), dir.path()).unwrap();
+    let (csv, _, _) = merge_stack(&stack, &Response::Csv("true.csv".into()), dir.path()).unwrap();
     let (cmed, cp95) = relative_errors(&csv.data, &truth.data);
     assert!(
         cmed < med && cp95 < p95,
