@@ -3,8 +3,8 @@
 //! - A node file (every `.rs` of the node adapters, `nodes/src/<stage>/`, but the folders'
 //!   `mod.rs` and the crate's `lib.rs`) is params, ports, check and evaluate over the maths it
 //!   imports: at most [`NODE_LINES`] lines without its `#[cfg(test)]` module.
-//! - No source file of the workspace (tests and benchmarks included) is over [`FILE_LINES`]
-//!   lines, its tests included.
+//!
+//! (No source file over 800 lines, the other half of the rule, is `tests/architecture.rs`'s.)
 //!
 //! The expectation is the issue's own rule; the measure is plain line counting of the files in
 //! git's index (so a generated or ignored file never counts), with a file's test module found
@@ -14,7 +14,6 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 const NODE_LINES: usize = 300;
-const FILE_LINES: usize = 800;
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -61,20 +60,13 @@ fn is_node_file(p: &Path) -> bool {
 }
 
 #[test]
-fn node_files_and_source_files_stay_within_their_sizes() {
+fn node_files_stay_within_their_size() {
     let mut problems = Vec::new();
     let files = rust_files();
     assert!(files.len() > 100, "found only {} .rs files", files.len());
     let mut nodes = 0;
     for p in &files {
         let text = std::fs::read_to_string(repo().join(p)).unwrap_or_default();
-        let all = text.lines().count();
-        if all > FILE_LINES {
-            problems.push(format!(
-                "{}: {all} lines (at most {FILE_LINES})",
-                p.display()
-            ));
-        }
         if is_node_file(p) {
             nodes += 1;
             let n = lines_without_tests(&text);

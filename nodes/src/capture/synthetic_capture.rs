@@ -15,15 +15,9 @@
 //! | `folder` | `"synthetic"` | where to write the files, relative to the graph; `""` = write nothing |
 //! | `spectral_truth` | `true` | also output/write the spectral reflectance and radiance images |
 //!
-//! The scene (equirectangular; row 0 is the zenith): a sky whose radiance is a D-series 12000 K
-//! daylight shape over E, brighter towards the horizon, a sun disc of 2.5° radius at azimuth
-//! 30°, elevation 40°; four walls between −5° and 25° elevation, each a 6×4 grid of the 24
-//! ColorChecker (N. Ohta) patches with grey borders, lit at 100 %, 70 %, 45 % and 25 %; a
-//! checkered ground of ColorChecker `neutral 5` and `dark skin` fading to 50 % at the horizon.
-//! Every pixel is a scalar times one reflectance spectrum, f_back(λ) (design.md §1: radiance
-//! divided by E; above 1 for the sky and sun). Camera RGB = A f_back with A = S·diag(E) scaled so
-//! a white reflector reads 1 in the brightest channel (`estimation::wiener::system_matrix`), i.e.
-//! exactly what `wiener_matrix` expects.
+//! The scene (a sky, a sun, four walls of ColorChecker patches, a ground; every pixel a scalar
+//! times one reflectance spectrum) is described where it is made: its layout in
+//! `specgraph_capture::synthetic`, its spectra in `specgraph_spectra::estimation::synthetic_scene`.
 //!
 //! Outputs: `exposures` (the ExposureStack, as `load_exposures` would read the PNGs),
 //! `camera_rgb` (the true linear camera RGB: what `hdr_merge` should recover, up to scale),
@@ -42,14 +36,16 @@ use serde::{Deserialize, Serialize};
 use specgraph_capture::synthetic::{scene_texel, KneeResponse, Sensor, Texel};
 use specgraph_core::{
     ChannelLayout, EvalContext, Exposure, ExposureStack, Image, Inputs, LinearMap, Node, NodeError,
-    Outputs, PortSpec, PortType, SpectralGrid, Value,
+    Outputs, PortSpec, PortType, Value,
 };
 
 use super::synthetic_files::{response_table, write_files, Written};
+use specgraph_spectra::estimation::synthetic_scene::scene_spectra;
+
 use crate::estimation::camera::CameraSpec;
 use crate::estimation::wiener::system_matrix;
 use crate::io::exr::SpectralKind;
-use crate::spectral::illuminants::{daylight_spd, IlluminantSpec};
+use crate::spectral::illuminants::IlluminantSpec;
 
 pub const DOC: &str = "A known equirectangular scene (sky + sun under daylight, walls of ColorChecker \
 patches, a ground) photographed through a camera sensitivity and a response with a knee at a list of \
@@ -96,28 +92,6 @@ impl Default for SyntheticCapture {
 
 /// Largest synthetic image side.
 const MAX_SIDE: usize = 1 << 14;
-
-/// The scene's base spectra on `grid`: 24 ColorChecker patches, the sky shape (D-series
-/// 12000 K over E, 1 at 560 nm), the sun (flat).
-fn materials(grid: &SpectralGrid, e: &[f64], sun: f64) -> Result<Vec<Vec<f64>>, String> {
-    let cc = crate::estimation::evaluation::builtin_set("colorchecker_n_ohta", *grid)?;
-    let mut m: Vec<Vec<f64>> = (0..24).map(|i| cc.row(i).to_vec()).collect();
-    let blue = daylight_spd(12000.0, grid, false);
-    let i560 = grid
-        .wavelengths()
-        .iter()
-        .position(|&w| (w - 560.0).abs() < 1e-9)
-        .unwrap_or(grid.len() / 2);
-    let ratio: Vec<f64> = blue
-        .iter()
-        .zip(e)
-        .map(|(b, e)| if *e > 0.0 { b / e } else { 0.0 })
-        .collect();
-    let norm = if ratio[i560] > 0.0 { ratio[i560] } else { 1.0 };
-    m.push(ratio.iter().map(|r| r / norm).collect());
-    m.push(vec![sun; grid.len()]);
-    Ok(m)
-}
 
 impl SyntheticCapture {
     fn response(&self) -> KneeResponse {
@@ -214,7 +188,7 @@ impl Node for SyntheticCapture {
             .and_then(|s| s.spd(&grid, &ctx.base_dir))
             .map_err(NodeError::invalid)?;
         let a = system_matrix(&sens, Some(&e)).map_err(NodeError::invalid)?;
-        let mats = materials(&grid, &e, self.sun).map_err(NodeError::Invalid)?;
+        let mats = scene_spectra(&grid, &e, self.sun).map_err(NodeError::Invalid)?;
         let mat_rgb: Vec<[f64; 3]> = mats
             .iter()
             .map(|r| [0, 1, 2].map(|c| (0..l).map(|k| a[c * l + k] * r[k]).sum()))
@@ -325,6 +299,7 @@ impl Node for SyntheticCapture {
 mod tests {
     use super::*;
     use crate::io::exr as exr_io;
+    use specgraph_core::SpectralGrid;
 
     #[test]
     fn the_capture_is_deterministic_and_writes_its_truth() {

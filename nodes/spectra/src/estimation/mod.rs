@@ -1,6 +1,8 @@
 //! Spectral estimation maths: camera sensitivities (measured, display-referred, virtual) the
-//! Wiener estimation matrix, and the training sets of its prior.
+//! Wiener estimation matrix, the training sets of its prior, and the spectra of the synthetic
+//! capture's known scene.
 
 pub mod camera;
+pub mod synthetic_scene;
 pub mod training;
 pub mod wiener;
