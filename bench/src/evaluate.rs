@@ -23,13 +23,15 @@ use std::time::Instant;
 
 use specgraph_core::exec::{Engine, Quiet, RunOptions};
 use specgraph_core::graph;
-use specgraph_nodes::estimation::optimise_bands::{band_shapes_png, bands_from_report_csv};
 use specgraph_spectra::evaluation::report::{
     convergence_table, extract_between, markdown_table, parse_csv, TABLE_2X_BEGIN, TABLE_2X_END,
     TABLE_BEGIN, TABLE_END,
 };
 
 use crate::timing::repo;
+
+mod band_plot;
+use band_plot::{band_shapes_png, bands_from_report_csv};
 
 /// The heat maps that go into the docs (the cases against the true environment).
 const DOC_HEATMAP_PREFIXES: &[&str] = &[

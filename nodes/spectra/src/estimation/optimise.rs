@@ -1,0 +1,422 @@
+//! The band optimiser (issue 16) behind the `optimise_bands` node: N Gaussian bands and their
+//! reconstruction W_v chosen by Nelder–Mead (argmin) to minimise the mean ΔE00 of relighting
+//! training reflectances and their products (the model: [`super::bands_model`]).
+
+use argmin::core::{Executor, State};
+use argmin::solver::neldermead::NelderMead;
+use specgraph_types::{
+    Cell, ChannelLayout, LinearMap, SampleSet, Sensitivity, SpectralGrid, Table,
+};
+
+use super::bands_model::{errors, lights, mean_of, Problem};
+use super::camera::gaussian_bands;
+use super::products::Products;
+use super::training::{training_set, without_colorchecker};
+use crate::spectral::illuminants::IlluminantSpec;
+
+/// What the optimiser is asked (the `optimise_bands` node's params; see its module doc).
+#[derive(Clone, Debug, PartialEq)]
+pub struct OptimiseSpec {
+    pub bands: usize,
+    pub training: Vec<String>,
+    pub held_out: Vec<String>,
+    pub exclude_colorchecker: bool,
+    pub illuminants: Vec<String>,
+    pub pairs: usize,
+    pub triples: usize,
+    pub centres_nm: (f64, f64),
+    pub fwhm_nm: (f64, f64),
+    pub ridge: f64,
+    pub max_iters: u64,
+    pub restarts: usize,
+}
+
+impl Default for OptimiseSpec {
+    /// The `optimise_bands` node's defaults.
+    fn default() -> Self {
+        OptimiseSpec {
+            bands: 6,
+            training: vec!["ces99".into()],
+            held_out: vec!["rawtoaces_190".into(), "cri_tcs".into()],
+            exclude_colorchecker: true,
+            illuminants: ["D50", "D65", "A", "FL2", "FL11", "LED-B3"]
+                .map(String::from)
+                .to_vec(),
+            pairs: 300,
+            triples: 300,
+            centres_nm: (400.0, 700.0),
+            fwhm_nm: (10.0, 160.0),
+            ridge: 1e-6,
+            max_iters: 1000,
+            restarts: 1,
+        }
+    }
+}
+
+/// Why an optimisation stopped: bad params or data, or `cancelled` said so.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum OptimiseError {
+    #[error("{0}")]
+    Invalid(String),
+    #[error("cancelled")]
+    Cancelled,
+}
+
+fn invalid(message: impl std::fmt::Display) -> OptimiseError {
+    OptimiseError::Invalid(message.to_string())
+}
+
+/// Largest N: the tracer's fast paths go to 16 bands, and 2N is already a large simplex.
+pub const MAX_BANDS: usize = 16;
+/// Largest number of products of each order (the cost is linear in it).
+pub const MAX_PRODUCTS: usize = 100_000;
+
+/// What one optimisation gives.
+pub struct OptimisedBands {
+    pub centres: Vec<f64>,
+    pub fwhms: Vec<f64>,
+    pub sensitivity: Sensitivity,
+    pub reconstruction: LinearMap,
+    /// Per illuminant: (name, training mean, training max, held-out mean, held-out max,
+    /// starting-bands training mean).
+    pub per_light: Vec<(String, f64, f64, f64, f64, f64)>,
+    pub training_mean: f64,
+    pub held_out_mean: f64,
+    pub start_mean: f64,
+    pub training_samples: usize,
+    pub held_out_samples: usize,
+}
+
+fn load_sets(names: &[String], grid: SpectralGrid, exclude: bool) -> Result<SampleSet, String> {
+    let refs: Vec<&str> = names.iter().map(String::as_str).collect();
+    let set = training_set(&refs, grid)?;
+    if exclude {
+        Ok(without_colorchecker(&set, grid)?.0)
+    } else {
+        Ok(set)
+    }
+}
+
+impl OptimiseSpec {
+    /// The params' own checks (no data loaded).
+    pub fn check(&self) -> Result<(), String> {
+        if !(2..=MAX_BANDS).contains(&self.bands) {
+            return Err(format!(
+                "bands must be in 2..={MAX_BANDS}, got {}",
+                self.bands
+            ));
+        }
+        if self.training.is_empty() {
+            return Err("training names no reflectance set".into());
+        }
+        if self.illuminants.is_empty() {
+            return Err("illuminants is empty".into());
+        }
+        for i in &self.illuminants {
+            IlluminantSpec::parse(i).map_err(|e| format!("illuminant `{i}`: {e}"))?;
+        }
+        if self.pairs > MAX_PRODUCTS || self.triples > MAX_PRODUCTS {
+            return Err(format!("pairs and triples must be ≤ {MAX_PRODUCTS}"));
+        }
+        let ok_box = |(a, b): (f64, f64)| a.is_finite() && b.is_finite() && a < b;
+        if !ok_box(self.centres_nm) || !ok_box(self.fwhm_nm) || self.fwhm_nm.0 <= 0.0 {
+            return Err(format!(
+                "centres_nm {:?} and fwhm_nm {:?} must be (low, high) with low < high (FWHM > 0)",
+                self.centres_nm, self.fwhm_nm
+            ));
+        }
+        if !(self.ridge >= 0.0 && self.ridge.is_finite()) {
+            return Err(format!("ridge must be ≥ 0, got {}", self.ridge));
+        }
+        Ok(())
+    }
+
+    /// Run the optimisation on `grid` (`cancelled` is polled between restarts).
+    pub fn optimise(
+        &self,
+        grid: SpectralGrid,
+        cancelled: &dyn Fn() -> bool,
+    ) -> Result<OptimisedBands, OptimiseError> {
+        self.check().map_err(invalid)?;
+        let n = self.bands;
+        let train_set =
+            load_sets(&self.training, grid, self.exclude_colorchecker).map_err(invalid)?;
+        if train_set.len() < n {
+            return Err(invalid(format!(
+                "{} training spectra for {n} bands: too few",
+                train_set.len()
+            )));
+        }
+        let train = Products::new(&train_set, self.pairs, self.triples);
+        let train_lights = lights(&self.illuminants, &grid, &train).map_err(invalid)?;
+        let problem = Problem {
+            n,
+            grid,
+            centres: self.centres_nm,
+            fwhm: self.fwhm_nm,
+            ridge: self.ridge,
+            products: &train,
+            lights: &train_lights,
+        };
+        // Start: equally spaced bands, FWHM = spacing (the `gaussian:` cameras' rule).
+        let (c0, c1) = self.centres_nm;
+        let spacing = (c1 - c0) / n as f64;
+        let start_c: Vec<f64> = (0..n).map(|i| c0 + spacing * (i as f64 + 0.5)).collect();
+        // Inside the FWHM box (max/min rather than clamp: no panic on a narrow box).
+        let start_w = vec![
+            spacing
+                .min(self.fwhm_nm.1 * 0.99)
+                .max(self.fwhm_nm.0 * 1.01);
+            n
+        ];
+        let start_mean = problem
+            .solve(&start_c, &start_w)
+            .map(|(_, _, e)| mean_of(&e))
+            .ok_or_else(|| invalid("the starting bands are degenerate"))?;
+        let mut best = problem.unshape(&start_c, &start_w);
+        let mut step = 0.6;
+        for _ in 0..=self.restarts {
+            if cancelled() {
+                return Err(OptimiseError::Cancelled);
+            }
+            let mut simplex = vec![best.clone()];
+            for k in 0..2 * n {
+                let mut v = best.clone();
+                v[k] += step;
+                simplex.push(v);
+            }
+            let solver = NelderMead::new(simplex)
+                .with_sd_tolerance(1e-7)
+                .map_err(|e| invalid(format!("Nelder–Mead: {e}")))?;
+            let res = Executor::new(problem, solver)
+                .configure(|s| s.max_iters(self.max_iters))
+                .run()
+                .map_err(|e| invalid(format!("Nelder–Mead: {e}")))?;
+            if let Some(p) = res.state().get_best_param() {
+                best = p.clone();
+            }
+            step *= 0.5;
+        }
+        let (centres, fwhms) = problem.shape(&best);
+        // Report the bands in wavelength order (the optimiser may swap two).
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by(|&a, &b| centres[a].total_cmp(&centres[b]));
+        let centres: Vec<f64> = order.iter().map(|&i| centres[i]).collect();
+        let fwhms: Vec<f64> = order.iter().map(|&i| fwhms[i]).collect();
+        let (s, w, train_e) = problem
+            .solve(&centres, &fwhms)
+            .ok_or_else(|| invalid("the optimised bands are degenerate"))?;
+        let start_e = problem
+            .solve(&start_c, &start_w)
+            .map(|(_, _, e)| e)
+            .unwrap_or_default();
+
+        let held_set =
+            load_sets(&self.held_out, grid, self.exclude_colorchecker).map_err(invalid)?;
+        let held = Products::new(&held_set, self.pairs, self.triples);
+        let held_lights = lights(&self.illuminants, &grid, &held).map_err(invalid)?;
+        let held_e = if !held.terms.is_empty() {
+            errors(&held, &held_lights, &s, &w, n, grid.len())
+        } else {
+            vec![(f64::NAN, f64::NAN); self.illuminants.len()]
+        };
+        let training_mean = mean_of(&train_e);
+        let fmt = |v: &[f64]| {
+            v.iter()
+                .map(|x| format!("{x:.1}"))
+                .collect::<Vec<_>>()
+                .join(",")
+        };
+        let name = format!(
+            "optimised:{n} centres_nm=[{}] fwhm_nm=[{}] training={} illuminants={} \
+             training_mean_de00={training_mean:.4}",
+            fmt(&centres),
+            fmt(&fwhms),
+            self.training.join("+"),
+            self.illuminants.join("+"),
+        );
+        let sensitivity = gaussian_bands(&name, &grid, &centres, &fwhms).map_err(invalid)?;
+        debug_assert!(sensitivity
+            .data
+            .iter()
+            .zip(&s)
+            .all(|(a, b)| (a - b).abs() < 1e-12));
+        let reconstruction = LinearMap {
+            input: sensitivity.output.clone(),
+            output: ChannelLayout::Spectral(grid),
+            data: w,
+        };
+        let per_light = self
+            .illuminants
+            .iter()
+            .enumerate()
+            .map(|(i, name)| {
+                (
+                    name.clone(),
+                    train_e[i].0,
+                    train_e[i].1,
+                    held_e[i].0,
+                    held_e[i].1,
+                    start_e.get(i).map_or(f64::NAN, |e| e.0),
+                )
+            })
+            .collect();
+        Ok(OptimisedBands {
+            centres,
+            fwhms,
+            sensitivity,
+            reconstruction,
+            per_light,
+            training_mean,
+            held_out_mean: mean_of(&held_e),
+            start_mean,
+            training_samples: train.len(),
+            held_out_samples: held.len(),
+        })
+    }
+}
+
+impl OptimisedBands {
+    /// The `report` table: `what, illuminant, value`.
+    pub fn table(&self) -> Table {
+        let mut rows = Vec::new();
+        let row = |what: String, ill: &str, v: f64| {
+            vec![Cell::Text(what), Cell::Text(ill.into()), Cell::Num(v)]
+        };
+        for (i, (c, w)) in self.centres.iter().zip(&self.fwhms).enumerate() {
+            rows.push(row(format!("band {} centre nm", i + 1), "", *c));
+            rows.push(row(format!("band {} fwhm nm", i + 1), "", *w));
+        }
+        for (name, tm, tx, hm, hx, sm) in &self.per_light {
+            rows.push(row("training mean de00".into(), name, *tm));
+            rows.push(row("training max de00".into(), name, *tx));
+            rows.push(row("held-out mean de00".into(), name, *hm));
+            rows.push(row("held-out max de00".into(), name, *hx));
+            rows.push(row("start training mean de00".into(), name, *sm));
+        }
+        rows.push(row("training mean de00".into(), "all", self.training_mean));
+        rows.push(row("held-out mean de00".into(), "all", self.held_out_mean));
+        rows.push(row(
+            "start training mean de00".into(),
+            "all",
+            self.start_mean,
+        ));
+        rows.push(row(
+            "training samples".into(),
+            "",
+            self.training_samples as f64,
+        ));
+        rows.push(row(
+            "held-out samples".into(),
+            "",
+            self.held_out_samples as f64,
+        ));
+        Table {
+            columns: vec!["what".into(), "illuminant".into(), "value".into()],
+            rows,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::bands_model::reconstruction;
+    use super::*;
+
+    fn small(bands: usize) -> OptimiseSpec {
+        OptimiseSpec {
+            bands,
+            pairs: 60,
+            triples: 60,
+            max_iters: 150,
+            restarts: 0,
+            illuminants: vec!["D65".into(), "A".into(), "FL11".into()],
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn products_are_the_products_of_their_terms() {
+        // Brute force: every product sample is Π r_k at every wavelength, and its band values
+        // are Π (S r_k) per band.
+        let grid = SpectralGrid::DEFAULT;
+        let set = load_sets(&["cri_tcs".into()], grid, false).unwrap();
+        let p = Products::new(&set, 5, 5);
+        assert_eq!(p.len(), set.len() + 10);
+        let l = grid.len();
+        let last = &p.terms[p.len() - 1];
+        assert_eq!(last.len(), 3);
+        for k in [0, 40, 80] {
+            let want: f64 = last.iter().map(|&i| set.row(i)[k]).product();
+            assert_eq!(p.truth[(p.len() - 1) * l + k], want);
+        }
+        let s = gaussian_bands("t", &grid, &[450.0, 600.0], &[40.0, 60.0]).unwrap();
+        let b = p.bands(&s.data, 2, l);
+        let proj = |i: usize, band: usize| -> f64 {
+            s.row(band).iter().zip(set.row(i)).map(|(a, x)| a * x).sum()
+        };
+        for band in 0..2 {
+            let want: f64 = last.iter().map(|&i| proj(i, band)).product();
+            assert!((b[(p.len() - 1) * 2 + band] - want).abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn with_identity_bands_the_reconstruction_is_exact() {
+        // Analytic: with L one-sample bands (S = I) the products of band values are the
+        // products of spectra, so B = R and W (the projection onto R's row space, up to the
+        // tiny ridge) gives every training product back: ΔE00 = 0 to rounding.
+        let grid = SpectralGrid::DEFAULT;
+        let set = load_sets(&["cri_tcs".into()], grid, false).unwrap();
+        let p = Products::new(&set, 20, 20);
+        let l = grid.len();
+        let s: Vec<f64> = (0..l * l)
+            .map(|k| if k / l == k % l { 1.0 } else { 0.0 })
+            .collect();
+        let b = p.bands(&s, l, l);
+        let w = reconstruction(&p, &b, l, l, 1e-10).unwrap();
+        let lights = lights(&["FL11".into()], &grid, &p).unwrap();
+        let e = errors(&p, &lights, &s, &w, l, l);
+        assert!(e[0].1 < 1e-3, "{e:?}");
+    }
+
+    #[test]
+    fn optimising_beats_the_start_is_deterministic_and_reports_held_out() {
+        let node = small(4);
+        let a = node.optimise(SpectralGrid::DEFAULT, &|| false).unwrap();
+        assert!(
+            a.training_mean < a.start_mean,
+            "optimised {} vs start {}",
+            a.training_mean,
+            a.start_mean
+        );
+        assert!(a.held_out_mean.is_finite() && a.held_out_samples > 100);
+        // Non-negative bands, each summing to 1, centres inside the box, in order.
+        for b in 0..4 {
+            let row = a.sensitivity.row(b);
+            assert!(row.iter().all(|v| *v >= 0.0));
+            assert!((row.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        }
+        assert!(a.centres.windows(2).all(|w| w[0] <= w[1]));
+        assert!(a.centres.iter().all(|c| (400.0..=700.0).contains(c)));
+        let b = node.optimise(SpectralGrid::DEFAULT, &|| false).unwrap();
+        assert_eq!(a.sensitivity.data, b.sensitivity.data);
+        assert_eq!(a.reconstruction.data, b.reconstruction.data);
+        // The name carries the bands and the training error (it goes into EXR headers).
+        let ChannelLayout::Bands(set) = &a.sensitivity.output else {
+            panic!("not bands")
+        };
+        assert!(
+            set.name.starts_with("optimised:4 centres_nm=["),
+            "{}",
+            set.name
+        );
+        assert!(set.name.contains("training_mean_de00="), "{}", set.name);
+    }
+
+    #[test]
+    fn cancelling_stops_the_search() {
+        let e = small(3).optimise(SpectralGrid::DEFAULT, &|| true).err();
+        assert_eq!(e, Some(OptimiseError::Cancelled));
+    }
+}
