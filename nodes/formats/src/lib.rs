@@ -7,4 +7,5 @@
 //! caller names, but never writes one (the sinks in `specgraph-nodes` write atomically).
 
 pub mod exr;
+pub mod font;
 pub mod png;

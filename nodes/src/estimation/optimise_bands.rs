@@ -662,7 +662,7 @@ pub fn bands_from_report_csv(text: &str) -> Result<(Vec<f64>, Vec<f64>), String>
 /// sensitivity against wavelength on the default grid (RGB8, 1100 × 300 per set).
 pub fn band_shapes_png(sets: &[(String, Vec<f64>, Vec<f64>)]) -> Result<Vec<u8>, String> {
     use plotters::prelude::*;
-    crate::display::chromaticity_plot::register_font()?;
+    specgraph_formats::font::register_font()?;
     let grid = SpectralGrid::DEFAULT;
     let (w, h) = (1100u32, 300 * sets.len().max(1) as u32);
     let mut buf = vec![255u8; w as usize * h as usize * 3];

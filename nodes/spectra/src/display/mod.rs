@@ -3,4 +3,5 @@
 
 pub mod deferred;
 pub mod encode;
+pub mod gamut_table;
 pub mod profile;
