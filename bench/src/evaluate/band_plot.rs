@@ -1,22 +1,9 @@
 //! The benchmark's band-shape plot (`evaluate` section): the optimised band sets read back
 //! from their `report` tables, drawn against wavelength.
 
-use std::sync::OnceLock;
-
-use plotters::style::FontStyle;
 use specgraph_core::SpectralGrid;
+use specgraph_formats::font::register_font;
 use specgraph_spectra::estimation::camera::gaussian_bands;
-
-const FONT: &[u8] = include_bytes!("../../../nodes/spectra/data/fonts/DejaVuSans.ttf");
-
-fn register_font() -> Result<(), String> {
-    static DONE: OnceLock<Result<(), String>> = OnceLock::new();
-    DONE.get_or_init(|| {
-        plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
-            .map_err(|_| "the shipped DejaVu Sans font did not load".to_string())
-    })
-    .clone()
-}
 
 /// The centres and FWHMs back from the `report` table written as CSV by `write_table`
 /// (`what,illuminant,value`), for the band-shape plot.
