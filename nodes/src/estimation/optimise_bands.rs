@@ -77,22 +77,22 @@ pub struct OptimiseBands {
 }
 
 impl Default for OptimiseBands {
+    /// The optimiser's defaults ([`OptimiseSpec::default`]), so they are written once.
     fn default() -> Self {
+        let s = OptimiseSpec::default();
         OptimiseBands {
-            bands: 6,
-            training: vec!["ces99".into()],
-            held_out: vec!["rawtoaces_190".into(), "cri_tcs".into()],
-            exclude_colorchecker: true,
-            illuminants: ["D50", "D65", "A", "FL2", "FL11", "LED-B3"]
-                .map(String::from)
-                .to_vec(),
-            pairs: 300,
-            triples: 300,
-            centres_nm: (400.0, 700.0),
-            fwhm_nm: (10.0, 160.0),
-            ridge: 1e-6,
-            max_iters: 1000,
-            restarts: 1,
+            bands: s.bands,
+            training: s.training,
+            held_out: s.held_out,
+            exclude_colorchecker: s.exclude_colorchecker,
+            illuminants: s.illuminants,
+            pairs: s.pairs,
+            triples: s.triples,
+            centres_nm: s.centres_nm,
+            fwhm_nm: s.fwhm_nm,
+            ridge: s.ridge,
+            max_iters: s.max_iters,
+            restarts: s.restarts,
         }
     }
 }
