@@ -15,14 +15,6 @@ use std::process::Command;
 
 const NODE_LINES: usize = 300;
 
-/// Node files still over [`NODE_LINES`] (issue 22 is open until this is empty). Each must still
-/// be over, so the list can only shrink; a file not listed that grows over fails.
-const NOT_YET_THIN: &[&str] = &[
-    "nodes/src/estimation/evaluation.rs",
-    "nodes/src/evaluation/evaluation_report.rs",
-    "nodes/src/evaluation/relight_delta_e.rs",
-];
-
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .parent()
@@ -78,14 +70,7 @@ fn node_files_stay_within_their_size() {
         if is_node_file(p) {
             nodes += 1;
             let n = lines_without_tests(&text);
-            let listed = NOT_YET_THIN.contains(&p.to_string_lossy().as_ref());
-            if listed && n <= NODE_LINES {
-                problems.push(format!(
-                    "{}: {n} lines without its tests; remove it from NOT_YET_THIN",
-                    p.display()
-                ));
-            }
-            if n > NODE_LINES && !listed {
+            if n > NODE_LINES {
                 problems.push(format!(
                     "{}: node file of {n} lines without its tests (at most {NODE_LINES})",
                     p.display()

@@ -16,14 +16,14 @@
 use std::process::Command;
 
 use loo::loo_code_error;
-use specgraph_nodes::estimation::evaluation::{
-    colorchecker_wiener_report, projection_benchmark, virtual_band_table,
-};
+use projection::projection_benchmark;
+use specgraph_spectra::evaluation::estimation::{colorchecker_wiener_report, virtual_band_table};
 use synthetic::{hdr_benchmark, HdrResult};
 
 use crate::timing::repo;
 
 mod loo;
+mod projection;
 mod synthetic;
 
 /// The bracket size of the HDR comparison.

@@ -6,8 +6,8 @@
 use std::time::Instant;
 
 use specgraph_core::SpectralGrid;
-use specgraph_nodes::estimation::evaluation::virtual_band_table;
 use specgraph_nodes::estimation::optimise_bands::OptimiseBands;
+use specgraph_spectra::evaluation::estimation::virtual_band_table;
 
 fn main() -> Result<(), String> {
     for n in [4, 6, 8] {

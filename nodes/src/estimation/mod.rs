@@ -5,7 +5,6 @@
 
 // The maths is `specgraph_spectra::estimation`; re-exported for capture/ and trace/.
 pub use specgraph_spectra::estimation::{camera, wiener};
-pub mod evaluation;
 
 pub mod band_project;
 pub mod optimise_bands;

@@ -34,17 +34,14 @@ use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 use specgraph_core::{
-    Cell, ChannelLayout, EvalContext, Image, Inputs, LinearMap, Node, NodeError, Outputs, PortSpec,
-    PortType, Table, Value,
+    Cell, ChannelLayout, EvalContext, Image, Inputs, Node, NodeError, Outputs, PortSpec, PortType,
+    Table, Value,
 };
 
-use crate::colour::delta_e::{percentile, stats};
-use specgraph_spectra::colour::difference::delta_e_ciede2000;
-use specgraph_spectra::colour::lab::xyz_to_lab;
 use specgraph_spectra::colour::observer::Observer;
 use specgraph_spectra::colour::xyz::{Integration, TristimulusWeights};
-use specgraph_spectra::estimation::camera::is_identity;
-use specgraph_spectra::estimation::wiener::is_homogeneous;
+use specgraph_spectra::evaluation::relight::{delta_e_image, xyz_matrix};
+use specgraph_spectra::evaluation::statistics::{percentile, stats};
 
 use super::heatmap::{heatmap_png, HeatmapCaption};
 
@@ -91,142 +88,6 @@ pub const STATS_COLUMNS: [&str; 9] = [
     "p99",
     "max",
 ];
-
-/// How the stored channels of `image` become XYZ under `tw`: a 3×C matrix on the *stored*
-/// pixels (any pending map of the image is composed in, in f64, rather than materialised in f32).
-fn xyz_matrix(
-    image: &Image,
-    matrix: Option<&LinearMap>,
-    tw: &TristimulusWeights,
-    port: &str,
-) -> Result<LinearMap, NodeError> {
-    let grid = tw.grid;
-    let layout = image.logical_layout();
-    let weights = LinearMap {
-        input: ChannelLayout::Spectral(grid),
-        output: ChannelLayout::Xyz {
-            observer: String::new(),
-            white: tw.white,
-        },
-        data: tw.w.clone(),
-    };
-    let to_xyz = match matrix {
-        None => match layout {
-            ChannelLayout::Spectral(g) if *g == grid => weights,
-            ChannelLayout::Bands(b)
-                if b.grid == grid
-                    && is_identity(&specgraph_core::Sensitivity {
-                        output: layout.clone(),
-                        grid,
-                        data: b.sensitivity.clone(),
-                    }) =>
-            {
-                LinearMap {
-                    input: layout.clone(),
-                    ..weights
-                }
-            }
-            other => {
-                return Err(NodeError::invalid(format!(
-                    "input `{port}` is {} — not spectra on {grid} nor the `identity` virtual \
-                     camera's bands: connect `{port}_matrix` (its Wiener reconstruction)",
-                    other.describe()
-                )))
-            }
-        },
-        Some(m) => {
-            if is_homogeneous(m) {
-                return Err(NodeError::invalid(format!(
-                    "`{port}_matrix` is an affine (mean-centred) Wiener estimate; a render's \
-                     values scale with the light, so only a linear estimate (prior \
-                     `Training(centred: false)` or `Markov`) reconstructs them"
-                )));
-            }
-            if m.cols() != layout.channels() {
-                return Err(NodeError::invalid(format!(
-                    "`{port}_matrix` reads {} channels, `{port}` has {} ({})",
-                    m.cols(),
-                    layout.channels(),
-                    layout.describe()
-                )));
-            }
-            match &m.output {
-                ChannelLayout::Spectral(g) if *g == grid => weights.compose(m),
-                ChannelLayout::Xyz { white, .. } => {
-                    let same = white
-                        .iter()
-                        .zip(tw.white)
-                        .all(|(a, b)| (a - b).abs() <= 1e-6 * b.abs().max(1.0));
-                    if !same {
-                        return Err(NodeError::invalid(format!(
-                            "`{port}_matrix` gives XYZ relative to the white {white:?}, but the \
-                             illuminant's white is {:?}: it was built for another illuminant",
-                            tw.white
-                        )));
-                    }
-                    m.clone()
-                }
-                other => {
-                    return Err(NodeError::invalid(format!(
-                        "`{port}_matrix` must give spectra on {grid} or XYZ, it gives {}",
-                        other.describe()
-                    )))
-                }
-            }
-        }
-    };
-    Ok(match &image.pending {
-        Some(p) => to_xyz.compose(p),
-        None => to_xyz,
-    })
-}
-
-#[inline]
-fn apply3(m: &[f64], x: &[f32]) -> [f64; 3] {
-    let c = x.len();
-    [0, 1, 2].map(|r| {
-        m[r * c..(r + 1) * c]
-            .iter()
-            .zip(x)
-            .map(|(a, b)| a * f64::from(*b))
-            .sum()
-    })
-}
-
-/// Per-pixel ΔE00 of `test` against `reference` (None outside the object), and the reference's
-/// CIELAB lightness everywhere (for the heat map's context).
-pub fn delta_e_image(
-    reference: &Image,
-    ref_xyz: &LinearMap,
-    test: &Image,
-    test_xyz: &LinearMap,
-    mask: &[f32],
-    threshold: f64,
-    white: [f64; 3],
-) -> (Vec<Option<f64>>, Vec<f64>) {
-    use rayon::prelude::*;
-    let (cr, ct) = (reference.stored_channels(), test.stored_channels());
-    // One independent value per pixel, collected in pixel order: no float reduction crosses a
-    // parallel split, so the result is the same for any thread count.
-    let per_pixel: Vec<(Option<f64>, f64)> = (0..reference.pixels())
-        .into_par_iter()
-        .map(|p| {
-            let lab_r = xyz_to_lab(
-                apply3(&ref_xyz.data, &reference.data[p * cr..(p + 1) * cr]),
-                white,
-            );
-            let de = (f64::from(mask[p]) >= threshold).then(|| {
-                let lab_t = xyz_to_lab(
-                    apply3(&test_xyz.data, &test.data[p * ct..(p + 1) * ct]),
-                    white,
-                );
-                delta_e_ciede2000(lab_r, lab_t)
-            });
-            (de, lab_r[0])
-        })
-        .collect();
-    per_pixel.into_iter().unzip()
-}
 
 impl Node for RelightDeltaE {
     const TYPE: &'static str = "relight_delta_e";
@@ -330,8 +191,10 @@ impl Node for RelightDeltaE {
             inputs.linear_map_opt("reference_matrix")?,
             &tw,
             "reference",
-        )?;
-        let test_xyz = xyz_matrix(test, inputs.linear_map_opt("test_matrix")?, &tw, "test")?;
+        )
+        .map_err(|e| NodeError::invalid(e.to_string()))?;
+        let test_xyz = xyz_matrix(test, inputs.linear_map_opt("test_matrix")?, &tw, "test")
+            .map_err(|e| NodeError::invalid(e.to_string()))?;
         for (img, port) in [(reference, "reference"), (test, "test")] {
             if let Some(i) = img.data.iter().position(|v| !v.is_finite()) {
                 return Err(NodeError::invalid(format!(
@@ -414,8 +277,10 @@ impl Node for RelightDeltaE {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use specgraph_core::LinearMap;
     use specgraph_core::{Illuminant, SpectralGrid};
     use specgraph_spectra::colour::difference::delta_e_ciede2000 as ciede2000;
+    use specgraph_spectra::colour::lab::xyz_to_lab;
     use specgraph_spectra::estimation::camera::CameraSpec;
     use specgraph_spectra::estimation::training::builtin_set;
     use specgraph_spectra::estimation::wiener::{solve, Noise, Prior};

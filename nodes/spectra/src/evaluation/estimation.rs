@@ -1,28 +1,28 @@
 //! Quantitative checks of the estimation stage, shared by the tests and the benchmark command:
-//! Wiener estimation of the ColorChecker from simulated camera RGB, the N-band table, and the
-//! speed of Wiener + band projection on a large image.
+//! Wiener estimation of the ColorChecker from simulated camera RGB and the N-band table. (The
+//! speed of Wiener + band projection on a large image is the benchmark's own:
+//! `bench/src/capture/projection.rs`.)
 //!
 //! ΔE00 is `colour::difference::delta_e_ciede2000` (tested there on all 34 pairs of Sharma, Wu &
 //! Dalal 2005).
 
 use std::path::Path;
 
-use specgraph_core::{ChannelLayout, Image, SampleSet, SpectralGrid};
+use specgraph_types::{ChannelLayout, SampleSet, SpectralGrid};
 
-use specgraph_spectra::colour::difference::delta_e_ciede2000;
-use specgraph_spectra::colour::lab::xyz_to_lab;
-use specgraph_spectra::colour::observer::Observer;
-use specgraph_spectra::colour::xyz::TristimulusWeights;
-use specgraph_spectra::estimation::camera::CameraSpec;
-use specgraph_spectra::estimation::training::rms;
-pub use specgraph_spectra::estimation::training::{
+use crate::colour::difference::delta_e_ciede2000;
+use crate::colour::lab::xyz_to_lab;
+use crate::colour::observer::Observer;
+use crate::colour::xyz::TristimulusWeights;
+use crate::estimation::camera::CameraSpec;
+use crate::estimation::optimise::OptimiseSpec;
+use crate::estimation::training::rms;
+pub use crate::estimation::training::{
     builtin_set, colorchecker_free_training, training_set, without_colorchecker, EXCLUSION_RMS,
     TRAINING,
 };
-use specgraph_spectra::estimation::wiener::{
-    apply_to_image, apply_to_samples, solve, system_matrix, Noise, Prior,
-};
-use specgraph_spectra::spectral::illuminants::IlluminantSpec;
+use crate::estimation::wiener::{apply_to_samples, solve, system_matrix, Noise, Prior};
+use crate::spectral::illuminants::IlluminantSpec;
 
 /// Spectral RMSE and ΔE00 statistics of estimated spectra against the truth.
 #[derive(Clone, Debug, PartialEq)]
@@ -74,7 +74,7 @@ pub fn simulate_camera(
     camera: &str,
     illuminant: &str,
     set: &SampleSet,
-) -> Result<(specgraph_core::Sensitivity, Vec<f64>, SampleSet), String> {
+) -> Result<(specgraph_types::Sensitivity, Vec<f64>, SampleSet), String> {
     let ChannelLayout::Spectral(grid) = set.layout else {
         return Err("not spectral".into());
     };
@@ -181,7 +181,7 @@ pub fn virtual_band_errors(noise: Noise) -> Result<Vec<(String, String, ColourEr
     let mut out = Vec::new();
     for cam in BAND_CAMERAS {
         let s = CameraSpec::parse(cam)?.sensitivity(cam, &grid, Path::new("."))?;
-        let project = specgraph_core::LinearMap {
+        let project = specgraph_types::LinearMap {
             input: ChannelLayout::Spectral(grid),
             output: s.output.clone(),
             data: s.data.clone(),
@@ -219,12 +219,12 @@ pub fn optimised_band_errors() -> Result<Vec<(String, String, ColourErrors)>, St
     let cc = builtin_set("colorchecker_n_ohta", grid)?;
     let mut out = Vec::new();
     for &n in OPTIMISED_BANDS {
-        let node = super::optimise_bands::OptimiseBands {
+        let spec = OptimiseSpec {
             bands: n,
             ..Default::default()
         };
-        let o = node.optimise(grid, &|| false).map_err(|e| e.to_string())?;
-        let project = specgraph_core::LinearMap {
+        let o = spec.optimise(grid, &|| false).map_err(|e| e.to_string())?;
+        let project = specgraph_types::LinearMap {
             input: ChannelLayout::Spectral(grid),
             output: o.sensitivity.output.clone(),
             data: o.sensitivity.data.clone(),
@@ -261,104 +261,11 @@ pub fn virtual_band_table() -> Result<String, String> {
     Ok(s)
 }
 
-/// Timing of Wiener + band projection on a large RGB image.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ProjectionBench {
-    pub width: usize,
-    pub height: usize,
-    pub bands: usize,
-    /// Composing the maps and materialising the N-band result.
-    pub ms: f64,
-    /// memcpy of as many bytes as the N-band output.
-    pub memcpy_ms: f64,
-    pub ratio: f64,
-    /// Peak resident memory during the run (VmHWM after a reset), MiB; `None` off Linux.
-    pub peak_mib: Option<f64>,
-    pub output_mib: f64,
-    pub input_mib: f64,
-}
-
-fn reset_peak_rss() {
-    // Linux ≥ 4.0: writing 5 to clear_refs resets VmHWM to the current RSS.
-    let _ = std::fs::write("/proc/self/clear_refs", "5");
-}
-
-fn peak_rss_mib() -> Option<f64> {
-    let s = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
-    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb / 1024.0)
-}
-
-/// Wiener (Nikon D5100 under D65, Markov prior) + projection to `gaussian:6:420-670:50` of a
-/// `width`×`height` RGB image, materialised once; compared with a memcpy of the output bytes.
-/// The L-band image is never allocated: the peak memory stays near input + output.
-pub fn projection_benchmark(width: usize, height: usize) -> Result<ProjectionBench, String> {
-    let grid = SpectralGrid::DEFAULT;
-    let cam = CameraSpec::parse("builtin:nikon_d5100")?.sensitivity(
-        "builtin:nikon_d5100",
-        &grid,
-        Path::new("."),
-    )?;
-    let e = IlluminantSpec::parse("D65")
-        .and_then(|x| x.spd(&grid, Path::new(".")))
-        .map_err(|e| e.to_string())?;
-    let w = solve(
-        &cam,
-        Some(&e),
-        &Prior::Markov { rho: 0.98 },
-        None,
-        REPORT_NOISE,
-    )
-    .map_err(|e| e.to_string())?;
-    let v =
-        CameraSpec::parse(BAND_CAMERAS[0])?.sensitivity(BAND_CAMERAS[0], &grid, Path::new("."))?;
-    let project = specgraph_core::LinearMap {
-        input: ChannelLayout::Spectral(grid),
-        output: v.output.clone(),
-        data: v.data.clone(),
-    };
-    let n_px = width * height;
-    let rgb: Vec<f32> = (0..n_px * 3)
-        .map(|i| ((i * 2654435761) % 1000) as f32 / 1000.0)
-        .collect();
-    let img = Image::new(width, height, cam.output.clone(), rgb);
-    let input_mib = (n_px * 3 * 4) as f64 / 1048576.0;
-    let output_mib = (n_px * v.channels() * 4) as f64 / 1048576.0;
-
-    reset_peak_rss();
-    let t = std::time::Instant::now();
-    let estimated = apply_to_image(&w.to_linear_map(), &img);
-    let banded = estimated.then_linear(&project).materialize();
-    let ms = t.elapsed().as_secs_f64() * 1e3;
-    let peak_mib = peak_rss_mib();
-    if banded.stored_channels() != v.channels() {
-        return Err("projection produced the wrong channel count".into());
-    }
-    drop(banded);
-
-    let src = vec![1u8; n_px * v.channels() * 4];
-    let mut dst = vec![0u8; src.len()];
-    let t = std::time::Instant::now();
-    dst.copy_from_slice(&src);
-    let memcpy_ms = t.elapsed().as_secs_f64() * 1e3;
-    std::hint::black_box(&dst);
-    Ok(ProjectionBench {
-        width,
-        height,
-        bands: v.channels(),
-        ms,
-        memcpy_ms,
-        ratio: ms / memcpy_ms.max(1e-9),
-        peak_mib,
-        output_mib,
-        input_mib,
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::estimation::wiener::apply_to_image;
+    use specgraph_types::Image;
 
     #[test]
     fn wiener_estimation_of_the_colorchecker_from_nikon_rgb_meets_1_2_de00_under_d65() {
@@ -423,7 +330,7 @@ mod tests {
             .unwrap()
             .sensitivity("", &grid, Path::new("."))
             .unwrap();
-        let project = specgraph_core::LinearMap {
+        let project = specgraph_types::LinearMap {
             input: ChannelLayout::Spectral(grid),
             output: v.output.clone(),
             data: v.data.clone(),
@@ -442,8 +349,5 @@ mod tests {
         for (a, b) in fused.data.iter().zip(stepwise.data.iter()) {
             assert!((a - b).abs() < 1e-5);
         }
-        let b = projection_benchmark(256, 128).unwrap();
-        assert_eq!(b.bands, 6);
-        assert!(b.ms > 0.0 && b.memcpy_ms >= 0.0);
     }
 }
