@@ -159,13 +159,64 @@ fn validate_reports_missing_files_at_the_param_that_names_them() {
         r.stderr
     );
     assert_eq!(r.stderr.matches("cannot read").count(), 2, "{}", r.stderr);
-    // With the files there, the graph validates (contents are the run's business).
+    // With the files there, the graph validates (a spectral CSV must also parse, issue 28; an
+    // image's contents are the run's business).
     std::fs::write(
         d.path().join("paint.csv"),
-        "wavelength,a\n380,0.5\n780,0.5\n",
+        "wavelength_nm,a\n380,0.5\n780,0.5\n",
     )
     .unwrap();
     std::fs::create_dir_all(d.path().join("shots")).unwrap();
     std::fs::write(d.path().join("shots/a.jpg"), b"x").unwrap();
     specgraph(d.path(), &["validate", "g.ron"]).ok();
+}
+
+/// Issue 28: `optimise_bands` trains and validates on a user's spectra (`csv:`), and
+/// `validate` refuses, before anything runs, a set that does not exist, a file that does not
+/// parse as a spectral CSV, and a shipped name that does not exist (with the nearest name).
+#[test]
+fn validate_refuses_bad_optimise_bands_sets_before_the_run() {
+    let d = tempfile::tempdir().unwrap();
+    let graph = |training: &str, held_out: &str| {
+        format!(
+            "(nodes: [(id: \"bands\", type: \"optimise_bands\", params: (bands: 3, \
+             training: [\"{training}\"], held_out: [\"{held_out}\"], pairs: 10, triples: 10, \
+             max_iters: 20, restarts: 0, exclude_colorchecker: false))])\n"
+        )
+    };
+    let validate = |g: String| {
+        std::fs::write(d.path().join("g.ron"), g).unwrap();
+        specgraph(d.path(), &["validate", "g.ron"])
+    };
+    let r = validate(graph("csv:mine.csv", "cri_tcs"));
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(
+        r.stderr.contains("error[missing-file]") && r.stderr.contains("mine.csv"),
+        "{}",
+        r.stderr
+    );
+    std::fs::write(d.path().join("mine.csv"), "not,a\nspectral table\n").unwrap();
+    let r = validate(graph("csv:mine.csv", "cri_tcs"));
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(
+        r.stderr.contains("error[bad-file]") && r.stderr.contains("mine.csv"),
+        "{}",
+        r.stderr
+    );
+    let r = validate(graph("cri_tcs", "ces98"));
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(
+        r.stderr.contains("held_out `ces98`") && r.stderr.contains("ces99"),
+        "{}",
+        r.stderr
+    );
+    // A good CSV of the user's own validates and runs: its spectra are what the report
+    // counts (four samples, no products drawn from a set this small beyond the asked ones).
+    std::fs::write(
+        d.path().join("mine.csv"),
+        "wavelength_nm,a,b,c,d\n380,0.1,0.8,0.3,0.5\n580,0.5,0.2,0.6,0.5\n780,0.9,0.1,0.2,0.5\n",
+    )
+    .unwrap();
+    validate(graph("csv:mine.csv", "csv:mine.csv")).ok();
+    specgraph(d.path(), &["run", "g.ron", "--no-cache"]).ok();
 }

@@ -80,6 +80,7 @@ pub fn validate(args: &GraphArgs) -> u8 {
 pub fn check_files(g: &Graph) -> Result<(), graph::LoadError> {
     let mut diagnostics = Vec::new();
     for node in &g.nodes {
+        let found = diagnostics.len();
         // Declared files are resolved already (specgraph_core::files): checked as they are.
         for path in node.instance.file_dependencies(&g.base_dir) {
             let problem = match std::fs::File::open(&path) {
@@ -108,6 +109,22 @@ pub fn check_files(g: &Graph) -> Result<(), graph::LoadError> {
                     g.base_dir.display()
                 )),
             });
+        }
+        // Files that exist but do not parse (a spectral CSV a node needs whole).
+        if diagnostics.len() == found {
+            if let Err(problem) = node.instance.check_files(&g.base_dir) {
+                let span = node.span.clone();
+                let (line, col) = line_col(&g.source, span.start);
+                diagnostics.push(graph::Diagnostic {
+                    code: "bad-file",
+                    message: problem,
+                    node: Some(node.id.clone()),
+                    span: Some(span),
+                    line,
+                    col,
+                    help: None,
+                });
+            }
         }
     }
     if diagnostics.is_empty() {

@@ -399,6 +399,11 @@ pub trait NodeInstance: Send + Sync {
     fn file_dependencies(&self, _base_dir: &Path) -> Vec<PathBuf> {
         Vec::new()
     }
+    /// What `validate` checks of those files once they are found to exist: a node whose file
+    /// must parse (a spectral CSV) says here why it does not, before anything runs.
+    fn check_files(&self, _base_dir: &Path) -> Result<(), String> {
+        Ok(())
+    }
     fn evaluate(&self, ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError>;
     /// A shardable node (Step A) splits its evaluation into at most this many parts, each
     /// evaluated alone ([`NodeInstance::evaluate_shard`]) and joined by
@@ -444,6 +449,10 @@ pub trait Node: Serialize + DeserializeOwned + Default + Send + Sync + 'static {
     /// See [`NodeInstance::file_dependencies`].
     fn files(&self, _base_dir: &Path) -> Vec<PathBuf> {
         Vec::new()
+    }
+    /// See [`NodeInstance::check_files`].
+    fn check_files(&self, _base_dir: &Path) -> Result<(), String> {
+        Ok(())
     }
     fn evaluate(&self, ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError>;
     /// See [`NodeInstance::max_shards`].
@@ -618,6 +627,9 @@ impl<N: Node> NodeInstance for TypedInstance<N> {
     }
     fn file_dependencies(&self, base_dir: &Path) -> Vec<PathBuf> {
         self.0.files(base_dir)
+    }
+    fn check_files(&self, base_dir: &Path) -> Result<(), String> {
+        self.0.check_files(base_dir)
     }
     fn evaluate(&self, ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError> {
         let mut out = self.0.evaluate(ctx, inputs)?;

@@ -17,7 +17,7 @@ fn main() -> Result<(), String> {
             ..Default::default()
         };
         let o = node
-            .optimise(SpectralGrid::DEFAULT, &|| false)
+            .optimise(SpectralGrid::DEFAULT, std::path::Path::new(""), &|| false)
             .map_err(|e| e.to_string())?;
         println!(
             "N = {n}: {:.1} s; training mean ΔE00 {:.3} (start {:.3}), held-out {:.3}",

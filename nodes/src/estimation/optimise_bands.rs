@@ -29,8 +29,8 @@
 //! | param | default | meaning |
 //! |---|---|---|
 //! | `bands` | 6 | N (2..=16) |
-//! | `training` | `["ces99"]` | builtin reflectance sets the bands are trained on |
-//! | `held_out` | `["rawtoaces_190", "cri_tcs"]` | builtin sets the result is also reported on (not trained on) |
+//! | `training` | `["ces99"]` | reflectance sets the bands are trained on: shipped (`ces99`, or `builtin:ces99`) or a spectral CSV of your own (`csv:PATH`, relative to the graph) |
+//! | `held_out` | `["rawtoaces_190", "cri_tcs"]` | sets the result is also reported on (not trained on), named as `training` |
 //! | `exclude_colorchecker` | true | drop every training / held-out spectrum within 0.05 RMS of a ColorChecker patch |
 //! | `illuminants` | `["D50", "D65", "A", "FL2", "FL11", "LED-B3"]` | the lights of the objective |
 //! | `pairs`, `triples` | 300, 300 | products of two / three distinct reflectances (chosen by a fixed pseudo-random sequence) |
@@ -45,11 +45,15 @@
 //! `reconstruction` (W_v, L×N), `report` (Table: per band its centre and FWHM, then the mean and
 //! max ΔE00 per illuminant on the training and held-out sets, and those of the starting bands).
 
+use std::path::{Path, PathBuf};
+
 use serde::{Deserialize, Serialize};
 use specgraph_core::{
     EvalContext, Inputs, Node, NodeError, Outputs, PortSpec, PortType, SpectralGrid, Value,
 };
 use specgraph_spectra::estimation::optimise::{OptimiseError, OptimiseSpec};
+use specgraph_spectra::estimation::training::ReflectanceSource;
+use specgraph_spectra::spectral::table::SpectralTable;
 
 // The optimiser is `specgraph_spectra::estimation::optimise`; re-exported for its callers.
 pub use specgraph_spectra::estimation::optimise::{OptimisedBands, MAX_BANDS, MAX_PRODUCTS};
@@ -113,16 +117,32 @@ impl OptimiseBands {
             ridge: self.ridge,
             max_iters: self.max_iters,
             restarts: self.restarts,
+            base_dir: PathBuf::new(),
         }
     }
 
-    /// Run the optimisation on `grid` (`cancelled` is polled between restarts).
+    /// The `csv:` entries of `training` and `held_out`, resolved against `base_dir`.
+    fn csv_files(&self, base_dir: &Path) -> Vec<PathBuf> {
+        self.training
+            .iter()
+            .chain(&self.held_out)
+            .filter_map(|e| ReflectanceSource::parse(e).ok()?.file(base_dir))
+            .collect()
+    }
+
+    /// Run the optimisation on `grid`, `csv:` sets read relative to `base_dir` (`cancelled` is
+    /// polled between restarts).
     pub fn optimise(
         &self,
         grid: SpectralGrid,
+        base_dir: &Path,
         cancelled: &dyn Fn() -> bool,
     ) -> Result<OptimisedBands, NodeError> {
-        self.spec().optimise(grid, cancelled).map_err(|e| match e {
+        let spec = OptimiseSpec {
+            base_dir: base_dir.to_path_buf(),
+            ..self.spec()
+        };
+        spec.optimise(grid, cancelled).map_err(|e| match e {
             OptimiseError::Invalid(m) => NodeError::Invalid(m),
             OptimiseError::Cancelled => NodeError::Cancelled,
         })
@@ -159,8 +179,17 @@ impl Node for OptimiseBands {
     fn check(&self) -> Result<(), String> {
         self.spec().check()
     }
+    fn files(&self, base_dir: &Path) -> Vec<PathBuf> {
+        self.csv_files(base_dir)
+    }
+    fn check_files(&self, base_dir: &Path) -> Result<(), String> {
+        for path in self.csv_files(base_dir) {
+            SpectralTable::read(&path).map_err(|e| e.to_string())?;
+        }
+        Ok(())
+    }
     fn evaluate(&self, ctx: &EvalContext, _inputs: &Inputs) -> Result<Outputs, NodeError> {
-        let o = self.optimise(ctx.grid, &|| ctx.cancelled())?;
+        let o = self.optimise(ctx.grid, &ctx.base_dir, &|| ctx.cancelled())?;
         let table = o.table();
         Ok(
             Outputs::one("sensitivity", Value::Sensitivity(o.sensitivity))
@@ -190,7 +219,7 @@ mod tests {
         n.centres_nm = (400.0, 700.0);
         n.training = vec!["nope".into()];
         let e = n
-            .optimise(SpectralGrid::DEFAULT, &|| false)
+            .optimise(SpectralGrid::DEFAULT, Path::new(""), &|| false)
             .err()
             .unwrap()
             .to_string();

@@ -97,6 +97,12 @@ impl Node for Spectra {
             _ => Vec::new(),
         }
     }
+    fn check_files(&self, base_dir: &std::path::Path) -> Result<(), String> {
+        for path in self.files(base_dir) {
+            SpectralTable::read(&path).map_err(|e| e.to_string())?;
+        }
+        Ok(())
+    }
 
     fn evaluate(&self, ctx: &EvalContext, _inputs: &Inputs) -> Result<Outputs, NodeError> {
         let owned;

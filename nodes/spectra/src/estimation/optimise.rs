@@ -2,6 +2,8 @@
 //! reconstruction W_v chosen by Nelder–Mead (argmin) to minimise the mean ΔE00 of relighting
 //! training reflectances and their products (the model: [`super::bands_model`]).
 
+use std::path::{Path, PathBuf};
+
 use argmin::core::{Executor, State};
 use argmin::solver::neldermead::NelderMead;
 use specgraph_types::{
@@ -11,7 +13,7 @@ use specgraph_types::{
 use super::bands_model::{errors, lights, mean_of, Problem};
 use super::camera::gaussian_bands;
 use super::products::Products;
-use super::training::{training_set, without_colorchecker};
+use super::training::{training_set, without_colorchecker, ReflectanceSource};
 use crate::spectral::illuminants::IlluminantSpec;
 
 /// What the optimiser is asked (the `optimise_bands` node's params; see its module doc).
@@ -29,6 +31,8 @@ pub struct OptimiseSpec {
     pub ridge: f64,
     pub max_iters: u64,
     pub restarts: usize,
+    /// The folder `csv:` entries of `training` and `held_out` are relative to (the graph's).
+    pub base_dir: PathBuf,
 }
 
 impl Default for OptimiseSpec {
@@ -49,6 +53,7 @@ impl Default for OptimiseSpec {
             ridge: 1e-6,
             max_iters: 1000,
             restarts: 1,
+            base_dir: PathBuf::new(),
         }
     }
 }
@@ -87,9 +92,14 @@ pub struct OptimisedBands {
     pub held_out_samples: usize,
 }
 
-fn load_sets(names: &[String], grid: SpectralGrid, exclude: bool) -> Result<SampleSet, String> {
+fn load_sets(
+    names: &[String],
+    grid: SpectralGrid,
+    exclude: bool,
+    base_dir: &Path,
+) -> Result<SampleSet, String> {
     let refs: Vec<&str> = names.iter().map(String::as_str).collect();
-    let set = training_set(&refs, grid)?;
+    let set = training_set(&refs, grid, base_dir)?;
     if exclude {
         Ok(without_colorchecker(&set, grid)?.0)
     } else {
@@ -108,6 +118,11 @@ impl OptimiseSpec {
         }
         if self.training.is_empty() {
             return Err("training names no reflectance set".into());
+        }
+        for (list, entries) in [("training", &self.training), ("held_out", &self.held_out)] {
+            for e in entries {
+                ReflectanceSource::parse(e).map_err(|m| format!("{list} `{e}`: {m}"))?;
+            }
         }
         if self.illuminants.is_empty() {
             return Err("illuminants is empty".into());
@@ -139,8 +154,13 @@ impl OptimiseSpec {
     ) -> Result<OptimisedBands, OptimiseError> {
         self.check().map_err(invalid)?;
         let n = self.bands;
-        let train_set =
-            load_sets(&self.training, grid, self.exclude_colorchecker).map_err(invalid)?;
+        let train_set = load_sets(
+            &self.training,
+            grid,
+            self.exclude_colorchecker,
+            &self.base_dir,
+        )
+        .map_err(invalid)?;
         if train_set.len() < n {
             return Err(invalid(format!(
                 "{} training spectra for {n} bands: too few",
@@ -211,8 +231,13 @@ impl OptimiseSpec {
             .map(|(_, _, e)| e)
             .unwrap_or_default();
 
-        let held_set =
-            load_sets(&self.held_out, grid, self.exclude_colorchecker).map_err(invalid)?;
+        let held_set = load_sets(
+            &self.held_out,
+            grid,
+            self.exclude_colorchecker,
+            &self.base_dir,
+        )
+        .map_err(invalid)?;
         let held = Products::new(&held_set, self.pairs, self.triples);
         let held_lights = lights(&self.illuminants, &grid, &held).map_err(invalid)?;
         let held_e = if !held.terms.is_empty() {
@@ -340,7 +365,7 @@ mod tests {
         // Brute force: every product sample is Π r_k at every wavelength, and its band values
         // are Π (S r_k) per band.
         let grid = SpectralGrid::DEFAULT;
-        let set = load_sets(&["cri_tcs".into()], grid, false).unwrap();
+        let set = load_sets(&["cri_tcs".into()], grid, false, Path::new("")).unwrap();
         let p = Products::new(&set, 5, 5);
         assert_eq!(p.len(), set.len() + 10);
         let l = grid.len();
@@ -367,7 +392,7 @@ mod tests {
         // products of spectra, so B = R and W (the projection onto R's row space, up to the
         // tiny ridge) gives every training product back: ΔE00 = 0 to rounding.
         let grid = SpectralGrid::DEFAULT;
-        let set = load_sets(&["cri_tcs".into()], grid, false).unwrap();
+        let set = load_sets(&["cri_tcs".into()], grid, false, Path::new("")).unwrap();
         let p = Products::new(&set, 20, 20);
         let l = grid.len();
         let s: Vec<f64> = (0..l * l)
@@ -378,6 +403,58 @@ mod tests {
         let lights = lights(&["FL11".into()], &grid, &p).unwrap();
         let e = errors(&p, &lights, &s, &w, l, l);
         assert!(e[0].1 < 1e-3, "{e:?}");
+    }
+
+    #[test]
+    fn a_users_csv_trains_exactly_as_the_same_shipped_set() {
+        // Round trip (issue 28): the CIE 13.3 TCS file the crate ships, given back as a user's
+        // `csv:` file relative to a folder, is the same spectra, so the optimiser finds the same
+        // bands bit for bit, trained and held out on it.
+        let dir = std::env::temp_dir().join(format!("specgraph-csv-train-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(
+            dir.join("tcs.csv"),
+            include_str!("../../data/reflectance_cri_tcs01_14_cie1995_360_830_5nm.csv"),
+        )
+        .unwrap();
+        let base = OptimiseSpec {
+            training: vec!["cri_tcs".into()],
+            held_out: vec!["cri_tcs".into()],
+            exclude_colorchecker: false,
+            ..small(3)
+        };
+        let user = OptimiseSpec {
+            training: vec!["csv:tcs.csv".into()],
+            held_out: vec!["csv:tcs.csv".into()],
+            base_dir: dir.clone(),
+            ..base.clone()
+        };
+        let a = base.optimise(SpectralGrid::DEFAULT, &|| false).unwrap();
+        let b = user.optimise(SpectralGrid::DEFAULT, &|| false).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert_eq!(a.sensitivity.data, b.sensitivity.data);
+        assert_eq!(a.reconstruction.data, b.reconstruction.data);
+        assert_eq!(a.training_mean, b.training_mean);
+        assert_eq!(a.held_out_mean, b.held_out_mean);
+        // 14 TCS spectra, then `small`'s 60 pairs and 60 triples of them.
+        assert_eq!((b.training_samples, b.held_out_samples), (134, 134));
+        // A missing file is an error naming it; an unknown shipped name is caught by `check`.
+        let missing = OptimiseSpec {
+            training: vec!["csv:nowhere.csv".into()],
+            ..user
+        };
+        let e = missing
+            .optimise(SpectralGrid::DEFAULT, &|| false)
+            .err()
+            .unwrap();
+        assert!(e.to_string().contains("nowhere.csv"), "{e}");
+        let e = OptimiseSpec {
+            held_out: vec!["ces98".into()],
+            ..small(3)
+        }
+        .check()
+        .unwrap_err();
+        assert!(e.contains("held_out `ces98`") && e.contains("ces99"), "{e}");
     }
 
     #[test]

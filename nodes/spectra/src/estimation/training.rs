@@ -1,11 +1,14 @@
 //! Training sets for the Wiener prior and the optimised bands: the shipped reflectance sets on
 //! a grid, concatenated, and the ColorChecker-free cut.
 
+use std::path::{Path, PathBuf};
+
 use specgraph_types::{ChannelLayout, SampleSet, SpectralGrid};
 
 use crate::spectral::builtin;
 use crate::spectral::data;
 use crate::spectral::resample::Interpolation;
+use crate::spectral::table::SpectralTable;
 
 /// A shipped reflectance set on `grid`: exactly what the `spectra` node gives for
 /// `builtin:<name>` (all samples, Sprague, attr `source`), without the node.
@@ -28,11 +31,78 @@ pub fn builtin_set(name: &str, grid: SpectralGrid) -> Result<SampleSet, String> 
     Ok(set)
 }
 
-/// Several builtin sets concatenated into one training set.
-pub fn training_set(names: &[&str], grid: SpectralGrid) -> Result<SampleSet, String> {
+/// Where a reflectance set of a training or held-out list comes from: a shipped set
+/// (`builtin:NAME`, or the bare `NAME` the lists have always taken) or a user's spectral CSV
+/// (`csv:PATH`, relative to the folder [`ReflectanceSource::load`] is given: the graph's).
+#[derive(Clone, Debug, PartialEq)]
+pub enum ReflectanceSource {
+    Builtin(String),
+    Csv(PathBuf),
+}
+
+impl ReflectanceSource {
+    /// Parse a list entry; an unknown builtin name is an error with the nearest name.
+    pub fn parse(entry: &str) -> Result<ReflectanceSource, String> {
+        if let Some(p) = entry.strip_prefix("csv:") {
+            if p.is_empty() {
+                return Err("`csv:` names no file".into());
+            }
+            return Ok(ReflectanceSource::Csv(p.into()));
+        }
+        let name = entry.strip_prefix("builtin:").unwrap_or(entry);
+        if builtin::reflectance_file(name).is_none() {
+            let names = builtin::REFLECTANCE_SETS.iter().map(|(n, _, _)| *n);
+            let hint = specgraph_types::suggest::nearest(name, names)
+                .map(|n| format!(" (did you mean `{n}`?)"))
+                .unwrap_or_default();
+            return Err(format!(
+                "unknown builtin spectra `{name}`{hint}; a file of your own is `csv:PATH`"
+            ));
+        }
+        Ok(ReflectanceSource::Builtin(name.into()))
+    }
+
+    /// The file a `csv:` entry reads, resolved against `base_dir`; none for a shipped set.
+    pub fn file(&self, base_dir: &Path) -> Option<PathBuf> {
+        match self {
+            ReflectanceSource::Builtin(_) => None,
+            ReflectanceSource::Csv(p) => Some(specgraph_types::files::resolve(base_dir, p)),
+        }
+    }
+
+    /// The set on `grid`: a CSV (resolved against `base_dir`) as the `spectra` node reads it
+    /// (Sprague where its step is uniform, linear otherwise), a shipped set as [`builtin_set`].
+    pub fn load(&self, grid: SpectralGrid, base_dir: &Path) -> Result<SampleSet, String> {
+        match self {
+            ReflectanceSource::Builtin(name) => builtin_set(name, grid),
+            ReflectanceSource::Csv(p) => {
+                let path = specgraph_types::files::resolve(base_dir, p);
+                let table = SpectralTable::read(&path).map_err(|e| e.to_string())?;
+                table.check_overlap(&grid).map_err(|e| e.to_string())?;
+                let mut values = Vec::with_capacity(table.names.len() * grid.len());
+                for j in 0..table.names.len() {
+                    values.extend(table.resampled(j, &grid, Interpolation::Sprague));
+                }
+                let mut set =
+                    SampleSet::new(ChannelLayout::Spectral(grid), table.names.clone(), values);
+                set.attrs
+                    .insert("source".into(), format!("csv:{}", p.display()));
+                Ok(set)
+            }
+        }
+    }
+}
+
+/// Several reflectance sets (each a [`ReflectanceSource`] entry) concatenated into one
+/// training set, each sample named `entry/sample`; `csv:` paths are relative to `base_dir`.
+pub fn training_set(
+    names: &[&str],
+    grid: SpectralGrid,
+    base_dir: &Path,
+) -> Result<SampleSet, String> {
     let mut all = SampleSet::new(ChannelLayout::Spectral(grid), Vec::new(), Vec::new());
     for n in names {
-        let s = builtin_set(n, grid)?;
+        let s = ReflectanceSource::parse(n)?.load(grid, base_dir)?;
         all.names.extend(s.names.iter().map(|x| format!("{n}/{x}")));
         all.data.extend_from_slice(&s.data);
     }
@@ -52,7 +122,7 @@ pub const EXCLUSION_RMS: f64 = 0.05;
 /// than that. CQS VS is left out (VS1 is 0.007 RMS from the ColorChecker's red). Returns the set
 /// and how many spectra the cut removed.
 pub fn colorchecker_free_training(grid: SpectralGrid) -> Result<(SampleSet, usize), String> {
-    without_colorchecker(&training_set(TRAINING, grid)?, grid)
+    without_colorchecker(&training_set(TRAINING, grid, Path::new(""))?, grid)
 }
 
 /// `all` minus every spectrum within [`EXCLUSION_RMS`] of a ColorChecker patch (N. Ohta or
