@@ -16,6 +16,9 @@ pub struct GraphArgs {
     pub plugins: Vec<PathBuf>,
 }
 
+/// Most worker threads `-j` takes.
+pub const MAX_THREADS: u64 = 1024;
+
 /// Options of `run` and `watch`.
 #[derive(clap::Args, Clone, Debug)]
 pub struct RunArgs {
@@ -49,11 +52,14 @@ pub struct RunArgs {
     /// Do not read or write the disk cache.
     #[arg(long)]
     pub no_cache: bool,
-    /// Write per-node statistics as JSON.
-    #[arg(long, value_name = "FILE")]
+    /// Write per-node statistics as JSON (`-`: to stdout, the summary line then on stderr).
+    /// Only a regular file is replaced: a symlink, FIFO or device there is an error.
+    #[arg(long, value_name = "FILE|-")]
     pub stats_json: Option<PathBuf>,
-    /// Worker threads (default: one per core).
-    #[arg(short = 'j', long = "threads", value_name = "THREADS")]
+    /// Worker threads (default, or 0: one per core), at most 1024: `-j 100000` spent minutes
+    /// starting threads and a count near 2^64 never started.
+    #[arg(short = 'j', long = "threads", value_name = "THREADS",
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(0..=MAX_THREADS))]
     pub threads: Option<usize>,
     /// Only produce these nodes (and what they need); default: every sink.
     #[arg(long = "target", value_name = "ID")]

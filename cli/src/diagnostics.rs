@@ -32,7 +32,7 @@ pub fn render_load_error(e: &LoadError) -> String {
         if let (Some(span), true) = (&d.span, d.line > 0) {
             out += &snippet(&e.text, span.clone(), d.line);
         }
-        if let Some(h) = &d.help {
+        if let Some(h) = d.help_text() {
             out += &format!("   = help: {h}\n");
         }
     }
@@ -63,16 +63,47 @@ fn snippet(text: &str, span: std::ops::Range<usize>, first_line: usize) -> Strin
         }
         let raw_len = line.len();
         let line = line.strip_suffix('\r').unwrap_or(line);
-        out += &format!(" {number:>width$} | {line}\n");
         // The part of this line inside the span, in chars (as editors count columns).
         let from = start.max(offset) - offset;
         let to = (end.min(offset + line.len()).max(start.max(offset))) - offset;
         let lead = line.get(..from).map_or(0, |s| s.chars().count());
         let marked = line.get(from..to).map_or(0, |s| s.chars().count()).max(1);
+        let (shown, lead, marked) = window(line, lead, marked);
+        out += &format!(" {number:>width$} | {shown}\n");
         out += &format!(" {pad} | {}{}\n", " ".repeat(lead), "^".repeat(marked));
         offset += raw_len + 1;
     }
     out
+}
+
+/// Most characters of a source line shown; a longer line (a 1 MB string param, 100 000 `[`)
+/// is shown around the span, `…` marking what is left out.
+const MAX_LINE_CHARS: usize = 160;
+/// Characters shown before the span's start on a cut line.
+const CONTEXT_BEFORE: usize = 40;
+
+/// `line` cut to at most [`MAX_LINE_CHARS`] characters around the span that starts `lead`
+/// characters in and is `marked` long; the span's start and length within what is shown.
+fn window(line: &str, lead: usize, marked: usize) -> (String, usize, usize) {
+    let total = line.chars().count();
+    if total <= MAX_LINE_CHARS {
+        return (line.to_string(), lead, marked);
+    }
+    let first = lead.saturating_sub(CONTEXT_BEFORE).min(total);
+    let last = (first + MAX_LINE_CHARS).min(total);
+    let mut shown: String = line.chars().skip(first).take(last - first).collect();
+    let before = usize::from(first > 0);
+    if first > 0 {
+        shown.insert(0, '…');
+    }
+    if last < total {
+        shown.push('…');
+    }
+    let lead = lead - first + before;
+    let marked = marked
+        .min(last.saturating_sub(lead - before + first))
+        .max(1);
+    (shown, lead, marked)
 }
 
 fn floor_boundary(text: &str, offset: usize) -> usize {

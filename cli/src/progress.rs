@@ -8,6 +8,8 @@ pub struct Progress {
     bar: ProgressBar,
     /// Print one line per finished node (off in watch mode, which prints its own summary).
     pub lines: bool,
+    /// The per-node lines on stderr (stdout is `--stats-json -`'s).
+    pub lines_on_stderr: bool,
 }
 
 impl Progress {
@@ -16,7 +18,11 @@ impl Progress {
         if let Ok(style) = ProgressStyle::with_template("{bar:30} {pos}/{len} nodes {msg}") {
             bar.set_style(style);
         }
-        Progress { bar, lines }
+        Progress {
+            bar,
+            lines,
+            lines_on_stderr: false,
+        }
     }
     pub fn finish(&self) {
         self.bar.finish_and_clear();
@@ -45,7 +51,10 @@ impl RunObserver for Progress {
         self.bar.inc(1);
         self.bar.set_message(r.id.clone());
         if self.lines {
-            self.bar.suspend(|| println!("{}", status_line(r)));
+            match self.lines_on_stderr {
+                true => self.bar.suspend(|| eprintln!("{}", status_line(r))),
+                false => self.bar.suspend(|| println!("{}", status_line(r))),
+            }
         }
     }
 }

@@ -37,8 +37,9 @@ pub struct RelightArgs {
     /// PNG bits per channel: 8 or 16.
     #[arg(long, default_value_t = 8)]
     pub bits: u32,
-    /// The PNG to write (atomically).
-    #[arg(short = 'o', long = "output", value_name = "PNG")]
+    /// The PNG to write (atomically; only a regular file is replaced), or `-` for stdout (the
+    /// summary line then goes to stderr).
+    #[arg(short = 'o', long = "output", value_name = "PNG|-")]
     pub output: PathBuf,
 }
 
@@ -87,7 +88,7 @@ pub fn relight(args: &RelightArgs) -> u8 {
             for w in &r.warnings {
                 eprintln!("warning: {w}");
             }
-            println!(
+            let line = format!(
                 "relit {} ({}×{}, {} channels) under {} → {} ({} of {} pixels out of gamut)",
                 args.file.display(),
                 r.width,
@@ -98,6 +99,11 @@ pub fn relight(args: &RelightArgs) -> u8 {
                 r.out_of_gamut,
                 r.width * r.height
             );
+            // With `-o -` stdout is the PNG: the summary goes to stderr.
+            match args.output.as_os_str() == "-" {
+                true => eprintln!("{line}"),
+                false => println!("{line}"),
+            }
             0
         }
         Err(e) => {

@@ -3,12 +3,13 @@
 use std::path::Path;
 
 use specgraph_core::exec::{Engine, ShardMode};
+use specgraph_core::files;
 use specgraph_core::graph::{self, Graph};
 
 use crate::args::{GraphArgs, RunArgs};
 use crate::diagnostics::print_load_error;
 use crate::progress::Progress;
-use crate::run_steps::{finish_run, load, open_cache, registry, run_options};
+use crate::run_steps::{finish_run, is_stdout, load, open_cache, registry, run_options};
 
 pub fn run(args: &RunArgs) -> u8 {
     let reg = match registry(&args.graph.plugins) {
@@ -43,7 +44,8 @@ pub fn run(args: &RunArgs) -> u8 {
         return 2;
     }
     let engine = Engine::with_layers(layers);
-    let progress = Progress::new(true);
+    let mut progress = Progress::new(true);
+    progress.lines_on_stderr = args.stats_json.as_deref().is_some_and(is_stdout);
     let report = engine.run(&graph, &opts, &progress);
     progress.finish();
     match report {
@@ -82,16 +84,19 @@ pub fn check_files(g: &Graph) -> Result<(), graph::LoadError> {
     for node in &g.nodes {
         // Declared files are resolved already (specgraph_core::files): checked as they are.
         for path in node.instance.file_dependencies(&g.base_dir) {
-            let problem = match std::fs::File::open(&path) {
-                Ok(file) => match file.metadata() {
-                    Ok(m) if m.is_dir() => Some("is a folder, not a file".to_string()),
-                    Ok(_) => None,
-                    Err(e) => Some(e.to_string()),
-                },
-                Err(_) if path.to_string_lossy().contains(['*', '?', '[']) => {
+            // Opened as the nodes will read them: a FIFO or a device is a problem here, at
+            // once (a plain open of a FIFO would block validate).
+            let problem = match files::open_limited(&path, files::MAX_DIGEST_BYTES) {
+                Ok(_) => None,
+                Err(files::ReadError::NotAFile {
+                    what: "a folder", ..
+                }) => Some("is a folder, not a file".to_string()),
+                Err(files::ReadError::Io { .. })
+                    if path.to_string_lossy().contains(['*', '?', '[']) =>
+                {
                     Some("no file matches this pattern".to_string())
                 }
-                Err(e) => Some(e.to_string()),
+                Err(e) => Some(e.reason()),
             };
             let Some(problem) = problem else { continue };
             let span = name_span(&g.source, node.span.clone(), &path, &g.base_dir);

@@ -2,11 +2,13 @@
 //! the registry with its plugins, `--set` overrides, loading, the cache, the run options, and
 //! the report at the end.
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use specgraph_core::cache::Layers;
+use specgraph_core::excerpt::shorten_quotes;
 use specgraph_core::exec::{NodeStatus, RunOptions, RunReport, ShardMode};
-use specgraph_core::graph::{self, Graph, Override};
+use specgraph_core::graph::{self, Graph, Override, MAX_MESSAGE_CHARS};
 use specgraph_core::Registry;
 
 use crate::args::{GraphArgs, RunArgs};
@@ -83,17 +85,24 @@ pub fn run_options(args: &RunArgs) -> RunOptions {
     }
 }
 
+/// Whether an output path is `-`, standard output.
+pub fn is_stdout(p: &Path) -> bool {
+    p.as_os_str() == "-"
+}
+
 /// Print a run's warnings and summary, write its stats; the exit code.
 pub fn finish_run(report: &RunReport, args: &RunArgs) -> u8 {
     for n in &report.nodes {
+        // A node's message may quote an input (a CSV cell, a param): cut to an excerpt.
+        let cut = |m: &str| shorten_quotes(m, MAX_MESSAGE_CHARS).into_owned();
         for note in &n.notes {
-            eprintln!("note: node `{}`: {note}", n.id);
+            eprintln!("note: node `{}`: {}", n.id, cut(note));
         }
         for w in &n.warnings {
-            eprintln!("warning: node `{}`: {w}", n.id);
+            eprintln!("warning: node `{}`: {}", n.id, cut(w));
         }
         if let NodeStatus::Failed(m) = &n.status {
-            eprintln!("error: node `{}` ({}): {m}", n.id, n.type_name);
+            eprintln!("error: node `{}` ({}): {}", n.id, n.type_name, cut(m));
         }
     }
     let count = |w: &str| report.nodes.iter().filter(|n| n.status.word() == w).count();
@@ -108,7 +117,7 @@ pub fn finish_run(report: &RunReport, args: &RunArgs) -> u8 {
         .iter()
         .map(|(url, k)| format!(" ({k} from {url})"))
         .collect();
-    println!(
+    let summary = format!(
         "{} computed, {} cached{from}, {} failed, {} skipped in {:.1} ms",
         count("computed"),
         count("cached"),
@@ -116,11 +125,25 @@ pub fn finish_run(report: &RunReport, args: &RunArgs) -> u8 {
         count("skipped"),
         report.total_ms
     );
-    if let Some(p) = &args.stats_json {
-        if let Err(e) = specgraph_core::atomic::write_atomic(p, report.stats_json().as_bytes()) {
-            eprintln!("error: {}: cannot write stats: {e}", p.display());
-            return 2;
+    match args.stats_json.as_deref() {
+        // `--stats-json -`: the JSON alone on stdout (for a pipe), the summary on stderr.
+        Some(p) if is_stdout(p) => {
+            eprintln!("{summary}");
+            let mut out = std::io::stdout().lock();
+            if let Err(e) = writeln!(out, "{}", report.stats_json()).and_then(|()| out.flush()) {
+                eprintln!("error: cannot write stats to stdout: {e}");
+                return 2;
+            }
         }
+        Some(p) => {
+            println!("{summary}");
+            let json = report.stats_json();
+            if let Err(e) = specgraph_core::atomic::write_atomic(p, json.as_bytes()) {
+                eprintln!("error: {}: cannot write stats: {e}", p.display());
+                return 2;
+            }
+        }
+        None => println!("{summary}"),
     }
     u8::from(report.failed())
 }

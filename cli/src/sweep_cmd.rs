@@ -17,7 +17,7 @@ use specgraph_core::Registry;
 use crate::args::RunArgs;
 use crate::diagnostics::print_load_error;
 use crate::progress::Progress;
-use crate::run_steps::{finish_run, open_cache, overrides, run_options};
+use crate::run_steps::{finish_run, is_stdout, open_cache, overrides, run_options};
 
 /// A PNG sink's id, its path, and the (label, file) of each value's image.
 type Sheet = (String, PathBuf, Vec<(String, PathBuf)>);
@@ -74,7 +74,11 @@ pub fn sweep(args: &RunArgs, reg: &Registry, spec: &str) -> u8 {
         let report = engine.run(&g, &run_options(args), &progress);
         progress.finish();
         let mut one = args.clone();
-        one.stats_json = args.stats_json.as_ref().map(|p| with_suffix(p, tag));
+        // `-` stays stdout: each run's JSON follows its `==` line.
+        one.stats_json = args.stats_json.as_ref().map(|p| match is_stdout(p) {
+            true => p.clone(),
+            false => with_suffix(p, tag),
+        });
         let code = match report {
             Ok(r) => finish_run(&r, &one),
             Err(e) => {

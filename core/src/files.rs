@@ -21,7 +21,14 @@ use std::path::Path;
 
 use crate::cache::Hash;
 
-pub use specgraph_types::files::{absolute, graph_dir, resolve};
+pub use specgraph_types::files::{
+    absolute, graph_dir, open_limited, read_limited, read_text_limited, resolve, LimitedFile,
+    ReadError,
+};
+
+/// Largest file hashed for a key: the largest any reader takes (an EXR, a mesh); a larger
+/// one is unreadable here and its node's own read says why.
+pub const MAX_DIGEST_BYTES: u64 = 16 << 30;
 
 /// What a declared file contributes to a cache key.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -35,12 +42,10 @@ pub enum FileDigest {
 /// The digest of the file at `path` (already resolved), hashed as it streams so a large mesh
 /// is never held whole for its key.
 pub fn digest(path: &Path) -> FileDigest {
-    let Ok(mut f) = std::fs::File::open(path) else {
+    // A FIFO or a device is unreadable, at once (a plain open of a FIFO blocks the run).
+    let Ok(mut f) = open_limited(path, MAX_DIGEST_BYTES) else {
         return FileDigest::Unreadable;
     };
-    if !f.metadata().is_ok_and(|m| m.is_file()) {
-        return FileDigest::Unreadable;
-    }
     let mut h = blake3::Hasher::new();
     let mut buf = vec![0u8; 1 << 16];
     loop {

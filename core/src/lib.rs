@@ -9,7 +9,7 @@ pub mod registry;
 
 // The vocabulary lives in specgraph-types (so the maths crates need not depend on the
 // engine); these re-exports keep `specgraph_core::value::Image`, `specgraph_core::atomic` … .
-pub use specgraph_types::{atomic, grid, raw, suggest, value};
+pub use specgraph_types::{atomic, excerpt, grid, raw, suggest, value};
 
 pub use grid::SpectralGrid;
 pub use node::{

@@ -27,7 +27,7 @@ pub(super) fn graph_error_value<'py>(
     let mut lines = Vec::new();
     for d in &e.diagnostics {
         lines.push(d.header(&path));
-        if let Some(h) = &d.help {
+        if let Some(h) = d.help_text() {
             lines.push(format!("  help: {h}"));
         }
         let p = PyDict::new(py);
@@ -44,12 +44,14 @@ pub(super) fn graph_error_value<'py>(
     err_type(py, "GraphError")?.call1((lines.join("\n"), problems))
 }
 
-/// A bad cap is the caller's value (ValueError); a store that cannot be opened is the
+/// A bad cap or a malformed cache URL is the caller's value (ValueError); a store that cannot be opened is the
 /// machine's state (RuntimeError), as a disk cache that could not be opened was before. The
 /// text is the CLI's.
 pub(super) fn policy_error(e: CachePolicyError) -> PyErr {
     match e {
-        CachePolicyError::Size(_) => PyValueError::new_err(e.to_string()),
+        CachePolicyError::Size(_) | CachePolicyError::Url(_) => {
+            PyValueError::new_err(e.to_string())
+        }
         _ => PyRuntimeError::new_err(e.to_string()),
     }
 }

@@ -23,6 +23,7 @@ use specgraph_core::cache::{CacheError, Layers, Store};
 
 pub use specgraph_core::cache::disk::DEFAULT_CAP;
 
+use crate::cache_url::{check_url, looks_like_url, CacheUrlError};
 use crate::size::{parse_size, SizeError};
 
 /// The environment variable that gives the disk cache's cap when no option does.
@@ -65,6 +66,9 @@ pub enum CachePolicyError {
     Store(#[from] CacheError),
     #[error("{url}: this specgraph was built without the remote cache (cargo feature `remote`)")]
     NoRemote { url: String },
+    /// A URL-looking `--cache` that is not `s3://bucket/prefix` (never taken as a folder).
+    #[error(transparent)]
+    Url(#[from] CacheUrlError),
 }
 
 impl CacheConfig {
@@ -84,7 +88,10 @@ impl CacheConfig {
             return Ok(CachePolicy::Off);
         }
         let cap = cache_cap(self.cache_size.as_deref(), env)?;
-        let remote = self.cache.as_deref().and_then(remote_url);
+        let remote = match self.cache.as_deref().and_then(remote_url) {
+            Some(url) => Some(check_url(url)?),
+            None => None,
+        };
         let local = match (&remote, &self.cache, &self.local_cache) {
             (Some(_), _, Some(d)) | (None, Some(d), _) => d.clone(),
             _ => default_cache_dir(graph_path),
@@ -127,14 +134,18 @@ pub fn default_cache_dir(graph_path: &Path) -> PathBuf {
         .join(".specgraph-cache")
 }
 
-/// The URL when `cache` names an object store (`s3://…`), None for a folder.
+/// The URL when `cache` names an object store, None for a folder. Every URL-looking value
+/// (`scheme:/…`, [`looks_like_url`]) is a URL here, well-formed or not: [`open_remote`] and
+/// [`CacheConfig::policy`] refuse the malformed ones ([`check_url`]) instead of making a
+/// folder named `S3:`.
 pub fn remote_url(cache: &Path) -> Option<&str> {
-    cache.to_str().filter(|s| s.starts_with("s3://"))
+    cache.to_str().filter(|s| looks_like_url(s))
 }
 
 /// The object-store cache at `url`, its settings from the process's `AWS_*` variables.
 #[cfg(feature = "remote")]
 pub fn open_remote(url: &str) -> Result<Box<dyn Store>, CachePolicyError> {
+    let url = check_url(url)?;
     Ok(Box::new(specgraph_core::cache::object::ObjectCache::open(
         url,
     )?))
@@ -143,6 +154,7 @@ pub fn open_remote(url: &str) -> Result<Box<dyn Store>, CachePolicyError> {
 /// Without the `remote` feature an `s3://` cache is a clear error, not a folder named `s3:`.
 #[cfg(not(feature = "remote"))]
 pub fn open_remote(url: &str) -> Result<Box<dyn Store>, CachePolicyError> {
+    let url = check_url(url)?;
     Err(CachePolicyError::NoRemote {
         url: url.to_string(),
     })
@@ -296,6 +308,25 @@ mod tests {
         assert_eq!(remote_url(Path::new("s3://b/p")), Some("s3://b/p"));
         assert_eq!(remote_url(Path::new("./s3://b")), None);
         assert_eq!(remote_url(Path::new("/tmp/cache")), None);
+    }
+
+    /// `S3://` and `s3:/` were folders named `S3:` and `s3:`: now errors, before any folder
+    /// is made.
+    #[test]
+    fn a_malformed_cache_url_is_an_error_not_a_folder() {
+        let dir = tempfile::tempdir().unwrap();
+        let g = dir.path().join("g.ron");
+        for url in ["S3://bucket/x", "s3:/bucket/x"] {
+            let e = config(Some(url), None, None)
+                .policy_with(&g, &no_env)
+                .unwrap_err();
+            assert!(
+                matches!(&e, CachePolicyError::Url(u) if u.suggestion.as_deref() == Some("s3://bucket/x")),
+                "{e}"
+            );
+            assert!(open_remote(url).is_err());
+        }
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
     }
 
     #[cfg(not(feature = "remote"))]

@@ -4,6 +4,8 @@
 //! returns typed errors; the front ends print them.
 //!
 //! - [`cache`] — the cache policy: options → [`CachePolicy`] → the engine's `Layers`.
+//! - [`cache_url`] — a `--cache` value: an `s3://` URL, a folder, or a malformed URL (an error
+//!   with a did-you-mean).
 //! - [`size`] — the cap's text (`10G`, `500MiB`).
 //! - [`shard`] — `--shard I/N | auto | auto/N`, from Slurm job arrays and Kubernetes Indexed
 //!   Jobs.
@@ -11,6 +13,7 @@
 //!   the swept node, each value's overrides.
 
 pub mod cache;
+pub mod cache_url;
 pub mod shard;
 pub mod size;
 pub mod sweep;

@@ -14,7 +14,7 @@ pub struct SizeError {
 /// optional `B` or `iB`; spaces around the number are ignored.
 pub fn parse_size(text: &str) -> Result<u64, SizeError> {
     parse(text).ok_or_else(|| SizeError {
-        text: text.to_string(),
+        text: specgraph_core::excerpt::excerpt(text).into_owned(),
     })
 }
 

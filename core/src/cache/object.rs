@@ -14,8 +14,18 @@
 //! tool reads them. An `http://` endpoint is allowed as given (a store on the local network).
 //!
 //! `object_store` is async; the async stays here: a current-thread tokio runtime owned by the
-//! cache runs each request to completion, and the [`Store`] API is synchronous. Requests are
-//! retried twice and time out, so an unreachable endpoint is an error in seconds, not minutes.
+//! cache runs each request to completion, and the [`Store`] API is synchronous.
+//!
+//! Time limits ([`Timeouts`], issue 23: an endpoint that accepted and never answered took 300 s
+//! to fail), each settable in seconds by an environment variable:
+//! - `SPECGRAPH_S3_CONNECT_TIMEOUT` (default 5): a TCP + TLS connection;
+//! - `SPECGRAPH_S3_TIMEOUT` (default 30): one HTTP request, body included (raise it for large
+//!   blobs over a slow link);
+//! - `SPECGRAPH_S3_OPERATION_TIMEOUT` (default 120): one cache operation whole (a put is a
+//!   `HEAD` then a `PUT`, each retried up to twice);
+//! - the probe of [`ObjectCache::open`] (one small `LIST`) is given at most
+//!   [`PROBE_TIMEOUT`] (or the request timeout when that is shorter), so a silent endpoint is
+//!   an error within seconds of the start, before any node runs.
 
 use std::collections::HashMap;
 use std::path::PathBuf;
@@ -34,20 +44,36 @@ use super::blob::BlobRef;
 use super::entry::MAX_ENTRY_BYTES;
 use super::{CacheError, CacheStats, Cleared, Hash, Key, Store};
 
+mod timeouts;
+
+pub use timeouts::{Timeouts, PROBE_TIMEOUT};
+
 pub struct ObjectCache {
     url: String,
     prefix: ObjPath,
     store: Arc<dyn ObjectStore>,
     rt: tokio::runtime::Runtime,
+    timeouts: Timeouts,
 }
 
 /// `s3://bucket[/prefix]` split, or None when `s` is not an object-store URL.
 pub fn parse_url(s: &str) -> Option<Result<(String, String), String>> {
     let rest = s.strip_prefix("s3://")?;
     let (bucket, prefix) = rest.split_once('/').unwrap_or((rest, ""));
+    let shown = crate::excerpt::excerpt(s);
     if bucket.len() < 3 {
         return Some(Err(format!(
-            "`{s}`: a bucket name has at least 3 characters (s3://bucket/prefix)"
+            "`{shown}`: a bucket name has at least 3 characters (s3://bucket/prefix)"
+        )));
+    }
+    // object_store panics on a bucket that is not a valid URL host (InvalidUriChar).
+    if let Some(c) = bucket
+        .chars()
+        .find(|c| !(c.is_ascii_alphanumeric() || matches!(c, '.' | '-' | '_')))
+    {
+        return Some(Err(format!(
+            "`{shown}`: a bucket name has only letters, digits, `.`, `-` and `_`, not `{}`",
+            c.escape_default()
         )));
     }
     Some(Ok((
@@ -79,8 +105,12 @@ impl ObjectCache {
         let provider = rustls::crypto::ring::default_provider();
         let _ = provider.install_default();
         let (bucket, prefix) = parse_url(url)
-            .unwrap_or_else(|| Err(format!("`{url}` is not an s3:// URL")))
+            .unwrap_or_else(|| {
+                let shown = crate::excerpt::excerpt(url);
+                Err(format!("`{shown}` is not an s3:// URL"))
+            })
             .map_err(remote)?;
+        let timeouts = Timeouts::from_vars(&vars).map_err(remote)?;
         // The client options first: `with_client_options` replaces them whole, so an
         // `allow_http` (or AWS_ALLOW_HTTP) set before it would be lost ("URL scheme is not
         // allowed").
@@ -88,8 +118,8 @@ impl ObjectCache {
             .with_bucket_name(&bucket)
             .with_client_options(
                 ClientOptions::new()
-                    .with_connect_timeout(Duration::from_secs(5))
-                    .with_timeout(Duration::from_secs(300)),
+                    .with_connect_timeout(timeouts.connect)
+                    .with_timeout(timeouts.request),
             );
         for (k, v) in &vars {
             if k.starts_with("AWS_") && !v.is_empty() {
@@ -131,17 +161,30 @@ impl ObjectCache {
                     base: 2.0,
                 },
                 max_retries: 2,
-                retry_timeout: Duration::from_secs(20),
+                // No retry starts after this much of an operation's time has gone.
+                retry_timeout: timeouts.operation.min(Duration::from_secs(20)),
             })
             .build()
             .map_err(|e| remote(format!("cannot configure the S3 client: {e}")))?;
-        let c = Self::with_store(url, &prefix, Arc::new(store))?;
-        // The probe: a list of at most one page. It fails on every bad-input case at once.
-        let probe = c.rt.block_on(c.store.list_with_delimiter(Some(&c.prefix)));
-        if let Err(e) = probe {
-            return Err(remote(explain(&e, &bucket, endpoint.as_deref())));
+        let mut c = Self::with_store(url, &prefix, Arc::new(store))?;
+        c.timeouts = timeouts;
+        // The probe: a list of at most one page. It fails on every bad-input case at once,
+        // and within seconds on an endpoint that accepts and never answers.
+        let limit = timeouts.probe();
+        let probe = c.rt.block_on(async {
+            tokio::time::timeout(limit, c.store.list_with_delimiter(Some(&c.prefix))).await
+        });
+        match probe {
+            Ok(Ok(_)) => Ok(c),
+            Ok(Err(e)) => Err(remote(explain(&e, &bucket, endpoint.as_deref()))),
+            Err(_) => Err(remote(format!(
+                "no answer from {} within {} s (is the endpoint right and the server up? \
+                 SPECGRAPH_S3_TIMEOUT sets the limit, up to {} s here)",
+                endpoint.as_deref().unwrap_or("the default AWS endpoint"),
+                limit.as_secs_f64(),
+                PROBE_TIMEOUT.as_secs()
+            ))),
         }
-        Ok(c)
     }
 
     /// A cache over any `object_store` backend (`url` names it in messages), with no probe.
@@ -167,7 +210,28 @@ impl ObjectCache {
             prefix: ObjPath::from(base),
             store,
             rt,
+            timeouts: Timeouts::default(),
         })
+    }
+
+    /// Run one operation to completion on the cache's runtime, within the operation limit.
+    fn bounded<T>(
+        &self,
+        what: &str,
+        op: impl std::future::Future<Output = Result<T, CacheError>>,
+    ) -> Result<T, CacheError> {
+        let limit = self.timeouts.operation;
+        self.rt
+            .block_on(async { tokio::time::timeout(limit, op).await })
+            .unwrap_or_else(|_| {
+                Err(CacheError::Remote {
+                    location: self.url.clone(),
+                    reason: format!(
+                        "{what}: not done within {} s (SPECGRAPH_S3_OPERATION_TIMEOUT)",
+                        limit.as_secs_f64()
+                    ),
+                })
+            })
     }
 
     fn path(&self, key: &Key) -> ObjPath {
@@ -188,7 +252,7 @@ impl ObjectCache {
             ..PutOptions::default()
         };
         let payload = PutPayload::from(bytes.to_vec());
-        self.rt.block_on(async {
+        self.bounded("write", async {
             // Put-if-absent in two steps: some S3 servers (Garage 2.5) ignore If-None-Match on
             // PUT, and a present object need not be uploaded again.
             if self.store.head(path).await.is_ok() {
@@ -211,7 +275,7 @@ impl ObjectCache {
     }
 
     fn delete(&self, path: &ObjPath) -> Result<(), CacheError> {
-        self.rt.block_on(async {
+        self.bounded("delete", async {
             match self.store.delete(path).await {
                 Ok(()) | Err(object_store::Error::NotFound { .. }) => Ok(()),
                 Err(e) => Err(self.err("delete", e)),
@@ -223,7 +287,7 @@ impl ObjectCache {
     fn all_objects(
         &self,
     ) -> Result<(Vec<object_store::ObjectMeta>, Vec<object_store::ObjectMeta>), CacheError> {
-        self.rt.block_on(async {
+        self.bounded("list", async {
             let (mut entries, mut blobs) = (Vec::new(), Vec::new());
             let mut s = self.store.list(Some(&self.prefix));
             while let Some(m) = s.next().await {
@@ -315,7 +379,9 @@ fn aws_files(vars: &HashMap<String, String>) -> HashMap<String, String> {
         ),
     ];
     for (path, section) in sections {
-        let Some(text) = path.and_then(|p| std::fs::read_to_string(p).ok()) else {
+        // Bounded like every input: a FIFO or /dev/zero named by AWS_CONFIG_FILE is skipped.
+        let text = path.and_then(|p| crate::files::read_text_limited(&p, 1 << 20).ok());
+        let Some(text) = text else {
             continue;
         };
         let mut inside = false;
@@ -344,7 +410,7 @@ impl Store for ObjectCache {
 
     fn get(&self, key: &Key) -> Result<Option<Vec<u8>>, CacheError> {
         let path = self.path(key);
-        self.rt.block_on(async {
+        self.bounded("read", async {
             let r = match self.store.get(&path).await {
                 Ok(r) => r,
                 Err(object_store::Error::NotFound { .. }) => return Ok(None),
@@ -370,7 +436,7 @@ impl Store for ObjectCache {
 
     fn remove(&self, key: &Key) -> Result<(), CacheError> {
         let path = self.path(key);
-        self.rt.block_on(async {
+        self.bounded("delete", async {
             match self.store.delete(&path).await {
                 Ok(()) | Err(object_store::Error::NotFound { .. }) => Ok(()),
                 Err(e) => Err(self.err("delete", e)),
@@ -450,7 +516,7 @@ impl Store for ObjectCache {
 
     fn get_blob(&self, hash: &Hash, out: &mut [u8]) -> Result<bool, CacheError> {
         let path = self.blob_path(hash);
-        self.rt.block_on(async {
+        self.bounded("read", async {
             let r = match self.store.get(&path).await {
                 Ok(r) => r,
                 Err(object_store::Error::NotFound { .. }) => return Ok(false),
@@ -485,7 +551,7 @@ impl Store for ObjectCache {
     fn touch_blob(&self, hash: &Hash) -> Result<bool, CacheError> {
         // No LRU to feed: only whether it is there.
         let path = self.blob_path(hash);
-        self.rt.block_on(async {
+        self.bounded("read", async {
             match self.store.head(&path).await {
                 Ok(_) => Ok(true),
                 Err(object_store::Error::NotFound { .. }) => Ok(false),

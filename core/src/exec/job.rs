@@ -14,8 +14,9 @@ use super::report::NodeReport;
 /// What a job tells the scheduler.
 pub(super) enum Msg {
     Finished(Box<Finished>),
-    /// Node `i`'s result is in the persistent stores; the warnings and notes of writing it.
-    Stored(usize, Vec<String>, Vec<String>),
+    /// Node `i`'s result went to the persistent stores; the warnings and notes of writing it,
+    /// and whether every store took it.
+    Stored(usize, Vec<String>, Vec<String>, bool),
 }
 
 pub(super) struct Job {

@@ -13,13 +13,14 @@
 //! its cache lookups), [`schedule`] (`Engine::run`: which nodes, and the jobs that schedule
 //! each other), [`job`] (what a job carries), [`prepare`] (a job's key looked up in the
 //! caches), [`work`] (evaluating a node, a shard or an assembly), [`persist`] (results into
-//! the stores), [`node_key`] (a node's cache key), [`report`] (the run report).
+//! the stores), [`plan`] (the shard counts recorded for a node, the plan an assembly uses), [`node_key`] (a node's cache key), [`report`] (the run report).
 
 mod engine;
 mod job;
 mod node_key;
 mod options;
 mod persist;
+mod plan;
 mod prepare;
 pub mod report;
 mod schedule;

@@ -8,16 +8,19 @@ use crate::cache::{Hash, Key, NodeResult};
 use super::engine::Engine;
 
 impl Engine {
-    /// Put a result into the memory cache and every persistent layer.
-    pub(super) fn put(&self, key: &Key, r: Arc<NodeResult>, warnings: &mut Vec<String>) {
-        self.persist(key, &r, &[], warnings, &mut Vec::new());
+    /// Put a result into the memory cache and every persistent layer; whether every
+    /// persistent layer took it.
+    pub(super) fn put(&self, key: &Key, r: Arc<NodeResult>, warnings: &mut Vec<String>) -> bool {
+        let stored = self.persist(key, &r, &[], warnings, &mut Vec::new());
         self.memory.put(*key, r);
+        stored
     }
 
     /// Put a result into every persistent layer (blobs, then the entry); then remove
     /// `superseded` (an assembly's shards and plan) from each store that took it, so that
     /// Step A is held once. A store that could not take the whole result keeps its shards,
-    /// so whatever reads it next still finds Step A there.
+    /// so whatever reads it next still finds Step A there. Returns whether every persistent
+    /// layer took the result (a shard run fails when its shard was not stored).
     pub(super) fn persist(
         &self,
         key: &Key,
@@ -25,9 +28,9 @@ impl Engine {
         superseded: &[Key],
         warnings: &mut Vec<String>,
         notes: &mut Vec<String>,
-    ) {
+    ) -> bool {
         if self.layers.is_empty() {
-            return;
+            return true;
         }
         let (stored, kept) = match r.to_entry(key) {
             Ok((entry, blobs)) => (
@@ -36,11 +39,12 @@ impl Engine {
             ),
             Err(e) => {
                 warnings.push(format!("could not encode for the cache: {e}"));
-                return;
+                return false;
             }
         };
+        let everywhere = stored.iter().all(|&ok| ok);
         if superseded.is_empty() {
-            return;
+            return everywhere;
         }
         let mut cleaned = false;
         for (store, ok) in self.layers.stores().iter().zip(stored) {
@@ -88,5 +92,6 @@ impl Engine {
                 key.hex()
             ));
         }
+        everywhere
     }
 }

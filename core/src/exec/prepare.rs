@@ -1,16 +1,11 @@
 //! A job's key looked up in the caches: a finished result, or the work to do (a whole node,
 //! a shard, an assembly of shards, a checked re-run), and the shard plan.
 
-use std::sync::Arc;
 use std::time::Instant;
-
-use crate::cache::{Key, NodeResult, Output};
-use crate::node::Shard;
-use crate::value::{Cell, Table, Value};
 
 use super::engine::Engine;
 use super::job::Job;
-use super::node_key::{plan_key, shard_key};
+use super::node_key::shard_key;
 use super::options::ShardMode;
 use super::report::{NodeReport, NodeStatus};
 use super::work::{Kind, Prepared, Work};
@@ -79,87 +74,55 @@ impl Engine {
         if !shardable {
             return Prepared::Evaluate(Box::new(Work::new(job, key, Kind::Whole, rep)));
         }
-        // A shardable node without its whole result: its shards, if a shard run planned them.
-        let count = self.plan(&key, &mut rep);
-        let parts: Vec<Option<Arc<NodeResult>>> = match count {
-            Some(n) => (0..n)
-                .map(|index| {
-                    self.lookup_part(&shard_key(&key, Shard { index, count: n }), &mut rep)
-                })
-                .collect(),
-            None => Vec::new(),
-        };
+        // A shardable node without its whole result: its shards, if shard runs planned them;
+        // the first plan that is complete, whatever its count.
+        let mut chosen = self.choose_plan(&key, &mut rep);
         rep.cache_from = None;
-        if job.shard == ShardMode::Assemble {
-            let missing: Vec<String> = parts
-                .iter()
-                .enumerate()
-                .filter(|(_, p)| p.is_none())
-                .map(|(index, _)| {
-                    let shard = Shard {
-                        index,
-                        count: parts.len(),
-                    };
-                    format!("{shard} (key {})", shard_key(&key, shard).hex())
-                })
-                .collect();
-            let msg = match count {
-                None => Some(format!(
+        if job.shard == ShardMode::Assemble && chosen.complete.is_none() {
+            let msg = if chosen.incomplete.is_empty() {
+                format!(
                     "--assemble: no shard of node `{}` (key {}) is in the cache; run `specgraph \
                      run GRAPH --shard I/N` for every I first",
                     node.id,
                     key.hex()
-                )),
-                Some(n) if !missing.is_empty() => Some(format!(
-                    "--assemble: {} of {n} shards of node `{}` (key {}) are missing from the \
-                     cache: shard {}; run `specgraph run GRAPH --shard I/{n}` for each",
-                    missing.len(),
-                    node.id,
-                    key.hex(),
-                    missing.join(", shard ")
-                )),
-                Some(_) => None,
+                )
+            } else {
+                // What is missing of each recorded plan (none is complete).
+                let each: Vec<String> = chosen
+                    .incomplete
+                    .iter()
+                    .map(|p| {
+                        let missing = p.missing(&key);
+                        format!(
+                            "{} of {n} shards of node `{}` (key {}) are missing from the \
+                             cache: shard {}; run `specgraph run GRAPH --shard I/{n}` for each",
+                            missing.len(),
+                            node.id,
+                            key.hex(),
+                            missing.join(", shard "),
+                            n = p.count,
+                        )
+                    })
+                    .collect();
+                format!("--assemble: {}", each.join("; and "))
             };
-            if let Some(msg) = msg {
-                rep.key = Some(key);
-                rep.ms = t0.elapsed().as_secs_f64() * 1e3;
-                return Prepared::Done(Err(msg), Box::new(rep));
-            }
+            rep.key = Some(key);
+            rep.ms = t0.elapsed().as_secs_f64() * 1e3;
+            return Prepared::Done(Err(msg), Box::new(rep));
         }
-        let kind = if parts.is_empty() {
-            Kind::Whole
-        } else {
-            Kind::Assemble(parts)
+        let superseded = chosen.superseded(&key);
+        // A whole run uses a complete plan, else the one with the most shards cached (and
+        // computes the rest), else renders whole.
+        let plan = chosen.complete.take().or_else(|| {
+            let best = (0..chosen.incomplete.len())
+                .filter(|&i| chosen.incomplete[i].found() > 0)
+                .max_by_key(|&i| (chosen.incomplete[i].found(), std::cmp::Reverse(i)))?;
+            Some(chosen.incomplete.swap_remove(best))
+        });
+        let kind = match plan {
+            None => Kind::Whole,
+            Some(p) => Kind::Assemble(p.parts, superseded),
         };
         Prepared::Evaluate(Box::new(Work::new(job, key, kind, rep)))
-    }
-
-    /// The shard count a shard run recorded for `key`.
-    pub(super) fn plan(&self, key: &Key, rep: &mut NodeReport) -> Option<usize> {
-        let r = self.lookup(&plan_key(key), rep)?;
-        let v = r.outputs.get("shards")?.value().ok()?;
-        match v.as_ref() {
-            Value::Table(t) => match t.rows.first()?.first()? {
-                Cell::Num(n) if *n >= 1.0 && n.fract() == 0.0 => Some(*n as usize),
-                _ => None,
-            },
-            _ => None,
-        }
-    }
-
-    /// Record that `key`'s node was split into `count` shards.
-    pub(super) fn write_plan(&self, key: &Key, count: usize, warnings: &mut Vec<String>) {
-        let v = Value::Table(Table {
-            columns: vec!["shards".into()],
-            rows: vec![vec![Cell::Num(count as f64)]],
-        });
-        match Output::of(Arc::new(v)) {
-            Ok(out) => {
-                let mut r = NodeResult::default();
-                r.outputs.insert("shards".into(), out);
-                self.put(&plan_key(key), Arc::new(r), warnings);
-            }
-            Err(e) => warnings.push(format!("could not encode the shard plan: {e}")),
-        }
     }
 }

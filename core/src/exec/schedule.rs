@@ -9,13 +9,14 @@ use std::time::Instant;
 
 use crate::cache::{Key, NodeResult};
 use crate::graph::Graph;
+use crate::node::Shard;
 
 use super::engine::Engine;
 use super::job::{Finished, Job, Msg};
 use super::node_key::NodeRef;
 use super::options::{RunError, RunObserver, RunOptions, ShardMode};
 use super::report::{NodeReport, NodeStatus, RunReport};
-use super::work::Prepared;
+use super::work::{unstored, Prepared};
 
 impl Engine {
     /// Run `graph` for `opts.targets`.
@@ -314,8 +315,8 @@ impl<'a> Dispatch<'a> {
         let r = r.clone();
         scope.spawn(move |scope| {
             let (mut w, mut notes) = (Vec::new(), Vec::new());
-            engine.persist(&key, &r, &superseded, &mut w, &mut notes);
-            self.post(Msg::Stored(i, w, notes));
+            let everywhere = engine.persist(&key, &r, &superseded, &mut w, &mut notes);
+            self.post(Msg::Stored(i, w, notes, everywhere));
             self.pump(scope);
         });
     }
@@ -329,9 +330,15 @@ impl<'a> Dispatch<'a> {
             superseded,
         } = match msg {
             Msg::Finished(f) => *f,
-            Msg::Stored(i, warnings, notes) => {
+            Msg::Stored(i, warnings, notes, everywhere) => {
+                let shard = self.shard_of(i);
                 if let Some(r) = s.reports[i].as_mut() {
-                    r.warnings.extend(warnings);
+                    match shard {
+                        Some(shard) if !everywhere => {
+                            r.status = NodeStatus::Failed(unstored(shard, &warnings));
+                        }
+                        _ => r.warnings.extend(warnings),
+                    }
                     r.notes.extend(notes);
                 }
                 return;
@@ -364,7 +371,18 @@ impl<'a> Dispatch<'a> {
         if redo {
             rep.warnings.append(&mut s.redo_notes[i]);
         }
+        // A shard run's shard that must not be cached (a file changed while it ran) is not
+        // stored: the run fails, as for a cache that refused it.
+        let uncacheable_shard = self
+            .shard_of(i)
+            .filter(|_| res.is_ok() && rep.status == NodeStatus::Computed && !rep.cacheable);
         match res {
+            Ok(_) if uncacheable_shard.is_some() => {
+                if let Some(shard) = uncacheable_shard {
+                    let why = std::mem::take(&mut rep.warnings);
+                    rep.status = NodeStatus::Failed(unstored(shard, &why));
+                }
+            }
             Ok(r) => {
                 self.persist(i, &r, &rep, superseded, scope);
                 rep.bytes = r.bytes();
@@ -385,6 +403,18 @@ impl<'a> Dispatch<'a> {
         self.observer.node_finished(&rep);
         s.reports[i] = Some(rep);
         s.release_dependents(i);
+    }
+}
+
+impl Dispatch<'_> {
+    /// The shard node `i` computes in a `--shard` run, if it is a shardable node of one.
+    fn shard_of(&self, i: usize) -> Option<Shard> {
+        match self.opts.shard {
+            ShardMode::Only(shard) if self.graph.nodes[i].instance.max_shards().is_some() => {
+                Some(shard)
+            }
+            _ => None,
+        }
     }
 }
 

@@ -11,7 +11,7 @@ use crate::node::{EvalContext, Inputs, Outputs, Shard};
 
 use super::engine::Engine;
 use super::job::{Finished, Job};
-use super::node_key::{plan_key, shard_key, NodeRef};
+use super::node_key::{shard_key, NodeRef};
 use super::report::{NodeReport, NodeStatus};
 
 pub(super) enum Prepared {
@@ -33,8 +33,9 @@ pub(super) enum Kind {
     Check(Arc<NodeResult>),
     /// One shard, cached under its own key; the node's key, for the shard plan.
     Shard(Shard, Key),
-    /// The whole result from shards 0..n: the cached ones given, the missing ones computed.
-    Assemble(Vec<Option<Arc<NodeResult>>>),
+    /// The whole result from shards 0..n: the cached ones given, the missing ones computed;
+    /// what the stored result supersedes (every recorded plan's shards, and the plans).
+    Assemble(Vec<Option<Arc<NodeResult>>>, Vec<Key>),
 }
 
 impl Work {
@@ -80,7 +81,7 @@ impl Work {
                 Kind::Shard(shard, _) => {
                     into_result(node.instance.evaluate_shard(&ctx, &inputs, *shard))
                 }
-                Kind::Assemble(parts) => {
+                Kind::Assemble(parts, _) => {
                     assemble(engine, &key, node, &ctx, &inputs, parts).map(|(r, note)| {
                         report.notes.push(note);
                         r
@@ -136,15 +137,19 @@ impl Work {
             (Ok(fresh), Kind::Shard(shard, node_key)) => {
                 report.status = NodeStatus::Computed;
                 // The plan before the shard itself (stored by the caller): an assembly that
-                // finds the shard also finds its count.
-                engine.write_plan(&node_key, shard.count, &mut report.warnings);
-                Ok(fresh)
+                // finds the shard also finds its count. Without it the shard run failed: its
+                // job ending well would start an assembly (Slurm's afterok) that cannot.
+                let mut w = Vec::new();
+                if engine.write_plan(&node_key, shard.count, &mut w) {
+                    report.warnings.extend(w);
+                    Ok(fresh)
+                } else {
+                    Err(unstored(shard, &w))
+                }
             }
-            (Ok(fresh), Kind::Assemble(parts)) => {
+            (Ok(fresh), Kind::Assemble(_, replaced)) => {
                 report.status = NodeStatus::Computed;
-                let count = parts.len();
-                superseded.extend((0..count).map(|index| shard_key(&key, Shard { index, count })));
-                superseded.push(plan_key(&key));
+                superseded = replaced;
                 Ok(fresh)
             }
             (Ok(fresh), _) => {
@@ -161,6 +166,19 @@ impl Work {
             superseded,
         }
     }
+}
+
+/// Why a shard run failed although its shard was computed: the cache did not take it (or its
+/// plan), so an assembly would not find it.
+pub(super) fn unstored(shard: Shard, warnings: &[String]) -> String {
+    let why = match warnings {
+        [] => "the cache refused it".to_string(),
+        w => w.join("; "),
+    };
+    format!(
+        "shard {shard} was computed but could not be stored in the cache, so an assembly would \
+         not find it: {why}"
+    )
 }
 
 /// A node's outputs as a result: each value encoded once (cache encoding) for its content hash.

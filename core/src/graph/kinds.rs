@@ -47,6 +47,12 @@ pub(super) fn carried(
             g.add_edge(a, b, ());
         }
     }
+    // The wire into each (node, port), found once: a scan of every wire per node made a
+    // 200 000-node chain quadratic. The first wire wins, as the scan's `find` did.
+    let mut into: HashMap<(usize, &str), &Wire<'_>> = HashMap::new();
+    for w in wires.iter().filter(|w| w.index.is_none()) {
+        into.entry((w.to, w.port)).or_insert(w);
+    }
     let mut out: HashMap<(usize, String), Carried> = HashMap::new();
     let Ok(order) = petgraph::algo::toposort(&g, None) else {
         return out;
@@ -59,10 +65,7 @@ pub(super) fn carried(
             let Some(input) = o.follows.as_deref() else {
                 continue;
             };
-            let Some(w) = wires
-                .iter()
-                .find(|w| w.to == n && w.port == input && w.index.is_none())
-            else {
+            let Some(&w) = into.get(&(n, input)) else {
                 continue;
             };
             let Some(source) = source_type(descriptors, &out, w) else {

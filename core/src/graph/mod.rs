@@ -9,6 +9,7 @@ use std::ops::Range;
 use std::path::PathBuf;
 use std::sync::Arc;
 
+use crate::excerpt::{excerpt, shorten_quotes};
 use crate::grid::SpectralGrid;
 use crate::node::{NodeInstance, NodeType};
 
@@ -18,6 +19,9 @@ pub mod load;
 pub mod ron_span;
 
 pub use load::{load_file, load_str};
+
+/// Most characters of a diagnostic's message (and of its help) as printed.
+pub const MAX_MESSAGE_CHARS: usize = 1000;
 
 /// A loaded, validated graph. `nodes` is in file order; edges refer to indices into it and the
 /// graph is acyclic.
@@ -117,20 +121,30 @@ impl Diagnostic {
     /// The first line of the report, as compilers write it so that editors jump to the place:
     /// `PATH:LINE:COL: error[CODE]: node `ID`: MESSAGE` (no line and column without a place).
     /// The CLI and the Python package both print this.
+    /// The message's quoted values are cut to an excerpt ([`crate::excerpt`]): a 50 MB
+    /// string param is quoted by its first 200 characters and its length.
     pub fn header(&self, path: &str) -> String {
         let node = self
             .node
             .as_ref()
-            .map(|n| format!("node `{n}`: "))
+            .map(|n| format!("node `{}`: ", excerpt(n)))
             .unwrap_or_default();
+        let message = shorten_quotes(&self.message, MAX_MESSAGE_CHARS);
         if self.line > 0 {
             format!(
-                "{path}:{}:{}: error[{}]: {node}{}",
-                self.line, self.col, self.code, self.message
+                "{path}:{}:{}: error[{}]: {node}{message}",
+                self.line, self.col, self.code
             )
         } else {
-            format!("{path}: error[{}]: {node}{}", self.code, self.message)
+            format!("{path}: error[{}]: {node}{message}", self.code)
         }
+    }
+
+    /// The help line's text, its quoted values cut as the message's are.
+    pub fn help_text(&self) -> Option<String> {
+        self.help
+            .as_deref()
+            .map(|h| shorten_quotes(h, MAX_MESSAGE_CHARS).into_owned())
     }
 }
 

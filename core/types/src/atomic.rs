@@ -14,6 +14,12 @@
 //! 3. **The user's mode.** The file gets `0o666` minus the process umask, as `cp`, `touch` and
 //!    every image tool give a new file — not the temporary file's private `0o600`, which made
 //!    a PNG written to a web folder or a shared drive unreadable to everyone else.
+//! 4. **Only a regular file is replaced** (issue 23). A rename replaces whatever stands at the
+//!    path, so `--stats-json` onto a symlink, a FIFO or `/dev/stdout` replaced it with a
+//!    regular file (as root, the system's device node). What stands there is looked at without
+//!    following a symlink, before the write and again just before the rename; anything but a
+//!    regular file is an error of kind `InvalidInput` saying what it is, and is left as it was.
+//!    Writing *through* a symlink or to a device is never done; the CLI takes `-` for stdout.
 
 use std::io::Write;
 use std::path::Path;
@@ -64,6 +70,7 @@ fn write_atomic_impl(
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
+    refuse_special(path)?;
     std::fs::create_dir_all(dir)?;
     let mut builder = tempfile::Builder::new();
     builder.prefix(".specgraph-").suffix(".tmp");
@@ -83,11 +90,34 @@ fn write_atomic_impl(
     if durable {
         tmp.as_file().sync_all()?;
     }
+    refuse_special(path)?;
     tmp.persist(path).map_err(|e| e.error)?;
     if durable {
         sync_dir(dir)?;
     }
     Ok(())
+}
+
+/// An error if something other than a regular file stands at `path` (the symlink itself is
+/// looked at, not what it points to). Nothing there, or a regular file, is fine.
+fn refuse_special(path: &Path) -> std::io::Result<()> {
+    let meta = match std::fs::symlink_metadata(path) {
+        Ok(m) => m,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(e),
+    };
+    if meta.is_file() {
+        return Ok(());
+    }
+    let what = if meta.file_type().is_symlink() {
+        "a symbolic link"
+    } else {
+        crate::files::what_it_is(&meta)
+    };
+    Err(std::io::Error::new(
+        std::io::ErrorKind::InvalidInput,
+        format!("{what} stands there, and only a regular file is replaced (remove it, or write elsewhere)"),
+    ))
 }
 
 /// fsync a folder, so a rename into it survives a power loss (POSIX: the entry lives in the
@@ -151,5 +181,44 @@ mod tests {
         write_atomic(&p, b"x").unwrap();
         let got = std::fs::metadata(&p).unwrap().permissions().mode() & 0o777;
         assert_eq!(got, want, "{got:o} vs {want:o}");
+    }
+
+    /// A symlink, a FIFO and a folder at the destination are refused, and stay what they were:
+    /// the symlink still points where it did (its target untouched), the FIFO is still a FIFO.
+    #[cfg(unix)]
+    #[test]
+    fn only_a_regular_file_is_replaced() {
+        use std::os::unix::fs::FileTypeExt;
+        let d = tempfile::tempdir().unwrap();
+        let target = d.path().join("target.txt");
+        std::fs::write(&target, b"keep").unwrap();
+        let link = d.path().join("stats.json");
+        std::os::unix::fs::symlink(&target, &link).unwrap();
+        let e = write_atomic(&link, b"{}").unwrap_err();
+        assert_eq!(e.kind(), std::io::ErrorKind::InvalidInput);
+        assert!(
+            e.to_string().starts_with("a symbolic link stands there"),
+            "{e}"
+        );
+        assert_eq!(std::fs::read_link(&link).unwrap(), target);
+        assert_eq!(std::fs::read(&target).unwrap(), b"keep");
+
+        let fifo = d.path().join("fifo.json");
+        let c = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
+        // SAFETY: a valid NUL-terminated path; mkfifo only creates a file.
+        assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+        let e = write_atomic(&fifo, b"{}").unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("a FIFO (named pipe) stands there"),
+            "{e}"
+        );
+        let meta = std::fs::symlink_metadata(&fifo).unwrap();
+        assert!(meta.file_type().is_fifo());
+
+        let e = write_atomic(d.path(), b"{}").unwrap_err();
+        assert!(e.to_string().starts_with("a folder stands there"), "{e}");
+        // Nothing left behind: the target, the link and the FIFO only.
+        assert_eq!(std::fs::read_dir(d.path()).unwrap().count(), 3);
     }
 }

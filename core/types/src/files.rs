@@ -7,6 +7,11 @@
 
 use std::path::{Path, PathBuf};
 
+mod bounded;
+
+pub(crate) use bounded::what_it_is;
+pub use bounded::{open_limited, read_limited, read_text_limited, LimitedFile, ReadError};
+
 /// The absolute folder of the graph file at `graph_path` (its parent, made absolute against
 /// the working directory once, at load time). A label such as `<stdin>` has the working
 /// directory as its folder. Symlinks are kept as written: the file a path names is the same

@@ -7,6 +7,7 @@
 //! never on `specgraph-core`, so they can never name `Node`.
 
 pub mod atomic;
+pub mod excerpt;
 pub mod files;
 pub mod grid;
 pub mod raw;

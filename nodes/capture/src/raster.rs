@@ -1,7 +1,10 @@
 //! Reading integer-coded image files (8/16-bit PNG, JPEG, TIFF) as camera code values, with the
 //! size checked from the header before the pixels are allocated, and their EXIF exposure time.
 
+use std::io::BufReader;
 use std::path::{Path, PathBuf};
+
+use specgraph_types::files::{open_limited, LimitedFile, ReadError};
 
 /// A file that could not be read as camera codes: its path and why.
 #[derive(Debug, thiserror::Error)]
@@ -16,6 +19,10 @@ pub struct RasterError {
 pub enum RasterReason {
     #[error("cannot open: {0}")]
     Open(std::io::Error),
+    /// Not a regular file (a FIFO, a device, a folder) or larger than [`MAX_FILE_BYTES`]
+    /// (`specgraph_types::files`): the reason without the path.
+    #[error("cannot read: {0}")]
+    Refused(String),
     #[error("cannot read: {0}")]
     Read(std::io::Error),
     #[error("not a PNG, JPEG or TIFF image (unrecognised content)")]
@@ -31,6 +38,18 @@ pub enum RasterReason {
 pub const MAX_SIDE: u32 = 1 << 16;
 /// Largest decoder allocation for one input raster.
 pub const MAX_ALLOC: u64 = 2 << 30;
+/// Largest input raster file read (an uncompressed 16-bit TIFF at the allocation limit).
+pub const MAX_FILE_BYTES: u64 = MAX_ALLOC;
+
+/// The file at `path` as a buffered reader of at most [`MAX_FILE_BYTES`], if it is a regular
+/// file: a FIFO or a device given as a bracket is refused at once, not read forever.
+fn open_bounded(path: &Path) -> Result<BufReader<LimitedFile>, RasterReason> {
+    match open_limited(path, MAX_FILE_BYTES) {
+        Ok(f) => Ok(BufReader::new(f)),
+        Err(ReadError::Io { source, .. }) => Err(RasterReason::Open(source)),
+        Err(e) => Err(RasterReason::Refused(e.reason())),
+    }
+}
 
 /// Code values of one file: interleaved `height × width × channels`, alpha dropped.
 #[derive(Clone, Debug, PartialEq)]
@@ -61,8 +80,8 @@ pub fn read_codes(path: &Path) -> Result<Codes, RasterError> {
         path: path.to_path_buf(),
         reason,
     };
-    let reader = image::ImageReader::open(path)
-        .map_err(|e| fail(RasterReason::Open(e)))?
+    let file = open_bounded(path).map_err(fail)?;
+    let reader = image::ImageReader::new(file)
         .with_guessed_format()
         .map_err(|e| fail(RasterReason::Read(e)))?;
     if reader.format().is_none() {
@@ -74,7 +93,12 @@ pub fn read_codes(path: &Path) -> Result<Codes, RasterError> {
     limits.max_image_height = Some(MAX_SIDE);
     limits.max_alloc = Some(MAX_ALLOC);
     reader.limits(limits);
-    let img = reader.decode().map_err(|e| fail(RasterReason::Decode(e)))?;
+    let img = reader.decode().map_err(|e| match e {
+        image::ImageError::IoError(io) if io.kind() == std::io::ErrorKind::FileTooLarge => {
+            fail(RasterReason::Refused(io.to_string()))
+        }
+        e => fail(RasterReason::Decode(e)),
+    })?;
     let (w, h) = (img.width() as usize, img.height() as usize);
     let (channels, bit_depth, data): (usize, u32, Vec<u16>) = match img {
         D::ImageLuma8(b) => (1, 8, b.into_raw().into_iter().map(u16::from).collect()),
@@ -119,8 +143,7 @@ pub fn read_codes(path: &Path) -> Result<Codes, RasterError> {
 
 /// The EXIF `ExposureTime` of a file in seconds, if it has one.
 pub fn exif_exposure_time(path: &Path) -> Option<f64> {
-    let file = std::fs::File::open(path).ok()?;
-    let mut buf = std::io::BufReader::new(file);
+    let mut buf = open_bounded(path).ok()?;
     let exif = exif::Reader::new().read_from_container(&mut buf).ok()?;
     let field = exif.get_field(exif::Tag::ExposureTime, exif::In::PRIMARY)?;
     match &field.value {
@@ -144,8 +167,7 @@ pub enum Orientation {
 
 /// The EXIF `Orientation` of a file (1–8), if it has a valid one.
 pub fn exif_orientation(path: &Path) -> Option<u16> {
-    let file = std::fs::File::open(path).ok()?;
-    let mut buf = std::io::BufReader::new(file);
+    let mut buf = open_bounded(path).ok()?;
     let exif = exif::Reader::new().read_from_container(&mut buf).ok()?;
     let field = exif.get_field(exif::Tag::Orientation, exif::In::PRIMARY)?;
     let v = field.value.get_uint(0)?;

@@ -43,6 +43,10 @@ pub const MAX_SIDE: usize = 1 << 17;
 /// Largest decoded pixel payload (f32, all channels) accepted from a file header.
 pub const MAX_DECODED_BYTES: u64 = 6 << 30;
 
+/// Largest EXR file read: its decoded pixels are at most [`MAX_DECODED_BYTES`], and no
+/// compression makes a file larger than its pixels by more than a little.
+pub const MAX_FILE_BYTES: u64 = 8 << 30;
+
 /// How the pixel blocks are compressed. All three are lossless for f32.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum ExrCompression {
@@ -391,8 +395,9 @@ impl FileError {
 /// Read an OpenEXR file written by specgraph or by another tool (see the module doc for how the
 /// channel layout is recovered). Writing is the caller's (the sinks write atomically).
 pub fn read(path: &Path) -> Result<Image, FileError> {
-    let bytes =
-        std::fs::read(path).map_err(|e| FileError::new(path, format!("cannot read: {e}")))?;
+    // A regular file only, at most MAX_FILE_BYTES read whatever its metadata says.
+    let bytes = specgraph_types::files::read_limited(path, MAX_FILE_BYTES)
+        .map_err(|e| FileError::new(path, format!("cannot read: {}", e.reason())))?;
     decode(&bytes).map_err(|e| FileError::new(path, e))
 }
 

@@ -4,6 +4,9 @@
 use std::io::{BufReader, Read};
 use std::path::Path;
 
+use specgraph_types::excerpt::{excerpt, shorten_quotes};
+use specgraph_types::files::{open_limited, LimitedFile, ReadError};
+
 use crate::error::RenderError;
 use glam::Vec3;
 use ply_rs_bw::parser::Parser;
@@ -30,7 +33,10 @@ fn obj_line_problem(text: &str) -> Result<(), (usize, String)> {
                     ));
                 }
                 if let Some(bad) = coords.iter().find(|c| c.parse::<f32>().is_err()) {
-                    return Err((i + 1, format!("vertex coordinate `{bad}` is not a number")));
+                    return Err((
+                        i + 1,
+                        format!("vertex coordinate `{}` is not a number", excerpt(bad)),
+                    ));
                 }
             }
             Some("f") => {
@@ -48,18 +54,14 @@ fn obj_line_problem(text: &str) -> Result<(), (usize, String)> {
     Ok(())
 }
 
-fn open_checked(path: &Path) -> Result<std::fs::File, RenderError> {
-    let meta = std::fs::metadata(path).map_err(|e| RenderError::file(path, e))?;
-    if meta.len() > MAX_MESH_FILE_BYTES {
-        return Err(RenderError::file(
-            path,
-            format!(
-                "mesh file is {} bytes; at most {MAX_MESH_FILE_BYTES} are read",
-                meta.len()
-            ),
-        ));
-    }
-    std::fs::File::open(path).map_err(|e| RenderError::file(path, e))
+/// The mesh file, if it is a regular file (not a FIFO or a device), read at most to
+/// [`MAX_MESH_FILE_BYTES`] whatever its metadata says (`specgraph_types::files`).
+fn open_checked(path: &Path) -> Result<LimitedFile, RenderError> {
+    open_limited(path, MAX_MESH_FILE_BYTES).map_err(|e| read_error(path, &e))
+}
+
+fn read_error(path: &Path, e: &ReadError) -> RenderError {
+    RenderError::file(path, format!("cannot read: {}", e.reason()))
 }
 
 /// Load a mesh by extension (`.obj` or `.ply`, case-insensitive) and validate it.
@@ -85,11 +87,14 @@ pub fn load_mesh(path: &Path) -> Result<TriangleMesh, RenderError> {
 /// All objects of an OBJ file, triangulated, as one mesh. Materials (.mtl) are ignored: the
 /// scene assigns an N-band material to the whole mesh.
 pub fn load_obj(path: &Path) -> Result<TriangleMesh, RenderError> {
-    let file = open_checked(path)?;
+    let mut file = open_checked(path)?;
     let mut text = String::new();
-    BufReader::new(file)
-        .read_to_string(&mut text)
-        .map_err(|e| RenderError::file(path, format!("cannot read: {e}")))?;
+    if let Err(e) = file.read_to_string(&mut text) {
+        return Err(match file.exceeded() {
+            true => read_error(path, &file.too_large()),
+            false => RenderError::file(path, format!("cannot read: {e}")),
+        });
+    }
     // tobj's errors carry no line number; check the lines it would reject first, so the
     // error says where (and a face with fewer than 3 vertices is an error, not skipped).
     obj_line_problem(&text).map_err(|(line, msg)| {
@@ -169,9 +174,19 @@ fn index_list(p: &Property) -> Option<Vec<i64>> {
 pub fn load_ply(path: &Path) -> Result<TriangleMesh, RenderError> {
     let file = open_checked(path)?;
     let mut reader = BufReader::new(file);
-    let ply = Parser::<DefaultElement>::new()
-        .read_ply(&mut reader)
-        .map_err(|e| RenderError::file(path, format!("malformed PLY: {e}")))?;
+    let ply = match Parser::<DefaultElement>::new().read_ply(&mut reader) {
+        Ok(ply) => ply,
+        Err(_) if reader.get_ref().exceeded() => {
+            return Err(read_error(path, &reader.get_ref().too_large()))
+        }
+        Err(e) => {
+            let e = e.to_string();
+            return Err(RenderError::file(
+                path,
+                format!("malformed PLY: {}", shorten_quotes(&e, 1000)),
+            ));
+        }
+    };
     let verts = ply
         .payload
         .get("vertex")

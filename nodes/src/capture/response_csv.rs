@@ -7,6 +7,9 @@ use specgraph_core::NodeError;
 
 use crate::spectral::resample::interp_linear;
 
+/// Largest response CSV read (one row per code of a 16-bit camera is about 2 MB).
+const MAX_RESPONSE_BYTES: u64 = 64 << 20;
+
 /// Read a response CSV: `code,<ch1>[,<ch2>,<ch3>]`, codes strictly increasing; exposures are
 /// linearly interpolated in ln between listed codes and held beyond them. Returns g = ln
 /// exposure for every code 0..=max, per channel (one column serves every channel).
@@ -15,8 +18,8 @@ pub fn read_response_csv(
     channels: usize,
     max: usize,
 ) -> Result<Vec<Vec<f64>>, NodeError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| NodeError::file(path, format!("cannot read: {e}")))?;
+    let text = specgraph_core::files::read_text_limited(path, MAX_RESPONSE_BYTES)
+        .map_err(|e| NodeError::file(path, format!("cannot read: {}", e.reason())))?;
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(true)
         .trim(csv::Trim::All)

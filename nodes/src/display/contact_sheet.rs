@@ -14,6 +14,8 @@ const LABEL: usize = 30;
 const GAP: usize = 8;
 /// Largest sheet we build (pixels), so a sweep of huge renders cannot exhaust memory.
 const MAX_PIXELS: usize = 1 << 27;
+/// Largest tile PNG read.
+const MAX_TILE_FILE_BYTES: u64 = 1 << 30;
 
 /// Tile `tiles` (label, PNG path) into one PNG, `columns` per row (0 = a near-square grid).
 pub fn contact_sheet(tiles: &[(String, PathBuf)], columns: usize) -> Result<Vec<u8>, String> {
@@ -22,7 +24,11 @@ pub fn contact_sheet(tiles: &[(String, PathBuf)], columns: usize) -> Result<Vec<
     }
     let mut images = Vec::with_capacity(tiles.len());
     for (label, path) in tiles {
-        let img = image::open(path)
+        // The tiles are this run's PNGs, read back bounded like every input (a path swapped
+        // for a FIFO meanwhile must not hang the sweep).
+        let bytes = specgraph_core::files::read_limited(path, MAX_TILE_FILE_BYTES)
+            .map_err(|e| e.to_string())?;
+        let img = image::load_from_memory(&bytes)
             .map_err(|e| format!("{}: {e}", path.display()))?
             .to_rgb8();
         images.push((label.clone(), img));

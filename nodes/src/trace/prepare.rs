@@ -32,11 +32,8 @@ pub fn load_scene(
         SceneSource::Inline(d) => Ok(((**d).clone(), graph_dir.to_path_buf())),
         SceneSource::File(p) => {
             let path = specgraph_core::files::resolve(graph_dir, Path::new(p));
-            let meta = std::fs::metadata(&path).map_err(|e| NodeError::file(&path, e))?;
-            if meta.len() > MAX_SCENE_FILE_BYTES {
-                return Err(NodeError::file(&path, "scene file is larger than 64 MiB"));
-            }
-            let text = std::fs::read_to_string(&path).map_err(|e| NodeError::file(&path, e))?;
+            let text = specgraph_core::files::read_text_limited(&path, MAX_SCENE_FILE_BYTES)
+                .map_err(|e| NodeError::file(&path, e.reason()))?;
             let desc: SceneDesc = ron::Options::default().from_str(&text).map_err(|e| {
                 NodeError::file(
                     &path,

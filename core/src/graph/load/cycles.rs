@@ -1,10 +1,13 @@
 //! Step 5: cycles, over every reference that named an existing node.
 
-use std::collections::{HashMap, VecDeque};
+use std::collections::{HashMap, HashSet, VecDeque};
 
 use petgraph::graph::{DiGraph, NodeIndex};
 
 use super::loader::{Entry, Loader, Reference};
+
+/// Most nodes of a cycle its message names before `…`.
+const MAX_NAMED: usize = 8;
 
 impl Loader<'_, '_> {
     /// One diagnostic per strongly connected component that holds a cycle, naming the nodes
@@ -17,7 +20,9 @@ impl Loader<'_, '_> {
                 g.add_edge(a, b, k);
             }
         }
-        let mut sccs = petgraph::algo::tarjan_scc(&g);
+        // Kosaraju's walks are petgraph's explicit-stack DFS; its Tarjan recurses once per node
+        // of a path and overflowed the stack on a 100 000-node chain.
+        let mut sccs = petgraph::algo::kosaraju_scc(&g);
         for scc in &mut sccs {
             scc.sort_by_key(|n| n.index());
         }
@@ -37,7 +42,16 @@ impl Loader<'_, '_> {
                     .and_then(|e| e.id.clone())
                     .unwrap_or_else(|| "?".into())
             };
-            let names: Vec<String> = path.iter().map(|n| name(*n)).collect();
+            // A long cycle is named by its first nodes and the one that closes it: a 200 000-node
+            // cycle listed whole was a 1.4 MB message.
+            let names: Vec<String> = if path.len() > MAX_NAMED + 2 {
+                let mut v: Vec<String> = path.iter().take(MAX_NAMED).map(|n| name(*n)).collect();
+                v.push(format!("… ({} nodes) …", path.len() - 1 - MAX_NAMED));
+                v.extend(path.iter().rev().take(1).map(|n| name(*n)));
+                v
+            } else {
+                path.iter().map(|n| name(*n)).collect()
+            };
             let span = refs.get(closing).map_or(0..0, |r| r.span.clone());
             let start_id = name(start);
             self.report(
@@ -60,6 +74,7 @@ fn shortest_cycle(
 ) -> Option<(Vec<NodeIndex>, usize)> {
     // Breadth-first from `start`: the first edge found back into `start` closes a shortest
     // cycle, and `prev` holds the way there.
+    let inside: HashSet<NodeIndex> = scc.iter().copied().collect();
     let mut prev: HashMap<NodeIndex, NodeIndex> = HashMap::new();
     let mut queue = VecDeque::from([start]);
     while let Some(n) = queue.pop_front() {
@@ -80,7 +95,7 @@ fn shortest_cycle(
                 path.reverse();
                 return Some((path, weight));
             }
-            if scc.contains(&t) && !prev.contains_key(&t) {
+            if inside.contains(&t) && !prev.contains_key(&t) {
                 prev.insert(t, n);
                 queue.push_back(t);
             }

@@ -11,6 +11,9 @@ use crate::grid::SpectralGrid;
 use crate::node::NodeInstance;
 use crate::registry::Registry;
 
+/// Largest graph file read (a 200 000-node graph is about 15 MB).
+pub const MAX_GRAPH_BYTES: u64 = 256 << 20;
+
 /// The fields a graph file's top level may have.
 const TOP_FIELDS: [&str; 2] = ["grid", "nodes"];
 
@@ -20,14 +23,14 @@ pub fn load_file(
     registry: &Registry,
     overrides: &[Override],
 ) -> Result<Graph, LoadError> {
-    match std::fs::read_to_string(path) {
+    match crate::files::read_text_limited(path, MAX_GRAPH_BYTES) {
         Ok(text) => load_str(&text, path, registry, overrides),
         Err(e) => Err(LoadError {
             path: path.to_path_buf(),
             text: String::new(),
             diagnostics: vec![Diagnostic {
                 code: "io",
-                message: format!("cannot read graph file {}: {e}", path.display()),
+                message: format!("cannot read graph file {}: {}", path.display(), e.reason()),
                 node: None,
                 span: None,
                 line: 0,

@@ -6,6 +6,9 @@
 
 use std::path::Path;
 
+use specgraph_types::excerpt::excerpt;
+use specgraph_types::files::{read_text_limited, ReadError};
+
 /// What is wrong with a spectral CSV. `line` and `column` are 1-based.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum TableError {
@@ -61,8 +64,10 @@ pub enum TableError {
         hi: f64,
         grid: String,
     },
-    #[error("{file}: the file is {bytes} bytes; spectral tables over 64 MiB are refused")]
-    TooLarge { file: String, bytes: u64 },
+    #[error(
+        "{file}: the file is larger than {limit} bytes; spectral tables over 64 MiB are refused"
+    )]
+    TooLarge { file: String, limit: u64 },
 }
 
 /// A spectral table as read: irregular wavelengths allowed, one column per named sample.
@@ -84,26 +89,7 @@ const MAX_TABLE_BYTES: u64 = 64 << 20;
 impl SpectralTable {
     /// Read a spectral CSV from disk.
     pub fn read(path: &Path) -> Result<SpectralTable, TableError> {
-        let file = path.display().to_string();
-        let meta = std::fs::metadata(path).map_err(|e| TableError::Io {
-            file: file.clone(),
-            message: e.to_string(),
-        })?;
-        if meta.len() > MAX_TABLE_BYTES {
-            return Err(TableError::TooLarge {
-                file,
-                bytes: meta.len(),
-            });
-        }
-        let bytes = std::fs::read(path).map_err(|e| TableError::Io {
-            file: file.clone(),
-            message: e.to_string(),
-        })?;
-        let text = String::from_utf8(bytes).map_err(|_| TableError::Io {
-            file: file.clone(),
-            message: "not UTF-8 text".into(),
-        })?;
-        SpectralTable::parse(&text, &file)
+        SpectralTable::read_keyed(path, "wavelength_nm")
     }
 
     /// Parse CSV text; `source` names it in errors.
@@ -137,7 +123,7 @@ impl SpectralTable {
             return Err(TableError::Header {
                 file,
                 expected: key.to_string(),
-                found: first.to_string(),
+                found: excerpt(first).into_owned(),
             });
         }
         let names: Vec<String> = header.iter().skip(1).map(|s| s.to_string()).collect();
@@ -178,7 +164,7 @@ impl SpectralTable {
                             file,
                             line,
                             column: c + 1,
-                            text: field.to_string(),
+                            text: excerpt(field).into_owned(),
                         })
                     }
                 };
@@ -241,18 +227,17 @@ impl SpectralTable {
     /// Read a numeric CSV from disk whose first column is `key` (see [`SpectralTable::parse_keyed`]).
     pub fn read_keyed(path: &Path, key: &str) -> Result<SpectralTable, TableError> {
         let file = path.display().to_string();
-        let io = |e: std::io::Error| TableError::Io {
-            file: file.clone(),
-            message: e.to_string(),
-        };
-        let len = std::fs::metadata(path).map_err(io)?.len();
-        if len > 64 << 20 {
-            return Err(TableError::TooLarge { file, bytes: len });
-        }
-        let bytes = std::fs::read(path).map_err(io)?;
-        let text = String::from_utf8(bytes).map_err(|_| TableError::Io {
-            file: file.clone(),
-            message: "not UTF-8 text".into(),
+        // A regular file only, at most MAX_TABLE_BYTES read whatever its metadata says: a
+        // FIFO or /dev/zero named as an illuminant is refused, not read forever.
+        let text = read_text_limited(path, MAX_TABLE_BYTES).map_err(|e| match e {
+            ReadError::TooLarge { .. } => TableError::TooLarge {
+                file: file.clone(),
+                limit: MAX_TABLE_BYTES,
+            },
+            e => TableError::Io {
+                file: file.clone(),
+                message: e.reason(),
+            },
         })?;
         SpectralTable::parse_keyed(&text, &file, key)
     }
