@@ -1,9 +1,11 @@
-//! `specgraph cache stats|clear`, on a cache folder or an `s3://bucket/prefix` object store.
+//! `specgraph cache stats|clear|verify`, on a cache folder or an `s3://bucket/prefix` object
+//! store (`verify` on a folder only).
 
 use std::path::PathBuf;
-use std::time::{Duration, SystemTime};
+use std::time::SystemTime;
 
 use clap::Subcommand;
+use specgraph_app::age as app_age;
 use specgraph_app::cache as app;
 use specgraph_core::cache::disk::DiskCache;
 use specgraph_core::cache::Store;
@@ -27,7 +29,20 @@ pub enum CacheAction {
         #[arg(long, value_name = "DIR|s3://BUCKET/PREFIX")]
         cache: Option<PathBuf>,
         #[arg(long, value_name = "DAYS")]
-        older_than: Option<f64>,
+        older_than: Option<String>,
+        graph: Option<PathBuf>,
+    },
+    /// Check every entry and blob of a cache folder (checksum, value decodes, blobs present
+    /// and matching their hash) and report every problem with its path: symlinks, FIFOs and
+    /// devices, names the cache never writes, temporary files of writers that died, orphan
+    /// blobs. Exit code 1 if there is any problem.
+    Verify {
+        #[arg(long, value_name = "DIR")]
+        cache: Option<PathBuf>,
+        /// Delete what is bad (links as links, never what they point to) and recount the
+        /// size ledger; exit code 0 when every problem was removed.
+        #[arg(long)]
+        repair: bool,
         graph: Option<PathBuf>,
     },
 }
@@ -94,8 +109,18 @@ pub fn cache(action: &CacheAction) -> u8 {
                 ),
                 None => format!("{} ({} bytes)", human(s.bytes), s.bytes),
             };
+            let mut extra = String::new();
+            if s.temps > 0 {
+                extra += &format!(", {} temporary files of {}", s.temps, human(s.temp_bytes));
+            }
+            if s.junk > 0 {
+                extra += &format!(
+                    ", {} names that are not the cache's (see `specgraph cache verify`)",
+                    s.junk
+                );
+            }
             println!(
-                "{}: {} entries, {} blobs of {}, {size}, oldest used {}, newest used {}",
+                "{}: {} entries, {} blobs of {}{extra}, {size}, oldest used {}, newest used {}",
                 c.location(),
                 s.entries,
                 s.blobs,
@@ -110,20 +135,25 @@ pub fn cache(action: &CacheAction) -> u8 {
             older_than,
             graph,
         } => {
-            let older = match older_than {
-                Some(days) if !(days.is_finite() && *days >= 0.0) => {
-                    Err("--older-than must be a non-negative number of days".to_string())
-                }
-                Some(days) => Ok(Some(Duration::from_secs_f64(days * 86400.0))),
-                None => Ok(None),
-            };
+            let older = older_than
+                .as_deref()
+                .map(app_age::parse_days)
+                .transpose()
+                .map_err(|e| e.to_string());
             older.and_then(|older| {
                 let Some(c) = open(cache, graph, None)? else {
                     return Ok(());
                 };
                 let r = c.clear(older).map_err(|e| e.to_string())?;
+                let mut extra = String::new();
+                if r.temps > 0 {
+                    extra += &format!(", {} temporary files of dead writers", r.temps);
+                }
+                if r.links > 0 {
+                    extra += &format!(", {} symlinks or special files (the links only)", r.links);
+                }
                 println!(
-                    "{}: removed {} entries and {} blobs, {}",
+                    "{}: removed {} entries and {} blobs{extra}, {}",
                     c.location(),
                     r.entries,
                     r.blobs,
@@ -132,6 +162,11 @@ pub fn cache(action: &CacheAction) -> u8 {
                 Ok(())
             })
         }
+        CacheAction::Verify {
+            cache,
+            repair,
+            graph,
+        } => return verify(cache, graph, *repair),
     };
     match result {
         Ok(()) => 0,
@@ -139,5 +174,57 @@ pub fn cache(action: &CacheAction) -> u8 {
             eprintln!("error: {e}");
             2
         }
+    }
+}
+
+/// `cache verify [--repair]`: every problem on its own line; 1 when the folder is not clean
+/// (after a repair: when something could not be removed), 2 when it cannot be checked.
+fn verify(cache: &Option<PathBuf>, graph: &Option<PathBuf>, repair: bool) -> u8 {
+    if let Some(url) = cache.as_deref().and_then(app::remote_url) {
+        eprintln!("error: {url}: `cache verify` checks a cache folder, not an object store");
+        return 2;
+    }
+    let d = match (cache, graph) {
+        (Some(c), _) => c.clone(),
+        (None, Some(g)) => app::default_cache_dir(g),
+        (None, None) => PathBuf::from(".specgraph-cache"),
+    };
+    if !d.exists() {
+        println!("{}: no cache", d.display());
+        return 0;
+    }
+    let c = match DiskCache::open(&d) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return 2;
+        }
+    };
+    let r = c.verify(repair);
+    for p in &r.problems {
+        println!("problem: {p}");
+    }
+    let left = r.problems.iter().filter(|p| !p.removed).count();
+    println!(
+        "{}: {} good entries, {} good blobs, {} problems{}",
+        c.location(),
+        r.entries,
+        r.blobs,
+        r.problems.len(),
+        if repair {
+            format!(", {} removed", r.problems.len() - left)
+        } else {
+            String::new()
+        }
+    );
+    let clean = if repair {
+        left == 0
+    } else {
+        r.problems.is_empty()
+    };
+    if clean {
+        0
+    } else {
+        1
     }
 }

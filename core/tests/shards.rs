@@ -146,6 +146,7 @@ impl Store for MemStore {
             entries: m.len() as u64,
             blobs: b.len() as u64,
             bytes: m.values().chain(b.values()).map(|v| v.len() as u64).sum(),
+            ..Cleared::default()
         };
         m.clear();
         b.clear();

@@ -3,6 +3,7 @@
 //! `grep-cli` under its thin binary). It takes options as plain values (no clap, no PyO3) and
 //! returns typed errors; the front ends print them.
 //!
+//! - [`age`] — `cache clear --older-than DAYS`.
 //! - [`cache`] — the cache policy: options → [`CachePolicy`] → the engine's `Layers`.
 //! - [`size`] — the cap's text (`10G`, `500MiB`).
 //! - [`shard`] — `--shard I/N | auto | auto/N`, from Slurm job arrays and Kubernetes Indexed
@@ -10,11 +11,13 @@
 //! - [`sweep`] — a parameter sweep planned on the graph: values as RON, the sinks downstream of
 //!   the swept node, each value's overrides.
 
+pub mod age;
 pub mod cache;
 pub mod shard;
 pub mod size;
 pub mod sweep;
 
+pub use age::{parse_days, AgeError};
 pub use cache::{CacheConfig, CachePolicy, CachePolicyError};
 pub use shard::{parse_shard, ShardError};
 pub use size::{parse_size, SizeError};

@@ -143,6 +143,13 @@ impl Layers {
             .collect()
     }
 
+    /// After a run, its entries downstream first: see [`Store::used_in_order`].
+    pub fn used_in_order(&self, entries: &[(Key, Vec<BlobRef>)]) {
+        for store in &self.stores {
+            store.used_in_order(entries);
+        }
+    }
+
     /// Delete `key`'s entry from every store (its value did not decode).
     pub fn remove(&self, key: &Key, warnings: &mut Vec<String>) {
         for store in &self.stores {

@@ -29,6 +29,8 @@ pub(super) struct LazyValue {
     /// The cache encoding of a value computed in this process (made once, for its hash), kept
     /// for its entry so that storing it does not encode it again.
     pub(super) fresh: Option<(Vec<u8>, Vec<BlobData>)>,
+    /// The blobs the encoding refers to, kept after a decode (the stores' last-use order).
+    pub(super) refs: Vec<BlobRef>,
 }
 
 /// An encoded value from a store: a range of a shared entry buffer, the blobs it refers to
@@ -55,6 +57,7 @@ impl Output {
                 value: OnceLock::from(Ok(value)),
                 raw: Mutex::new(None),
                 fresh: None,
+                refs: Vec::new(),
             }),
         }
     }
@@ -63,6 +66,7 @@ impl Output {
     /// which is kept for the entry: the value is encoded once, its pixels never copied.
     pub fn of(value: Arc<Value>) -> Result<Output, postcard::Error> {
         let (bytes, blobs) = blob::encode_refs(&value)?;
+        let refs = blobs.iter().map(|(r, _)| *r).collect();
         Ok(Output {
             hash: Hash::of(&bytes),
             byte_size: value.byte_size(),
@@ -70,6 +74,7 @@ impl Output {
                 value: OnceLock::from(Ok(value)),
                 raw: Mutex::new(None),
                 fresh: Some((bytes, blobs)),
+                refs,
             }),
         })
     }
@@ -81,6 +86,7 @@ impl Output {
             byte_size,
             cell: Arc::new(LazyValue {
                 value: OnceLock::new(),
+                refs: enc.blobs.clone(),
                 raw: Mutex::new(Some(enc)),
                 fresh: None,
             }),
@@ -126,6 +132,11 @@ impl Output {
             })
             .as_ref()
             .map_err(|e| e.clone())
+    }
+
+    /// The blobs the value's cache encoding refers to (none for a value never encoded).
+    pub fn blob_refs(&self) -> &[BlobRef] {
+        &self.cell.refs
     }
 
     /// Whether the value has been decoded (or was never encoded).

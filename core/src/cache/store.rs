@@ -32,7 +32,14 @@ pub struct CacheStats {
     /// Pixel blobs ([`blob`]), counted apart from the entries that refer to them.
     pub blobs: u64,
     pub blob_bytes: u64,
-    /// Entries and blobs together (what the cap bounds).
+    /// Temporary files of writers (a killed writer's stay until an eviction or `cache clear`
+    /// reclaims them), counted apart from the entries.
+    pub temps: u64,
+    pub temp_bytes: u64,
+    /// Names in the folder that are not the cache's (symlinks, special files, files it never
+    /// writes): never read, never counted as entries; `cache verify --repair` removes them.
+    pub junk: u64,
+    /// Entries, blobs and temporary files together (what the cap bounds).
     pub bytes: u64,
     /// The size cap of a bounded store (the disk cache's LRU).
     pub cap: Option<u64>,
@@ -72,6 +79,12 @@ pub trait Store: Send + Sync {
     fn touch_blob(&self, hash: &Hash) -> Result<bool, CacheError>;
     /// Delete a blob (found corrupt). Missing is fine.
     fn remove_blob(&self, hash: &Hash) -> Result<(), CacheError>;
+
+    /// After a run: record a use of each of these entries, in this order (a run's downstream
+    /// nodes first, so its upstream ones, which every downstream entry needs to be found
+    /// again, are the more recent), then of their blobs. Best effort; a store without an LRU
+    /// has nothing to do.
+    fn used_in_order(&self, _entries: &[(Key, Vec<BlobRef>)]) {}
 }
 
 /// What [`Store::clear`] removed.
@@ -79,6 +92,10 @@ pub trait Store: Send + Sync {
 pub struct Cleared {
     pub entries: u64,
     pub blobs: u64,
+    /// Temporary files of writers that died.
+    pub temps: u64,
+    /// Symlinks and special files found in the folder, removed as links (never their targets).
+    pub links: u64,
     pub bytes: u64,
 }
 

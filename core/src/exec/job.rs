@@ -27,6 +27,9 @@ pub(super) struct Job {
     pub(super) cancel: Arc<AtomicBool>,
     /// The declared files and the digests the key was made of.
     pub(super) files: Vec<(PathBuf, FileDigest)>,
+    /// The output ports this run's dependents read: a cache hit without one of them (an entry
+    /// of another build, checksum intact) is no hit.
+    pub(super) consumed: Vec<String>,
 }
 
 /// A job's outcome, sent back to the coordinating thread.

@@ -13,7 +13,8 @@
 //! its cache lookups), [`schedule`] (`Engine::run`: which nodes, and the jobs that schedule
 //! each other), [`job`] (what a job carries), [`prepare`] (a job's key looked up in the
 //! caches), [`work`] (evaluating a node, a shard or an assembly), [`persist`] (results into
-//! the stores), [`node_key`] (a node's cache key), [`report`] (the run report).
+//! the stores), [`node_key`] (a node's cache key), [`use_order`] (the run's uses, downstream
+//! first, for the stores' LRU), [`report`] (the run report).
 
 mod engine;
 mod job;
@@ -23,6 +24,7 @@ mod persist;
 mod prepare;
 pub mod report;
 mod schedule;
+mod use_order;
 mod work;
 
 pub use engine::Engine;

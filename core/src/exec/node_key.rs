@@ -126,24 +126,33 @@ impl NodeRef {
         (Key::from_hasher(h), files)
     }
 
-    /// A cached sink result is only good while the files it wrote are still there, unchanged.
-    pub(super) fn sink_is_intact(&self, r: &NodeResult) -> bool {
+    /// A cached sink result is only good while the files it wrote are still there, unchanged;
+    /// `Err` when a record does not decode (an entry of another build: not a result at all).
+    pub(super) fn sink_is_intact(&self, r: &NodeResult) -> Result<bool, String> {
         if !self.sink {
-            return true;
+            return Ok(true);
         }
         // Only the ports that can hold file records are decoded: a cached run of a sink such as
         // `synthetic_capture` need not decode its exposure stack to know its files are there.
-        r.outputs
+        for (port, o) in r
+            .outputs
             .iter()
-            .filter(|(port, _)| self.file_ports.contains(port))
-            .all(|(_, o)| match o.value().map(|v| v.as_ref()) {
-                Ok(Value::Files(files)) => files
-                    .iter()
-                    .all(|f| digest(&f.path) == FileDigest::Content(Hash(f.hash))),
-                Ok(_) => true,
-                // An entry of an incompatible build: run the sink again.
-                Err(_) => false,
-            })
+            .filter(|(p, _)| self.file_ports.contains(p))
+        {
+            match o.value().map(|v| v.as_ref()) {
+                Ok(Value::Files(files)) => {
+                    if !files
+                        .iter()
+                        .all(|f| digest(&f.path) == FileDigest::Content(Hash(f.hash)))
+                    {
+                        return Ok(false);
+                    }
+                }
+                Ok(_) => {}
+                Err(e) => return Err(format!("output `{port}`: {e}")),
+            }
+        }
+        Ok(true)
     }
 }
 

@@ -56,25 +56,45 @@ impl Engine {
             )));
         }
         if let Some(hit) = self.lookup(&key, &mut rep) {
-            if node.sink_is_intact(&hit) {
-                if job.checked {
-                    return Prepared::Evaluate(Box::new(Work::new(
-                        job,
-                        key,
-                        Kind::Check(hit),
-                        rep,
-                    )));
+            let missing = job.consumed.iter().find(|p| !hit.outputs.contains_key(*p));
+            let usable = match missing {
+                Some(p) => Err(format!("has no output `{p}`")),
+                None => node.sink_is_intact(&hit),
+            };
+            match usable {
+                Ok(true) => {
+                    if job.checked {
+                        return Prepared::Evaluate(Box::new(Work::new(
+                            job,
+                            key,
+                            Kind::Check(hit),
+                            rep,
+                        )));
+                    }
+                    rep.status = NodeStatus::Cached;
+                    // The key of a hit, so a value of it that turns out not to decode can be
+                    // deleted from the caches and recomputed (see `run`).
+                    rep.key = Some(key);
+                    rep.ms = t0.elapsed().as_secs_f64() * 1e3;
+                    return Prepared::Done(Ok(hit), Box::new(rep));
                 }
-                rep.status = NodeStatus::Cached;
-                // The key of a hit, so a value of it that turns out not to decode can be
-                // deleted from the caches and recomputed (see `run`).
-                rep.key = Some(key);
-                rep.ms = t0.elapsed().as_secs_f64() * 1e3;
-                return Prepared::Done(Ok(hit), Box::new(rep));
+                Ok(false) => rep
+                    .notes
+                    .push("output file is missing or changed on disk: rewritten".into()),
+                // Checksum intact but not a result of this build (another build shares the
+                // folder or bucket): deleted, so the recomputed result is stored in its place
+                // (a store keeps the first entry of a key), instead of failing every run.
+                Err(why) => {
+                    self.memory.remove(&key);
+                    self.layers.remove(&key, &mut rep.warnings);
+                    rep.warnings.push(format!(
+                        "cache entry of key {} {why} (written by another build?); deleted and \
+                         recomputed",
+                        key.hex()
+                    ));
+                }
             }
             rep.cache_from = None;
-            rep.notes
-                .push("output file is missing or changed on disk: rewritten".into());
         }
         if !shardable {
             return Prepared::Evaluate(Box::new(Work::new(job, key, Kind::Whole, rep)));

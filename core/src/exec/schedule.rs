@@ -15,6 +15,7 @@ use super::job::{Finished, Job, Msg};
 use super::node_key::NodeRef;
 use super::options::{RunError, RunObserver, RunOptions, ShardMode};
 use super::report::{NodeReport, NodeStatus, RunReport};
+use super::use_order::downstream_first;
 use super::work::Prepared;
 
 impl Engine {
@@ -96,6 +97,10 @@ impl Engine {
             mut reports,
             ..
         } = run.sched.into_inner().unwrap_or_else(|e| e.into_inner());
+        if !self.layers.is_empty() {
+            self.layers
+                .used_in_order(&downstream_first(graph, &reports, &results));
+        }
 
         let mut out = RunReport {
             graph: graph.path.clone(),
@@ -272,6 +277,7 @@ impl<'a> Dispatch<'a> {
                 shard: self.opts.shard,
                 cancel: self.cancel.clone(),
                 files: Vec::new(),
+                consumed: s.consumed_ports(graph, i),
             };
             scope.spawn(move |scope| {
                 let out = match self.engine.prepare(job) {
@@ -389,6 +395,19 @@ impl<'a> Dispatch<'a> {
 }
 
 impl Sched {
+    /// The output ports of node `i` that its dependents in this run read.
+    pub(super) fn consumed_ports(&self, graph: &Graph, i: usize) -> Vec<String> {
+        let mut ports: Vec<String> = self.dependents[i]
+            .iter()
+            .flat_map(|&d| graph.nodes[d].inputs.iter())
+            .filter(|e| e.from == i)
+            .map(|e| e.from_port.clone())
+            .collect();
+        ports.sort();
+        ports.dedup();
+        ports
+    }
+
     /// Node `i` is done (finished, failed or skipped): its dependents wait for one input less.
     pub(super) fn release_dependents(&mut self, i: usize) {
         for k in 0..self.dependents[i].len() {
