@@ -14,72 +14,21 @@
 //! `tests/webdriver.rs` (shared with the benchmark's `view` section).
 
 mod common;
+mod view_common;
 mod webdriver;
 
-use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::Command;
 use std::time::Instant;
 
-use common::{bin, specgraph};
+use common::specgraph;
 use specgraph_core::Image;
 use specgraph_nodes::display::relight::{relight_plan, RelightOptions};
 use specgraph_spectra::colour::difference::delta_e_ciede2000;
 use specgraph_spectra::colour::lab::xyz_to_lab;
 use specgraph_spectra::colour::xyz::uv_prime;
+use view_common::{project, start_viewer};
 use webdriver::{http, Driver};
-
-/// The toy relighting graph's own nodes (common::toy_relight_graph): the graph's Step B under A
-/// written as an XYZ EXR (the probe's reference), and a plain camera-RGB EXR (no relighting
-/// metadata).
-const VIEW_OUTPUTS: &str = r#"        (id: "plain", type: "write_image", params: (path: "out/plain.exr"),
-         inputs: {"image": "capture.camera_rgb"}),
-        (id: "xyz_out", type: "write_image", params: (path: "out/xyz_A.exr"),
-         inputs: {"image": "xyz"}),
-"#;
-
-fn project() -> tempfile::TempDir {
-    let d = tempfile::tempdir().expect("temp dir");
-    std::fs::write(
-        d.path().join("paper.ron"),
-        common::toy_relight_graph(96, 64, VIEW_OUTPUTS),
-    )
-    .unwrap();
-    std::fs::write(
-        d.path().join("scene.ron"),
-        include_str!("relight_scene.ron"),
-    )
-    .unwrap();
-    specgraph(d.path(), &["run", "paper.ron", "--no-cache"]).ok();
-    d
-}
-
-/// `specgraph view ARGS` in the background; returns the child and the URL it printed.
-fn start_viewer(dir: &Path, args: &[&str]) -> (Child, String) {
-    let mut child = Command::new(bin())
-        .current_dir(dir)
-        .arg("view")
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("specgraph runs");
-    let mut line = String::new();
-    let stdout = child.stdout.take().expect("piped");
-    let mut reader = BufReader::new(stdout);
-    reader.read_line(&mut line).expect("a line");
-    // Keep draining stdout so the child never blocks on a full pipe.
-    std::thread::spawn(move || {
-        let mut rest = String::new();
-        let _ = reader.read_to_string(&mut rest);
-    });
-    let url = line
-        .split_whitespace()
-        .find(|w| w.starts_with("http://"))
-        .unwrap_or_else(|| panic!("no URL in `{line}`"))
-        .to_string();
-    (child, url)
-}
 
 /// The browser is there, or the test must skip loudly (never under CI=true).
 fn browser_available() -> bool {
@@ -201,7 +150,16 @@ fn the_page_relights_like_specgraph_relight_served_and_self_contained() {
     }
     let p = project();
     let dir = p.path();
-    let (viewer, url) = start_viewer(dir, &["out/render.exr", "--no-open"]);
+    // An illuminant table given at start-up, offered under its stem.
+    std::fs::write(
+        dir.join("lamp.csv"),
+        "wavelength_nm,lamp\n380,20\n480,60\n560,100\n680,140\n780,150\n",
+    )
+    .unwrap();
+    let (viewer, url) = start_viewer(
+        dir,
+        &["out/render.exr", "--no-open", "--illuminant", "lamp.csv"],
+    );
     let mut viewer = webdriver::KillOnDrop(viewer);
     assert!(url.starts_with("http://127.0.0.1:"), "{url}");
     let profile = tempfile::tempdir().unwrap();
@@ -248,6 +206,14 @@ fn the_page_relights_like_specgraph_relight_served_and_self_contained() {
         println!("served {spec}: {:.1} % exact, worst {worst}", share * 100.0);
         d.screenshot(&shots().join(format!("view_{}.png", spec.replace(':', "_"))));
     }
+    // The start-up file, chosen by name in the list, relights as `relight --illuminant csv:…`.
+    select(&mut d, "lamp");
+    let (share, worst) = compare(&mut d, dir, "csv:lamp.csv");
+    println!(
+        "served lamp.csv: {:.1} % exact, worst {worst}",
+        share * 100.0
+    );
+    select(&mut d, "D65");
 
     // The probe under A vs the graph's own to_xyz under A (out/xyz_A.exr).
     select(&mut d, "A");

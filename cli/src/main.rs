@@ -16,7 +16,7 @@ mod relight_cmd;
 mod run_cmd;
 mod run_steps;
 mod sweep_cmd;
-mod view_cmd;
+mod view;
 mod watch_cmd;
 
 use std::path::PathBuf;
@@ -66,7 +66,7 @@ enum Command {
     Relight(relight_cmd::RelightArgs),
     /// Relight a relightable EXR live in the browser (WebGL2): serves one page on 127.0.0.1,
     /// or writes it as one self-contained HTML file with --html.
-    View(view_cmd::ViewArgs),
+    View(view::ViewArgs),
     /// Inspect or clear the disk cache.
     Cache {
         #[command(subcommand)]
@@ -101,7 +101,7 @@ fn main() -> ExitCode {
         Command::Watch { run, max_runs } => watch_cmd::watch(&run, max_runs),
         Command::Cache { action } => cache_cmd::cache(&action),
         Command::Relight(args) => relight_cmd::relight(&args),
-        Command::View(args) => view_cmd::view(&args),
+        Command::View(args) => view::view(&args),
     };
     ExitCode::from(code)
 }

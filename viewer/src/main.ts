@@ -209,9 +209,11 @@ const expo = $<HTMLInputElement>("exposure");
 const profSel = $<HTMLSelectElement>("profile");
 const modeSel = $<HTMLSelectElement>("abmode");
 const deMaxSel = $<HTMLSelectElement>("demax");
-const cie = meta.illuminants.map((e, i) => [e, i] as const).filter(([e]) => e.kind === "cie");
+// The named illuminants (shipped CIE tables, then the files the server was started with); the
+// CCT ones are on the slider.
+const named = meta.illuminants.map((e, i) => [e, i] as const).filter(([e]) => e.kind === "cie" || e.kind === "file");
 for (const sel of [illSel, illBSel]) {
-  for (const [e, i] of cie) sel.add(new Option(e.label, String(i)));
+  for (const [e, i] of named) sel.add(new Option(e.label, String(i)));
   sel.add(new Option("daylight (CCT slider)", "daylight"));
   sel.add(new Option("blackbody (CCT slider)", "blackbody"));
 }

@@ -1,4 +1,4 @@
-// The page's data (built by `specgraph view` in Rust: cli/src/view_cmd.rs) and the few pure
+// The page's data (built by `specgraph view` in Rust: cli/src/view/page.rs) and the few pure
 // functions the page applies to it. No colour science is done here: every matrix, white and
 // threshold comes from Rust's `relight_plan`; this file only multiplies, clips and counts.
 
@@ -19,7 +19,8 @@ export interface Profile {
 export interface Illuminant {
   spec: string;
   label: string;
-  kind: "cie" | "daylight" | "blackbody";
+  /** "file": a table given to `specgraph view --illuminant FILE`, `spec` its file stem. */
+  kind: "cie" | "file" | "daylight" | "blackbody";
   cct: number | null;
   /** Row-major 3 × cols: stored bands (+ constant 1) → XYZ, Y = 100 for the perfect diffuser. */
   xyz: number[];
