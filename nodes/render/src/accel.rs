@@ -13,34 +13,18 @@
 //! no FMA), so they return the same child mask bit for bit, and the image does not depend on the
 //! CPU (tested below against obvhs's test and brute force).
 
-use std::time::Duration;
+use std::sync::Arc;
 
 use glam::{Vec3, Vec3A};
-use obvhs::bvh2::builder::build_bvh2_from_tris;
-use obvhs::bvh2::Bvh2;
-use obvhs::cwbvh::builder::build_cwbvh_from_tris;
 use obvhs::cwbvh::node::CwBvhNode;
 use obvhs::cwbvh::CwBvh;
 use obvhs::ray::{Ray, RayHit};
 use obvhs::rt_triangle::RtTriangle;
 use obvhs::triangle::Triangle;
-use obvhs::BvhBuildParams;
-use serde::{Deserialize, Serialize};
 
+pub use super::bvh_build::BvhLayout;
+use super::bvh_build::{build_bvh, build_uncached, BuiltBvh, Bvh, BvhQuality};
 use super::mesh::TriangleMesh;
-
-/// Which obvhs BVH to traverse.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-pub enum BvhLayout {
-    #[default]
-    Cwbvh,
-    Bvh2,
-}
-
-enum Bvh {
-    Wide(CwBvh),
-    Binary(Bvh2),
-}
 
 /// The CWBVH node test used by traversal: the same child masks either way (see the module doc).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -229,7 +213,8 @@ struct TriangleShading {
 }
 
 pub struct SceneGeometry {
-    bvh: Option<Bvh>,
+    /// The tree and the triangle order its leaves index (shared with the build cache).
+    bvh: Option<Arc<BuiltBvh>>,
     kernel: NodeKernel,
     triangles: Vec<RtTriangle>,
     shading: Vec<TriangleShading>,
@@ -253,6 +238,35 @@ pub struct SurfaceHit {
 impl SceneGeometry {
     /// Meshes (already in world space and validated) with one material index each.
     pub fn build(meshes: &[(TriangleMesh, u32)], layout: BvhLayout) -> Self {
+        Self::build_with(meshes, layout, BvhQuality::default())
+    }
+
+    /// [`SceneGeometry::build`] at a chosen build quality (the same hits; build time against
+    /// traversal time). The tree comes from the process's BVH cache when these triangles were
+    /// built lately with this layout and quality (`bvh_build.rs`).
+    pub fn build_with(
+        meshes: &[(TriangleMesh, u32)],
+        layout: BvhLayout,
+        quality: BvhQuality,
+    ) -> Self {
+        Self::assemble(meshes, layout, quality, true)
+    }
+
+    /// [`SceneGeometry::build_with`], always building the tree (for timing the build).
+    pub fn build_uncached(
+        meshes: &[(TriangleMesh, u32)],
+        layout: BvhLayout,
+        quality: BvhQuality,
+    ) -> Self {
+        Self::assemble(meshes, layout, quality, false)
+    }
+
+    fn assemble(
+        meshes: &[(TriangleMesh, u32)],
+        layout: BvhLayout,
+        quality: BvhQuality,
+        cached: bool,
+    ) -> Self {
         let total: usize = meshes.iter().map(|(m, _)| m.indices.len()).sum();
         let mut tris = Vec::with_capacity(total);
         let mut shading = Vec::with_capacity(total);
@@ -293,22 +307,14 @@ impl SceneGeometry {
                 extent,
             };
         }
-        let params = BvhBuildParams::medium_build();
-        let mut t = Duration::default();
-        let (bvh, order) = match layout {
-            BvhLayout::Cwbvh => {
-                let b = build_cwbvh_from_tris(&tris, params, &mut t);
-                let order = b.primitive_indices.clone();
-                (Bvh::Wide(b), order)
-            }
-            BvhLayout::Bvh2 => {
-                let b = build_bvh2_from_tris(&tris, params, &mut t);
-                let order = b.primitive_indices.clone();
-                (Bvh::Binary(b), order)
-            }
+        let built = if cached {
+            build_bvh(&tris, layout, quality)
+        } else {
+            Arc::new(build_uncached(&tris, layout, quality))
         };
+        let order = &built.order;
         SceneGeometry {
-            bvh: Some(bvh),
+            bvh: Some(built.clone()),
             kernel: NodeKernel::detect(),
             triangles: order
                 .iter()
@@ -368,7 +374,7 @@ impl SceneGeometry {
     /// The closest hit along `o + t d`, t ∈ [0, ∞).
     #[inline]
     pub fn intersect(&self, o: Vec3, d: Vec3) -> Option<SurfaceHit> {
-        let bvh = self.bvh.as_ref()?;
+        let bvh = &self.bvh.as_ref()?.bvh;
         let ray = Ray::new_inf(o.into(), d.into());
         let mut hit = RayHit::none();
         let found = match bvh {
@@ -415,9 +421,10 @@ impl SceneGeometry {
     /// True when nothing lies along `o + t d` for t ∈ [0, t_max).
     #[inline]
     pub fn unoccluded(&self, o: Vec3, d: Vec3, t_max: f32) -> bool {
-        let Some(bvh) = self.bvh.as_ref() else {
+        let Some(built) = self.bvh.as_ref() else {
             return true;
         };
+        let bvh = &built.bvh;
         let ray = Ray::new(o.into(), d.into(), 0.0, t_max);
         match bvh {
             Bvh::Wide(b) => self.cwbvh_unoccluded(b, ray),
@@ -511,7 +518,7 @@ mod tests {
         .build()
         .unwrap();
         let g = SceneGeometry::build(&[(m, 0)], BvhLayout::Cwbvh);
-        let Some(Bvh::Wide(b)) = &g.bvh else {
+        let Some(Bvh::Wide(b)) = g.bvh.as_ref().map(|b| &b.bvh) else {
             panic!("a CWBVH")
         };
         if !NodeKernel::available().contains(&NodeKernel::Avx2) {

@@ -10,7 +10,7 @@
 //! - [`standard_scene`]: the standard scene and the synthetic sky and paint that light it.
 //! - [`environment`]: the equirectangular N-band environment and its importance sampling.
 //! - [`bsdf`]: diffuse, glossy paint, metal and the seed paper's model.
-//! - [`accel`]: obvhs BVH; [`camera`]: pinhole.
+//! - [`accel`]: obvhs BVH traversal, [`bvh_build`]: its build; [`camera`]: pinhole.
 //! - [`prepare`]: scene + environment + reflectances → a renderable scene.
 //! - [`settings`]: what one render does, and its limits; [`integrator`]: the path tracer;
 //!   [`shards`]: a render split by tile rows and put back together.
@@ -19,6 +19,7 @@
 pub mod accel;
 pub mod bands;
 pub mod bsdf;
+pub mod bvh_build;
 pub mod camera;
 pub mod distribution;
 pub mod environment;
