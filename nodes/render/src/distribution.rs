@@ -1,5 +1,21 @@
 //! Piecewise-constant 1D and 2D distributions (pbrt-v4 §A.1 `PiecewiseConstant1D/2D`), used to
-//! importance-sample the environment by its band sum × sin θ.
+//! importance-sample the environment by its band sum × sin θ. Drawn by inverting the CDF (the
+//! default) or, as [`EnvironmentSampling::AliasTable`] chooses, by alias tables (`alias.rs`) of
+//! the same density.
+
+use super::alias::AliasTable;
+
+/// How [`Distribution2D::sample`] turns its two uniforms into a point: the same density and
+/// pdf either way, a different map from uniforms to cells (so other image bits).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum EnvironmentSampling {
+    /// Invert the CDF (guide table + a short search; the images of every release so far).
+    #[default]
+    Inversion,
+    /// Walker's alias method, O(1) per sample (issue 25), row by u[1], column by u[0] as the
+    /// inversion does.
+    AliasTable,
+}
 
 /// A piecewise-constant density on [0, 1) with `func.len()` equal cells.
 pub struct Distribution1D {
@@ -13,6 +29,8 @@ pub struct Distribution1D {
     /// [j/n, (j+1)/n) searches only `cdf[guide[j]..guide[j+1]]`, about one entry on average,
     /// instead of the whole row. It finds the same cell as a search of the whole cdf.
     guide: Vec<u32>,
+    /// `pdf_cell` of every cell, computed once (the same f64 quotient, so the same bits).
+    pdf: Vec<f32>,
 }
 
 impl Distribution1D {
@@ -40,11 +58,21 @@ impl Distribution1D {
         let guide = (0..=n)
             .map(|j| cdf.partition_point(|&c| c <= guide_point(j, n)) as u32)
             .collect();
+        let pdf = (0..func.len())
+            .map(|i| {
+                if integral > 0.0 {
+                    (func[i].max(0.0) as f64 / integral) as f32
+                } else {
+                    1.0
+                }
+            })
+            .collect();
         Distribution1D {
             func,
             cdf,
             integral,
             guide,
+            pdf,
         }
     }
 
@@ -87,12 +115,20 @@ impl Distribution1D {
     /// The density of cell `i` with respect to x ∈ [0, 1).
     #[inline]
     pub fn pdf_cell(&self, i: usize) -> f32 {
-        if self.integral > 0.0 {
-            (self.func[i].max(0.0) as f64 / self.integral) as f32
-        } else {
-            1.0
-        }
+        self.pdf.get(i).copied().unwrap_or(1.0)
     }
+
+    /// Cell `i`'s unnormalised weight, as the CDF summed it.
+    pub fn weight(&self, i: usize) -> f64 {
+        self.func.get(i).map_or(0.0, |&f| f.max(0.0) as f64)
+    }
+}
+
+/// `d`'s density as an alias table, with `d`'s own pdf per cell.
+fn alias_table(d: &Distribution1D) -> AliasTable {
+    let n = d.len().max(1);
+    let weights: Vec<f64> = (0..n).map(|i| d.weight(i)).collect();
+    AliasTable::new(&weights, (0..n).map(|i| d.pdf_cell(i)).collect())
 }
 
 /// The guide table's j-th threshold, j/n in f32 (computed one way everywhere, so the
@@ -106,16 +142,53 @@ fn guide_point(j: usize, n: usize) -> f32 {
 pub struct Distribution2D {
     rows: Vec<Distribution1D>,
     marginal: Distribution1D,
+    /// With [`EnvironmentSampling::AliasTable`]: the marginal's and each row's alias table.
+    alias: Option<(AliasTable, Vec<AliasTable>)>,
 }
 
 impl Distribution2D {
-    /// `func` is row-major `height × width`.
+    /// `func` is row-major `height × width`; sampled by inversion.
     pub fn new(func: &[f32], width: usize, height: usize) -> Self {
         let rows: Vec<Distribution1D> = (0..height)
             .map(|y| Distribution1D::new(func[y * width..(y + 1) * width].to_vec()))
             .collect();
         let marginal = Distribution1D::new(rows.iter().map(|r| r.integral as f32).collect());
-        Distribution2D { rows, marginal }
+        Distribution2D {
+            rows,
+            marginal,
+            alias: None,
+        }
+    }
+
+    /// [`Distribution2D::new`] sampled by `method`.
+    pub fn with_sampling(
+        func: &[f32],
+        width: usize,
+        height: usize,
+        method: EnvironmentSampling,
+    ) -> Self {
+        let mut d = Self::new(func, width, height);
+        d.set_sampling(method);
+        d
+    }
+
+    /// Switch how samples are drawn (the density and pdf stay as they are).
+    pub fn set_sampling(&mut self, method: EnvironmentSampling) {
+        self.alias = match method {
+            EnvironmentSampling::Inversion => None,
+            EnvironmentSampling::AliasTable => Some((
+                alias_table(&self.marginal),
+                self.rows.iter().map(alias_table).collect(),
+            )),
+        };
+    }
+
+    pub fn sampling(&self) -> EnvironmentSampling {
+        if self.alias.is_some() {
+            EnvironmentSampling::AliasTable
+        } else {
+            EnvironmentSampling::Inversion
+        }
     }
 
     /// ∫∫ func: zero means there is nothing to sample.
@@ -125,6 +198,11 @@ impl Distribution2D {
 
     /// Returns ((u, v), pdf(u, v)) with respect to area on [0, 1)².
     pub fn sample(&self, u: [f32; 2]) -> ([f32; 2], f32) {
+        if let Some((marginal, rows)) = &self.alias {
+            let (v, pdf_v, row) = marginal.sample(u[1]);
+            let (x, pdf_u, _) = rows[row].sample(u[0]);
+            return ([x, v], pdf_v * pdf_u);
+        }
         let (v, pdf_v, row) = self.marginal.sample(u[1]);
         let (x, pdf_u, _) = self.rows[row].sample(u[0]);
         ([x, v], pdf_v * pdf_u)
@@ -179,6 +257,55 @@ mod tests {
         assert!((s - 1.0).abs() < 1e-5, "{s}");
         let (uv, p) = d.sample([0.3, 0.7]);
         assert!((p - d.pdf(uv)).abs() < 1e-5);
+    }
+
+    #[test]
+    fn both_samplers_draw_the_density_pdf_reports() {
+        // The pdf a sample carries is the pdf() of the point it returns, bit for bit (so MIS
+        // weighs a light sample and a BSDF sample of the same direction alike), and the cells
+        // of a fine grid of (u0, u1) are filled in proportion to that pdf.
+        let (w, h) = (7, 5);
+        let mut f: Vec<f32> = (0..w * h).map(|i| ((i * 37) % 11) as f32 * 0.3).collect();
+        f[17] = 40.0;
+        f[3] = 0.0;
+        for method in [
+            EnvironmentSampling::Inversion,
+            EnvironmentSampling::AliasTable,
+        ] {
+            let d = Distribution2D::with_sampling(&f, w, h, method);
+            assert_eq!(d.sampling(), method);
+            let m = 512;
+            let mut counts = vec![0usize; w * h];
+            for a in 0..m {
+                for b in 0..m {
+                    let u = [(a as f32 + 0.5) / m as f32, (b as f32 + 0.5) / m as f32];
+                    let (uv, pdf) = d.sample(u);
+                    assert_eq!(pdf.to_bits(), d.pdf(uv).to_bits(), "{method:?} at {u:?}");
+                    let cell = ((uv[1] * h as f32) as usize) * w + (uv[0] * w as f32) as usize;
+                    counts[cell] += 1;
+                }
+            }
+            // Expected m² · f / Σf; a grid of m points per axis misses each piece of a cell's
+            // u-range by at most one point, and an alias row splits a cell into ≤ w + 1
+            // pieces: the count is exact up to (w + 1)·m·(p_row + p_col | row) + 2.
+            let total: f64 = f.iter().map(|&x| x as f64).sum();
+            for (c, &n) in counts.iter().enumerate() {
+                let row_sum: f64 = f[c / w * w..(c / w + 1) * w]
+                    .iter()
+                    .map(|&x| x as f64)
+                    .sum();
+                let (p_row, p_col) = (row_sum / total, f[c] as f64 / row_sum);
+                let want = f[c] as f64 / total * (m * m) as f64;
+                let tol = (w + 1) as f64 * m as f64 * (p_row + p_col) + 2.0;
+                assert!(
+                    (n as f64 - want).abs() <= tol,
+                    "{method:?}: cell {c}: {n} draws, {want:.1} expected (± {tol:.0})"
+                );
+                if f[c] == 0.0 {
+                    assert_eq!(n, 0, "{method:?}: a zero cell was drawn");
+                }
+            }
+        }
     }
 
     #[test]

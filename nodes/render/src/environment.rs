@@ -15,7 +15,7 @@ use std::f32::consts::{PI, TAU};
 use glam::Vec3;
 
 use super::bands::Bands;
-use super::distribution::Distribution2D;
+use super::distribution::{Distribution2D, EnvironmentSampling};
 
 pub struct EnvironmentMap {
     width: usize,
@@ -73,7 +73,14 @@ impl EnvironmentMap {
     pub fn set_sampling_guide(&mut self, guide: &[f32], channels: usize, scale: f32) {
         let g: Vec<f32> = guide.iter().map(|v| (v * scale).max(0.0)).collect();
         let func = sampling_function(self.width, self.height, channels, &g, self.ambient);
-        self.distribution = Distribution2D::new(&func, self.width, self.height);
+        let method = self.distribution.sampling();
+        self.distribution = Distribution2D::with_sampling(&func, self.width, self.height, method);
+    }
+
+    /// Draw directions by `method` (the same density and pdf; see [`EnvironmentSampling`]). A
+    /// guide set before or after is drawn the same way.
+    pub fn set_sampling(&mut self, method: EnvironmentSampling) {
+        self.distribution.set_sampling(method);
     }
 
     #[inline]

@@ -5,7 +5,7 @@
 //!
 //! - [`bands`]: the N-band value type, monomorphised by capacity so small N is cheap.
 //! - [`sampler`]: per-pixel Owen-scrambled Sobol samples (thread-count independent).
-//! - [`distribution`]: piecewise-constant 1D/2D distributions.
+//! - [`distribution`]: piecewise-constant 1D/2D distributions; [`alias`]: their O(1) alias sampler.
 //! - [`scene`]: the RON scene description; [`shapes`], [`mesh`], [`mesh_io`]: geometry.
 //! - [`standard_scene`]: the standard scene and the synthetic sky and paint that light it.
 //! - [`environment`]: the equirectangular N-band environment and its importance sampling.
@@ -17,6 +17,7 @@
 //! - [`error`]: the crate's error type.
 
 pub mod accel;
+pub mod alias;
 pub mod bands;
 pub mod bsdf;
 pub mod bvh_build;

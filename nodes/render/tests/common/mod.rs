@@ -6,6 +6,7 @@
 use std::path::{Path, PathBuf};
 
 use specgraph_render::accel::BvhLayout;
+use specgraph_render::distribution::EnvironmentSampling;
 use specgraph_render::integrator::{render, Rendered};
 use specgraph_render::prepare::{prepare, EnvironmentData, NamedSamples};
 use specgraph_render::scene::{SceneDesc, SceneSource};
@@ -100,6 +101,8 @@ pub fn sphere_scene(material: &str, extra: &str) -> SceneDesc {
 pub struct Run {
     pub settings: RenderSettings,
     pub crn: bool,
+    /// How the environment's directions are drawn (the node's default unless a test says).
+    pub env_sampling: EnvironmentSampling,
 }
 
 impl Run {
@@ -107,6 +110,7 @@ impl Run {
         Run {
             settings: RenderSettings::uniform(width, height, spp, max_depth, 0),
             crn: false,
+            env_sampling: EnvironmentSampling::default(),
         }
     }
 }
@@ -138,6 +142,7 @@ pub fn try_render_in(
             .environment
             .set_sampling_guide(g, c, desc.environment.scale);
     }
+    scene.environment.set_sampling(run.env_sampling);
     scene.crn = run.crn;
     Ok(render(&scene, run.settings, &|| false).expect("not cancelled"))
 }
