@@ -5,20 +5,22 @@
 //!
 //! - [`bands`]: the N-band value type, monomorphised by capacity so small N is cheap.
 //! - [`sampler`]: per-pixel Owen-scrambled Sobol samples (thread-count independent).
-//! - [`distribution`]: piecewise-constant 1D/2D distributions.
+//! - [`distribution`]: piecewise-constant 1D/2D distributions; [`alias`]: their O(1) alias sampler.
 //! - [`scene`]: the RON scene description; [`shapes`], [`mesh`], [`mesh_io`]: geometry.
 //! - [`standard_scene`]: the standard scene and the synthetic sky and paint that light it.
 //! - [`environment`]: the equirectangular N-band environment and its importance sampling.
 //! - [`bsdf`]: diffuse, glossy paint, metal and the seed paper's model.
-//! - [`accel`]: obvhs BVH; [`camera`]: pinhole.
+//! - [`accel`]: obvhs BVH traversal, [`bvh_build`]: its build; [`camera`]: pinhole.
 //! - [`prepare`]: scene + environment + reflectances → a renderable scene.
 //! - [`settings`]: what one render does, and its limits; [`integrator`]: the path tracer;
 //!   [`shards`]: a render split by tile rows and put back together.
 //! - [`error`]: the crate's error type.
 
 pub mod accel;
+pub mod alias;
 pub mod bands;
 pub mod bsdf;
+pub mod bvh_build;
 pub mod camera;
 pub mod distribution;
 pub mod environment;
