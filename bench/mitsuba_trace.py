@@ -29,14 +29,8 @@ Matching specgraph's conventions (nodes/render/src/standard_scene.rs, integrator
   1.5, `nonlinear = false`) for the glossy paint of the speed test; Mitsuba's plastic diffuse term
   is normalised differently from specgraph's coat, which changes the image, not the cost.
 
-Convergence (time to equal relMSE, issue 10): with `"convergence"` in the config, each listed
-resolution is rendered with a `specfilm` whose channels are the config's Gaussian bands (centre,
-FWHM in nm: the same virtual camera as specgraph's 6 bands), twice at its reference spp with
-`ref_sampler` and the seeds `ref_seeds` (Mitsuba's own reference, as two independent halves;
-cached in out_dir under a hash of the mesh, the environment and the settings) and at each test
-spp with each sampler (`independent`, `ldsampler`, `multijitter`); the JIT compile is excluded
-by timing a second render. The caller computes the relMSE of each image against Mitsuba's
-reference.
+Speed and time to equal relMSE are not measured here (issue 25: single renders timed apart
+are not a ratio): `mitsuba_worker.py` serves the paired rounds of `trace-peer`.
 
 Relighting (cost per illuminant): Mitsuba re-renders the scene once per illuminant. Its
 `envmap` only reads RGB, so an illuminant is applied as the RGB of E(λ) relative to D65 scaling
@@ -164,70 +158,6 @@ def main():
               "int_ior": cfg["ior"], "nonlinear": False,
               "diffuse_reflectance": {"type": "rgb", "value": paint}}
     grey = {"type": "diffuse", "reflectance": {"type": "rgb", "value": [cfg["albedo"]] * 3}}
-
-    conv = cfg.get("convergence")
-    if conv:
-        mi.set_variant(conv.get("variant", "llvm_ad_spectral"))
-        lams = np.arange(360.0, 831.0, 5.0)
-
-        def band(c, fwhm):
-            s_ = fwhm / 2.3548200450309493
-            v = np.exp(-0.5 * ((lams - c) / s_) ** 2)
-            v /= v.sum() * 5.0  # unit area: a flat unit spectrum reads 1 in every band
-            return {"type": "spectrum",
-                    "value": [(float(a), float(b)) for a, b in zip(lams, v)]}
-
-        import hashlib
-
-        key_src = hashlib.sha256()
-        for f in (cfg["mesh"], cfg["env_rgb"]):
-            with open(f, "rb") as fh:
-                key_src.update(hashlib.sha256(fh.read()).digest())
-        key_src.update(json.dumps([mi.__version__, depth, cfg["rr_depth"], cam, cfg["paint_rgb"],
-                                   cfg["roughness"], cfg["ior"], conv["ref_spp"],
-                                   conv["ref_sampler"], conv["bands"]]).encode())
-        ref_key = key_src.hexdigest()[:16]
-        films = {}
-        out = []
-        for (cw, ch, ref_spp) in conv["resolutions"]:
-            film = {"type": "specfilm", "width": cw, "height": ch, "component_format": "float32",
-                    "rfilter": {"type": "box"}}
-            for i, (c, fwhm) in enumerate(conv["bands"]):
-                film[f"band{i:02d}"] = band(c, fwhm)
-            films[(cw, ch)] = film
-
-            def load(sampler, spp_):
-                d = scene_dict(cfg["env_rgb"], glossy, spp_)
-                d["sensor"]["film"] = film
-                d["sensor"]["sampler"] = {"type": sampler, "sample_count": spp_}
-                return mi.load_dict(d)
-
-            entry = {"width": cw, "height": ch, "runs": [], "references": []}
-            # The reference: two independent halves (the caller subtracts their noise), each
-            # cached on disk under a key of everything that changes it (files by content).
-            for seed in conv["ref_seeds"]:
-                path = os.path.join(out_dir,
-                                    f"conv_ref_{ref_key}_{cw}x{ch}_{ref_spp}spp_s{seed}.f32")
-                want = cw * ch * len(conv["bands"]) * 4
-                if not (os.path.exists(path) and os.path.getsize(path) == want):
-                    sc = load(conv["ref_sampler"], ref_spp)
-                    ref, _ = timed_render(sc, seed, ref_spp)
-                    tmp = path + ".tmp"
-                    np.array(ref, dtype=np.float32).tofile(tmp)
-                    os.replace(tmp, path)
-                entry["references"].append(path)
-            for sampler in conv["samplers"]:
-                for spp_ in conv["spp"]:
-                    sc = load(sampler, spp_)
-                    timed_render(sc, 1, spp_)  # JIT compile excluded
-                    img, secs = timed_render(sc, 2, spp_)
-                    name = f"conv_{cw}x{ch}_{sampler}_{spp_}"
-                    save(img, name)
-                    entry["runs"].append({"sampler": sampler, "spp": spp_, "render_s": secs,
-                                          "cpu_s": cpu["last"],
-                                          "image": os.path.join(out_dir, name + ".f32")})
-            out.append(entry)
-        result["convergence"] = out
 
     for variant in cfg["variants"]:
         try:

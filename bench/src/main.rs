@@ -6,7 +6,9 @@
 //! `relight-cli` (issue 21: relight ÷ cached run and the bytes it writes, this build and
 //! SPECGRAPH_BENCH_BASELINE_EXE's), `colour`, `capture` (rewrites docs/capture_tables.md), `trace`
 //! (= `trace-peer` + `trace-adaptive` + `trace-scaling`; the peer needs python3 and installs
-//! Mitsuba 3 into bench/.venv), `relight`, `view` (the viewer's frame time in headless
+//! Mitsuba 3 and embreex into bench/.venv; `trace-peer [--rounds N] [--max-busy PCT]
+//! [--idle-timeout S] [--threads N] [--quick]`: paired rounds gated on an idle machine),
+//! `relight`, `view` (the viewer's frame time in headless
 //! Chromium), `plugin`, `exr` (EXR write speed against OpenImageIO, installed into bench/.venv);
 //! default: all of these. `cluster` (issue 12: remote cache, sharded render) is not in `all`:
 //! it starts many processes and needs an S3 server for one figure; `cluster-shards` is its
@@ -33,7 +35,16 @@ mod view;
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let sections: Vec<&String> = args.iter().filter(|a| !a.starts_with("--")).collect();
+    // A flag's value (`--rounds 8`) is not a section.
+    let sections: Vec<&String> = args
+        .iter()
+        .enumerate()
+        .filter(|(i, a)| {
+            let is_value = *i > 0 && trace::VALUE_FLAGS.contains(&args[i - 1].as_str());
+            !a.starts_with("--") && !is_value
+        })
+        .map(|(_, a)| a)
+        .collect();
     let all = sections.is_empty() || sections.iter().any(|a| *a == "all");
     let want = |s: &str| all || sections.iter().any(|a| *a == s);
     let mut ran = false;
@@ -59,7 +70,7 @@ fn main() {
         ran = true;
     }
     if want("trace") || want("trace-peer") {
-        trace::run_peer();
+        trace::run_peer(&args);
         ran = true;
     }
     if want("trace") || want("trace-adaptive") {

@@ -32,11 +32,11 @@ pub(super) fn as_rgb(env: &Image) -> Image {
     Image::new(env.width, env.height, env.layout.clone(), data)
 }
 
-/// Write the standard knot (≈ `triangles` triangles, world space, with normals) as OBJ.
-pub(super) fn write_standard_mesh_obj(path: &Path, triangles: u64) -> Result<(), String> {
-    let mesh = specgraph_render::standard_scene::knot(triangles)
-        .build()
-        .map_err(|e| format!("standard mesh: {e}"))?;
+/// Write a mesh (the standard knot: world space, with normals) as OBJ.
+pub(super) fn write_mesh_obj(
+    path: &Path,
+    mesh: &specgraph_render::mesh::TriangleMesh,
+) -> Result<(), String> {
     std::fs::write(path, mesh.to_obj()).map_err(|e| format!("{}: {e}", path.display()))
 }
 

@@ -24,9 +24,17 @@ mod common;
 mod convergence;
 mod error_metrics;
 mod export;
+mod idle;
 mod mitsuba;
+mod options;
+mod paired;
 mod peer;
+mod rays;
 mod scaling;
+mod stats;
+mod worker;
+
+pub use options::VALUE_FLAGS;
 
 pub use adaptive::run_adaptive;
 pub use peer::run_peer;

@@ -3,9 +3,13 @@
 //! specgraph rendering once and relighting).
 
 use super::common::*;
-use super::convergence::*;
+use super::convergence::CONV_REF_SEEDS;
+use super::error_metrics::REL_MSE_EPS;
 use super::export::*;
+use super::idle::Gate;
 use super::mitsuba::*;
+use super::options::PeerOptions;
+use super::{paired, rays};
 
 /// Linear sRGB of the perfect white under `e`, relative to D65's (sRGB white = 1, 1, 1): the RGB
 /// scale an RGB renderer can apply to an environment for "illuminant `e`".
@@ -74,7 +78,14 @@ pub(super) fn illuminant_values(spec: &str) -> Vec<f64> {
     }
 }
 
-pub fn run_peer() {
+pub fn run_peer(args: &[String]) {
+    let opts = match PeerOptions::from_args(args) {
+        Ok(o) => o,
+        Err(e) => {
+            eprintln!("trace-peer: {e}");
+            std::process::exit(2);
+        }
+    };
     println!("== trace: specgraph vs Mitsuba 3 (standard scene) ==");
     let dir = repo().join("out/bench_trace");
     if let Err(e) = std::fs::create_dir_all(&dir) {
@@ -83,12 +94,15 @@ pub fn run_peer() {
     let obj = dir.join("standard_knot.obj");
     let env_rgb_path = dir.join("env_rgb.exr");
     let env_grey_path = dir.join("env_grey.exr");
-    if let Err(e) = write_standard_mesh_obj(&obj, 100_000) {
+    let mesh = match specgraph_render::standard_scene::knot(100_000).build() {
+        Ok(m) => m,
+        Err(e) => panic!("standard mesh: {e}"),
+    };
+    if let Err(e) = write_mesh_obj(&obj, &mesh) {
         panic!("{e}");
     }
     let env6 = synthetic_environment(6, 512, 256);
     let env3 = synthetic_environment(3, 512, 256);
-    let grey6 = grey_of(&env6, 6);
     for (p, img) in [
         (&env_rgb_path, as_rgb(&env3)),
         (&env_grey_path, grey_of(&env6, 3)),
@@ -106,13 +120,138 @@ pub fn run_peer() {
     };
     let desc = scene_from_obj(&obj, glossy);
     let cam = &desc.camera;
+    let plans = paired::plans(opts.quick);
+    let (rounds_s, once_s) = paired::estimate_s(&plans, opts.rounds);
+    let rays_s = rays::estimate_s(&opts);
+    // The agreement and cost-per-illuminant renders of `single_render_figures`.
+    let single_s = if opts.quick { 0.0 } else { 60.0 };
+    println!(
+        "paired rounds: {} per size and ray set, {} threads each, a job starts when others use ≤ {:.0} % of the machine \
+         (waiting up to {:.0} s); estimated duration on an idle 2-core machine: ~{:.1} min \
+         (rounds {:.1} min, traversal {:.1} min, single-render figures {:.1} min, references and warm-ups when not cached ≤ {:.1} min)",
+        opts.rounds,
+        opts.threads,
+        100.0 * opts.max_busy,
+        opts.idle_timeout.as_secs_f64(),
+        (rounds_s + rays_s + single_s + once_s) / 60.0,
+        rounds_s / 60.0,
+        rays_s / 60.0,
+        single_s / 60.0,
+        once_s / 60.0
+    );
+    let pool = match rayon::ThreadPoolBuilder::new()
+        .num_threads(opts.threads)
+        .build()
+    {
+        Ok(p) => p,
+        Err(e) => panic!("a pool of {} threads: {e}", opts.threads),
+    };
+    if !opts.quick {
+        single_render_figures(
+            &dir,
+            &obj,
+            &desc,
+            &env6,
+            &paint6,
+            &paint3,
+            [&env_rgb_path, &env_grey_path],
+        );
+    }
+    let mut gate = Gate::new(opts.max_busy, opts.idle_timeout);
+    let config = serde_json::json!({
+        "max_depth": DEPTH, "rr_depth": 4,
+        "camera": {"look_from": cam.look_from, "look_at": cam.look_at, "up": cam.up,
+                    "vfov_deg": cam.vfov_deg},
+        "mesh": obj, "env_rgb": env_rgb_path,
+        "paint_rgb": [paint3.row(0)[2], paint3.row(0)[1], paint3.row(0)[0]],
+        "roughness": 0.05, "ior": 1.5,
+    });
+    let scene = paired::PeerScene {
+        desc: &desc,
+        env: &env6,
+        paint: &paint6,
+        mitsuba_config: config,
+        dir: &dir,
+    };
+    let renders = paired::run(&opts, &mut gate, &pool, &scene);
+    match &renders {
+        Ok((rows, summary)) => {
+            println!("{}\n{rows}", paired::TABLE_HEADER);
+            for l in summary {
+                println!("{l}");
+            }
+        }
+        Err(e) => println!("paired renders against Mitsuba: not run: {e}"),
+    }
+    let traversal = rays::run(&opts, &mut gate, &pool, &desc, &mesh, &dir);
+    if let Err(e) = &traversal {
+        println!("traversal against Embree 4: not run: {e}");
+    }
+    if opts.quick {
+        println!("(--quick: tiny sizes; README.md not updated)");
+        return;
+    }
+    crate::timing::update_readme("trace-peer", &readme_body(&opts, &renders, &traversal));
+}
 
+/// The README's `trace-peer` block: the method, then both tables.
+fn readme_body(
+    opts: &PeerOptions,
+    renders: &Result<(String, Vec<String>), String>,
+    traversal: &Result<String, String>,
+) -> String {
+    let mut s = format!(
+        "{} paired rounds per size and ray set, {} threads each; a job starts only when other processes use \
+         ≤ {:.0} % of the machine (from /proc/stat less our own process tree, over 1 s), and a round any of whose jobs \
+         others disturbed beyond that (measured during the job) is dropped and counted. Each figure is the median of \
+         the per-round ratios, the range beside it. Samples per wall second: the render alone (ours: the `render` call \
+         on a prepared scene; Mitsuba 3 `llvm_ad_spectral` with a 6-band `specfilm` of the virtual camera's Gaussians: \
+         `mi.render` in a persistent worker, after a warm-up render that compiled its kernels), 6 bands per path against \
+         4 wavelengths, max_depth {DEPTH}. Time to equal object relMSE (ε = {REL_MSE_EPS}): each renderer against its \
+         own reference (two independent halves, seeds {:?}, its noise subtracted); our time to Mitsuba's relMSE is \
+         interpolated log–log between our two spp of the same round.\n\n",
+        opts.rounds,
+        opts.threads,
+        100.0 * opts.max_busy,
+        CONV_REF_SEEDS
+    );
+    match renders {
+        Ok((rows, summary)) => {
+            s += &format!("{}\n{rows}\n\n", paired::TABLE_HEADER);
+            for l in summary {
+                s += &format!("- {l}\n");
+            }
+        }
+        Err(e) => s += &format!("Paired renders against Mitsuba: not run: {e}\n"),
+    }
+    s += "\nThe fraction of the limit: our BVH traversal against Embree 4 (PyPI `embreex`, one worker process per \
+          thread, one ray at a time) on the same mesh and rays, alternating in the same gated rounds.\n\n";
+    match traversal {
+        Ok(rows) => s += &format!("{}\n{rows}\n", rays::TABLE_HEADER),
+        Err(e) => s += &format!("Traversal against Embree 4: not run: {e}\n"),
+    }
+    s
+}
+
+/// The single-render figures that compare no speed: agreement on a grey scene and the cost
+/// per illuminant (Mitsuba re-rendering each, specgraph rendering once and relighting), run
+/// through `bench/mitsuba_trace.py`.
+fn single_render_figures(
+    dir: &Path,
+    obj: &Path,
+    desc: &SceneDesc,
+    env6: &Image,
+    paint6: &SampleSet,
+    paint3: &SampleSet,
+    [env_rgb_path, env_grey_path]: [&Path; 2],
+) {
+    let cam = &desc.camera;
+    let grey6 = grey_of(env6, 6);
     // specgraph, standard scene, 6 bands per path.
-    let (ours_img, ours_s, ours_cpu) = timed_render(&desc, &env6, Some(&paint6), SPP, 0);
-    let ours_sps = (W * H * SPP) as f64 / ours_s;
+    let (ours_img, ours_s, _) = timed_render(desc, env6, Some(paint6), SPP, 0);
     // The agreement render: grey sky, grey Lambertian knot.
     let grey_desc = scene_from_obj(
-        &obj,
+        obj,
         MaterialDesc::Diffuse {
             reflectance: Reflectance::Flat(ALBEDO),
         },
@@ -179,36 +318,20 @@ pub fn run_peer() {
         "mesh": obj, "env_rgb": env_rgb_path, "env_grey": env_grey_path,
         "paint_rgb": [paint3.row(0)[2], paint3.row(0)[1], paint3.row(0)[0]],
         "roughness": 0.05, "ior": 1.5, "albedo": ALBEDO,
-        "variants": ["llvm_ad_spectral", "scalar_spectral"],
+        "variants": ["llvm_ad_spectral"],
         "relight_variants": ["llvm_ad_spectral"],
         "illuminant_rgb": ill_rgb,
         "out_dir": dir,
-        "convergence": {
-            "resolutions": CONV_RES, "ref_spp": CONV_REF_SPP, "ref_seeds": CONV_REF_SEEDS,
-            "ref_sampler": CONV_REF_SAMPLER, "spp": CONV_SPP, "samplers": CONV_SAMPLERS,
-            "bands": CONV_BANDS,
-        },
     });
     let config_path = dir.join("mitsuba_config.json");
     if let Err(e) = std::fs::write(&config_path, config.to_string()) {
         panic!("{}: {e}", config_path.display());
     }
     let peer = run_mitsuba(&config_path);
-    // specgraph again after Mitsuba: the machine's load drifts, so show both.
-    let (_, ours_s2, ours_cpu2) = timed_render(&desc, &env6, Some(&paint6), SPP, 2);
-    let ours_sps2 = (W * H * SPP) as f64 / ours_s2;
-    let ours_best = ours_sps.max(ours_sps2);
-    let ours_cpu_sps = (W * H * SPP) as f64 / ours_cpu.min(ours_cpu2);
-
     println!(
         "settings: {W}×{H}, {SPP} spp, max_depth {DEPTH} bounces (Mitsuba max_depth {}), \
          100k triangles, rr after 3 bounces (Mitsuba rr_depth 4), box filter",
         DEPTH + 1
-    );
-    println!(
-        "specgraph (6 bands/path, {} threads): {ours_sps:.3e} samples/s before, {ours_sps2:.3e} after Mitsuba (render {ours_s:.2} s / {ours_s2:.2} s wall); \
-         {ours_cpu_sps:.3e} samples per CPU second",
-        rayon::current_num_threads()
     );
     let (agree_ours, bg_ours, n_obj) = masked_means(&agree.image, 6, &agree.mask);
     match &peer {
@@ -216,46 +339,6 @@ pub fn run_peer() {
         Ok(p) => {
             let ver = p.json.get("mitsuba_version").and_then(|v| v.as_str());
             println!("Mitsuba {}", ver.unwrap_or("?"));
-            for v in ["llvm_ad_spectral", "scalar_spectral"] {
-                if let Some(err) = p
-                    .variant(v)
-                    .and_then(|x| x.get("error"))
-                    .and_then(|e| e.as_str())
-                {
-                    println!("  {v}: unavailable: {err}");
-                    continue;
-                }
-                let (Some(sps), Some(first), Some(secs), Some(spp), Some(cps)) = (
-                    p.num(v, "samples_per_second"),
-                    p.num(v, "first_render_s"),
-                    p.num(v, "render_s"),
-                    p.num(v, "spp"),
-                    p.num(v, "samples_per_cpu_second"),
-                ) else {
-                    println!("  {v}: no figures");
-                    continue;
-                };
-                let jit = if v.starts_with("llvm") {
-                    format!(
-                        "steady state, JIT compile excluded (first render incl. compile: {first:.2} s)"
-                    )
-                } else {
-                    "no JIT".to_string()
-                };
-                let threads = p
-                    .variant(v)
-                    .and_then(|x| x.get("threads"))
-                    .and_then(|t| t.as_u64())
-                    .unwrap_or(0);
-                println!(
-                    "  {v:<18} (4 λ/path, {threads} threads): {sps:.3e} samples/s ({spp} spp, render {secs:.2} s; {jit}); {cps:.3e} samples per CPU second\n\
-                     {:<22} specgraph/Mitsuba: wall {:.2}× (best of specgraph's two: {:.2}×), per CPU second {:.2}×",
-                    "",
-                    ours_sps / sps,
-                    ours_best / sps,
-                    ours_cpu_sps / cps
-                );
-            }
             if let Some(path) = p
                 .variant("llvm_ad_spectral")
                 .and_then(|x| x.get("agree_image"))
@@ -288,9 +371,6 @@ pub fn run_peer() {
                     Ok(m) => println!("agreement: Mitsuba image has {} values", m.len()),
                     Err(e) => println!("agreement: {e}"),
                 }
-            }
-            if let Some(c) = p.json.get("convergence") {
-                print_convergence(c, &desc, &env6, &paint6);
             }
             if let (Some(total), Some(n)) = (
                 p.num("llvm_ad_spectral", "relight_total_s"),
