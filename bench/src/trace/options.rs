@@ -77,8 +77,14 @@ impl PeerOptions {
                     o.threads = v
                         .parse()
                         .ok()
-                        .filter(|n| (1..=256).contains(n))
-                        .ok_or_else(|| format!("--threads {v}: not a whole number in 1..=256"))?
+                        .filter(|n| (2..=256).contains(n))
+                        // Mitsuba 3.9.1's Dr.Jit 1.5 never finishes a render with one worker
+                        // thread (seen: `set_thread_count(1)`, the warm-up hangs idle).
+                        .ok_or_else(|| {
+                            format!(
+                                "--threads {v}: not a whole number in 2..=256 (Dr.Jit hangs on 1)"
+                            )
+                        })?
                 }
                 _ => {}
             }
@@ -114,6 +120,7 @@ mod tests {
             (&["--rounds", "0"][..], "--rounds 0"),
             (&["--max-busy", "150"][..], "--max-busy 150"),
             (&["--threads", "x"][..], "--threads x"),
+            (&["--threads", "1"][..], "--threads 1"),
             (&["--idle-timeout", "-1"][..], "--idle-timeout -1"),
             (&["--rounds"][..], "--rounds needs a value"),
         ] {
