@@ -29,7 +29,7 @@ busy() {
         split(a, x); split(b, y); tot = 0; idle = 0
         for (i = 2; i <= 9; i++) tot += y[i] - x[i]
         idle = (y[5] - x[5]) + (y[6] - x[6])
-        printf "%d", tot > 0 ? 100 * (tot - idle) / tot : 0 }'
+        printf "%d", (tot > 0 ? 100 * (tot - idle) / tot : 0) }'
 }
 
 wait_idle() {
