@@ -67,6 +67,16 @@ fn human(bytes: u64) -> String {
     }
 }
 
+/// The cache folder `--cache` names, else the graph's default one, else `.specgraph-cache` in
+/// the current folder.
+fn cache_dir(cache: &Option<PathBuf>, graph: &Option<PathBuf>) -> PathBuf {
+    match (cache, graph) {
+        (Some(c), _) => c.clone(),
+        (None, Some(g)) => app::default_cache_dir(g),
+        (None, None) => PathBuf::from(".specgraph-cache"),
+    }
+}
+
 /// The store named by `--cache` or a graph; `Ok(None)`: a folder that does not exist.
 fn open(
     cache: &Option<PathBuf>,
@@ -76,11 +86,7 @@ fn open(
     if let Some(url) = cache.as_deref().and_then(app::remote_url) {
         return app::open_remote(url).map(Some).map_err(|e| e.to_string());
     }
-    let d = match (cache, graph) {
-        (Some(c), _) => c.clone(),
-        (None, Some(g)) => app::default_cache_dir(g),
-        (None, None) => PathBuf::from(".specgraph-cache"),
-    };
+    let d = cache_dir(cache, graph);
     if !d.exists() {
         println!("{}: no cache", d.display());
         return Ok(None);
@@ -184,11 +190,7 @@ fn verify(cache: &Option<PathBuf>, graph: &Option<PathBuf>, repair: bool) -> u8 
         eprintln!("error: {url}: `cache verify` checks a cache folder, not an object store");
         return 2;
     }
-    let d = match (cache, graph) {
-        (Some(c), _) => c.clone(),
-        (None, Some(g)) => app::default_cache_dir(g),
-        (None, None) => PathBuf::from(".specgraph-cache"),
-    };
+    let d = cache_dir(cache, graph);
     if !d.exists() {
         println!("{}: no cache", d.display());
         return 0;
