@@ -600,3 +600,31 @@ fn display_of_an_image_with_a_pending_map_equals_the_samples_path() {
         assert!(((*a as f64 - b) * 255.0).abs() <= 1.0 + 1e-6, "{a} vs {b}");
     }
 }
+
+#[test]
+fn srgb_iec_reproduces_colour_science_linear_srgb_where_srgb_differs_by_its_rounding() {
+    // colour-science's XYZ_to_RGB(XYZ, "sRGB") multiplies by IEC 61966-2-1's printed 4-digit
+    // matrix. Applied to colour-science's own XYZ (the fixture's, so only the matrix differs),
+    // `srgb_iec` must give its linear values to the fixture's 10 digits; `srgb`, derived from the
+    // primaries at full precision, differs by the standard's rounding (up to ~1.7e-4).
+    let want = fixture("colorchecker_srgb_colour_science.csv");
+    let xyz: std::collections::HashMap<String, [f64; 3]> =
+        expected("D65", "fine_1nm").into_iter().collect();
+    let worst = |id: &str| {
+        let p = DisplayProfile::builtin(id).unwrap();
+        let mut worst = 0.0f64;
+        for r in &want {
+            let x = xyz[&r[0]].map(|v| v / 100.0);
+            for c in 0..3 {
+                let lin: f64 = (0..3).map(|k| p.xyz_to_rgb[c][k] * x[k]).sum();
+                let w: f64 = r[4 + c].parse().unwrap();
+                worst = worst.max((lin - w).abs());
+            }
+        }
+        worst
+    };
+    let (iec, derived) = (worst("srgb_iec"), worst("srgb"));
+    eprintln!("max |Δ linear sRGB| vs colour-science: srgb_iec {iec:.2e}, srgb {derived:.2e}");
+    assert!(iec < 1e-9, "srgb_iec: {iec:.2e}");
+    assert!(derived > 1e-5 && derived < 3e-4, "srgb: {derived:.2e}");
+}

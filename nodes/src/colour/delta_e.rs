@@ -6,8 +6,9 @@
 //! | `path` | `""` | optional CSV of the statistics (and, for samples, one row per sample) |
 //! | `heatmap` | `""` | optional PNG of the per-pixel ΔE (images only), black → red → yellow → white |
 //! | `heatmap_max` | `10.0` | ΔE shown at the top of the heat-map scale |
+//! | `pairing` | `Name` | Samples only: `Name` pairs each sample of `a` with `b`'s of the same name (any order; the output follows `a`); `Position` pairs row i with row i whatever the names |
 //!
-//! Inputs `a`, `b`: both Samples (same names, in order) or both Images (same size), with XYZ
+//! Inputs `a`, `b`: both Samples (paired by `pairing`) or both Images (same size), with XYZ
 //! layouts; each is converted to CIELAB relative to its own white (the perfect diffuser under
 //! its own illuminant). Outputs: `out` — the written files (possibly none); `stats` — a Table
 //! `formula,count,mean,median,p95,max` (percentiles by linear interpolation between order
@@ -37,6 +38,68 @@ pub struct DeltaENode {
     pub path: PathBuf,
     pub heatmap: PathBuf,
     pub heatmap_max: f64,
+    pub pairing: Pairing,
+}
+
+/// How two sample sets are matched sample by sample.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Pairing {
+    /// By name: both sets hold the same names, each once, in any order.
+    #[default]
+    Name,
+    /// Row i of `a` with row i of `b`: for sets named differently (a measurement and its
+    /// estimate from two tools, say).
+    Position,
+}
+
+/// For each row of `a`, the row of `b` it is compared with; errors say which names differ.
+fn pair_rows(a: &SampleSet, b: &SampleSet, pairing: Pairing) -> Result<Vec<usize>, NodeError> {
+    if pairing == Pairing::Position {
+        if a.len() != b.len() {
+            return Err(NodeError::invalid(format!(
+                "`a` has {} samples and `b` {}: pairing by position needs equal counts",
+                a.len(),
+                b.len()
+            )));
+        }
+        return Ok((0..a.len()).collect());
+    }
+    fn index<'s>(
+        set: &'s SampleSet,
+        port: &str,
+    ) -> Result<std::collections::HashMap<&'s str, usize>, NodeError> {
+        let mut m = std::collections::HashMap::new();
+        for (i, n) in set.names.iter().enumerate() {
+            if m.insert(n.as_str(), i).is_some() {
+                return Err(NodeError::invalid(format!(
+                    "sample `{n}` appears more than once in `{port}`, so pairing by name is \
+                     ambiguous; set `pairing: Position`"
+                )));
+            }
+        }
+        Ok(m)
+    }
+    let (ia, ib) = (index(a, "a")?, index(b, "b")?);
+    let only = |set: &SampleSet, other: &std::collections::HashMap<&str, usize>| {
+        let v: Vec<&str> = set
+            .names
+            .iter()
+            .map(String::as_str)
+            .filter(|n| !other.contains_key(n))
+            .collect();
+        let shown: Vec<String> = v.iter().take(3).map(|n| format!("`{n}`")).collect();
+        (v.len(), shown.join(", "))
+    };
+    let ((na, sa), (nb, sb)) = (only(a, &ib), only(b, &ia));
+    if na + nb > 0 {
+        return Err(NodeError::invalid(format!(
+            "`a` and `b` name their samples differently: {na} only in `a` ({sa}{}), {nb} only \
+             in `b` ({sb}{}); set `pairing: Position` to compare them row by row",
+            if na > 3 { ", …" } else { "" },
+            if nb > 3 { ", …" } else { "" },
+        )));
+    }
+    Ok(a.names.iter().map(|n| ib[n.as_str()]).collect())
 }
 
 impl Default for DeltaENode {
@@ -46,6 +109,7 @@ impl Default for DeltaENode {
             path: PathBuf::new(),
             heatmap: PathBuf::new(),
             heatmap_max: 10.0,
+            pairing: Pairing::Name,
         }
     }
 }
@@ -118,26 +182,31 @@ impl Node for DeltaENode {
     fn evaluate(&self, ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError> {
         let f = self.formula;
         let mut files = Vec::new();
+        // `b`'s name of each row, when it is not `a`'s (pairing by position).
+        let mut paired_names: Option<Vec<String>> = None;
         let (values, map, names): (Vec<f64>, Value, Option<Vec<String>>) =
             match (inputs.get("a"), inputs.get("b")) {
                 (Some(Value::Samples(a)), Some(Value::Samples(b))) => {
                     let (wa, wb) = (white_of(&a.layout, "a")?, white_of(&b.layout, "b")?);
-                    if a.names != b.names {
-                        return Err(NodeError::invalid(format!(
-                            "`a` and `b` hold different samples ({} vs {})",
-                            a.len(),
-                            b.len()
-                        )));
-                    }
-                    let d: Vec<f64> = (0..a.len())
-                        .map(|i| {
-                            let (x, y) = (a.row(i), b.row(i));
+                    let rows = pair_rows(a, b, self.pairing)?;
+                    let d: Vec<f64> = rows
+                        .iter()
+                        .enumerate()
+                        .map(|(i, &j)| {
+                            let (x, y) = (a.row(i), b.row(j));
                             f.eval(
                                 xyz_to_lab([x[0], x[1], x[2]], wa),
                                 xyz_to_lab([y[0], y[1], y[2]], wb),
                             )
                         })
                         .collect();
+                    if rows
+                        .iter()
+                        .enumerate()
+                        .any(|(i, &j)| a.names[i] != b.names[j])
+                    {
+                        paired_names = Some(rows.iter().map(|&j| b.names[j].clone()).collect());
+                    }
                     let set = SampleSet::new(
                         ChannelLayout::Named(vec!["dE".into()]),
                         a.names.clone(),
@@ -214,11 +283,21 @@ impl Node for DeltaENode {
                 s.p95,
                 s.max
             );
-            if let Some(names) = names {
-                csv.push_str("\nname,dE\n");
-                for (n, v) in names.iter().zip(&values) {
-                    let _ = writeln!(csv, "{},{v:.6}", crate::io::write_table::field(n));
+            use crate::io::write_table::field;
+            match (names, paired_names) {
+                (Some(names), None) => {
+                    csv.push_str("\nname,dE\n");
+                    for (n, v) in names.iter().zip(&values) {
+                        let _ = writeln!(csv, "{},{v:.6}", field(n));
+                    }
                 }
+                (Some(names), Some(other)) => {
+                    csv.push_str("\na,b,dE\n");
+                    for ((n, m), v) in names.iter().zip(&other).zip(&values) {
+                        let _ = writeln!(csv, "{},{},{v:.6}", field(n), field(m));
+                    }
+                }
+                _ => {}
             }
             files.push(crate::io::write_atomic(
                 &ctx.resolve(&self.path),
@@ -297,5 +376,95 @@ mod tests {
             panic!()
         };
         assert_eq!(t.rows[0][5], Cell::Num(0.0));
+    }
+
+    fn xyz_set(names: &[&str], rows: &[[f64; 3]]) -> SampleSet {
+        SampleSet::new(
+            ChannelLayout::Xyz {
+                observer: "CIE 1931 2°".into(),
+                white: [95.047, 100.0, 108.883],
+            },
+            names.iter().map(|n| n.to_string()).collect(),
+            rows.iter().flatten().copied().collect(),
+        )
+    }
+
+    fn per_sample(node: &DeltaENode, a: SampleSet, b: SampleSet) -> Result<Vec<f64>, NodeError> {
+        let dir = tempfile::tempdir().unwrap();
+        let ctx = EvalContext::standalone(specgraph_core::SpectralGrid::DEFAULT, dir.path());
+        let inputs = Inputs::new()
+            .with("a", Value::Samples(a))
+            .with("b", Value::Samples(b));
+        let mut out = node.evaluate(&ctx, &inputs)?;
+        let Some(Value::Samples(map)) = out.take("map") else {
+            panic!("no per-sample map")
+        };
+        Ok(map.data)
+    }
+
+    #[test]
+    fn samples_pair_by_name_in_any_order_and_by_position_on_request() {
+        let (p, q, r) = ([20.0, 21.0, 22.0], [40.0, 35.0, 10.0], [5.0, 6.0, 9.0]);
+        let (p2, q2, r2) = ([21.0, 21.0, 22.0], [40.0, 36.0, 12.0], [5.0, 6.0, 9.5]);
+        let white = [95.047, 100.0, 108.883];
+        // The expectation, computed pair by pair outside the node.
+        let want: Vec<f64> = [(p, p2), (q, q2), (r, r2)]
+            .iter()
+            .map(|(x, y)| DeltaE::Ciede2000.eval(xyz_to_lab(*x, white), xyz_to_lab(*y, white)))
+            .collect();
+        let a = xyz_set(&["p", "q", "r"], &[p, q, r]);
+        let shuffled = xyz_set(&["r", "p", "q"], &[r2, p2, q2]);
+        let node = DeltaENode::default();
+        assert_eq!(per_sample(&node, a.clone(), shuffled).unwrap(), want);
+
+        let renamed = xyz_set(&["P", "Q", "R"], &[p2, q2, r2]);
+        let err = per_sample(&node, a.clone(), renamed.clone())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("name their samples differently")
+                && err.contains("`p`")
+                && err.contains("`P`")
+                && err.contains("pairing: Position"),
+            "{err}"
+        );
+        let by_position = DeltaENode {
+            pairing: Pairing::Position,
+            ..Default::default()
+        };
+        assert_eq!(per_sample(&by_position, a.clone(), renamed).unwrap(), want);
+        let short = xyz_set(&["P", "Q"], &[p2, q2]);
+        let err = per_sample(&by_position, a.clone(), short)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("3 samples and `b` 2"), "{err}");
+        let twice = xyz_set(&["p", "p", "r"], &[p2, q2, r2]);
+        let err = per_sample(&node, a, twice).unwrap_err().to_string();
+        assert!(err.contains("`p` appears more than once in `b`"), "{err}");
+    }
+
+    #[test]
+    fn the_csv_holds_every_sample_with_both_names_when_they_differ() {
+        let dir = tempfile::tempdir().unwrap();
+        let ctx = EvalContext::standalone(specgraph_core::SpectralGrid::DEFAULT, dir.path());
+        let node = DeltaENode {
+            pairing: Pairing::Position,
+            path: "dE.csv".into(),
+            ..Default::default()
+        };
+        let a = xyz_set(&["p", "q"], &[[20.0, 21.0, 22.0], [40.0, 35.0, 10.0]]);
+        let b = xyz_set(&["p", "x"], &[[20.0, 21.0, 22.0], [40.0, 35.0, 10.0]]);
+        node.evaluate(
+            &ctx,
+            &Inputs::new()
+                .with("a", Value::Samples(a))
+                .with("b", Value::Samples(b)),
+        )
+        .unwrap();
+        let csv = std::fs::read_to_string(dir.path().join("dE.csv")).unwrap();
+        assert!(
+            csv.ends_with("\na,b,dE\np,p,0.000000\nq,x,0.000000\n"),
+            "{csv}"
+        );
     }
 }

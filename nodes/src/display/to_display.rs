@@ -2,7 +2,7 @@
 //!
 //! | param | default | meaning |
 //! |---|---|---|
-//! | `profile` | `"srgb"` | `srgb`, `adobe_rgb`, `display_p3`, `rec2020`, or `primaries:<csv>` (measured R, G, B SPDs) |
+//! | `profile` | `"srgb"` | `srgb` (matrix derived from IEC 61966-2-1's primaries and white), `srgb_iec` (the standard's printed 4-digit matrices, as colour-science), `adobe_rgb`, `display_p3`, `rec2020`, or `primaries:<csv>` (measured R, G, B SPDs) |
 //! | `transfer` | `""` | override of the profile's response: `linear`, `srgb`, `gamma:<γ>`, `bt1886[:<γ>:<Lw>:<Lb>]`, `lut:<csv>` |
 //! | `adaptation` | `None` | `None` (colorimetric), `VonKries`, `Bradford`, `Cat02`, `Cat16`: source white = the input's illuminant white, destination = the display white |
 //! | `gamut` | `Clip` | `Clip` or `PreserveHue` |

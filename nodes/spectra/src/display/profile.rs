@@ -7,12 +7,15 @@
 //! those columns directly (the white is then their sum).
 //!
 //! Built in (values of `display_colourspaces.csv`, as in the named standards):
-//! `srgb` (IEC 61966-2-1), `adobe_rgb` (Adobe RGB (1998)), `display_p3` (SMPTE EG 432-1
+//! `srgb` (IEC 61966-2-1's primaries and D65 white, the matrix derived from them by RP 177 at
+//! full precision), `srgb_iec` (the same display with IEC 61966-2-1's own published 4-digit
+//! matrices — the convention colour-science uses; the two differ by up to 1.7e-4 in linear RGB,
+//! at most one 8-bit code), `adobe_rgb` (Adobe RGB (1998)), `display_p3` (SMPTE EG 432-1
 //! primaries, D65, sRGB curve), `rec2020` (ITU-R BT.2020 primaries, D65, displayed through the
 //! BT.1886 EOTF with a zero black level, i.e. a 2.4 power).
 //!
 //! Profile spec grammar (the `profile` param of `display`, `write_table`, `chromaticity_plot`):
-//! `srgb` | `adobe_rgb` | `display_p3` | `rec2020` | `primaries:<csv>` (a spectral CSV with
+//! `srgb` | `srgb_iec` | `adobe_rgb` | `display_p3` | `rec2020` | `primaries:<csv>` (a spectral CSV with
 //! three columns R, G, B: the primaries' SPDs at full drive; zero outside its range).
 //! Transfer grammar (`transfer` param, empty = the profile's own): `linear` | `srgb` |
 //! `gamma:<γ>` | `bt1886[:<γ>:<Lw>:<Lb>]` | `lut:<csv>` (columns `input,R,G,B`: drive 0..1 →
@@ -34,7 +37,7 @@ use crate::spectral::table::{SpectralTable, TableError};
 /// Why a profile or transfer curve could not be made.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ProfileError {
-    #[error("unknown display profile `{0}` (built in: srgb, adobe_rgb, display_p3, rec2020; or primaries:<csv>)")]
+    #[error("unknown display profile `{0}` (built in: srgb, srgb_iec, adobe_rgb, display_p3, rec2020; or primaries:<csv>)")]
     Unknown(String),
     #[error(
         "unknown transfer curve `{0}` (linear, srgb, gamma:<γ>, bt1886[:<γ>:<Lw>:<Lb>], lut:<csv>)"
@@ -387,8 +390,35 @@ impl DisplayProfile {
         DisplayProfile::from_matrix(id, &t.source, m, transfer)
     }
 
+    /// sRGB with the matrices IEC 61966-2-1:1999 publishes (§5.2 eq. 5, rounded to 4 digits),
+    /// each used as printed: XYZ → RGB for encoding, RGB → XYZ for decoding, although they are
+    /// not exact inverses of one another (the standard prints both; colour-science does the same).
+    pub fn srgb_iec() -> Result<DisplayProfile, ProfileError> {
+        const RGB_TO_XYZ: Mat3 = [
+            [0.4124, 0.3576, 0.1805],
+            [0.2126, 0.7152, 0.0722],
+            [0.0193, 0.1192, 0.9505],
+        ];
+        const XYZ_TO_RGB: Mat3 = [
+            [3.2406, -1.5372, -0.4986],
+            [-0.9689, 1.8758, 0.0415],
+            [0.0557, -0.2040, 1.0570],
+        ];
+        let mut p = DisplayProfile::from_matrix(
+            "srgb_iec",
+            "sRGB (IEC 61966-2-1 matrices)",
+            RGB_TO_XYZ,
+            Transfer::Srgb,
+        )?;
+        p.xyz_to_rgb = XYZ_TO_RGB;
+        Ok(p)
+    }
+
     /// A built-in profile by id (`srgb`, …) or by its standard's name (`Adobe RGB (1998)`).
     pub fn builtin(id: &str) -> Result<DisplayProfile, ProfileError> {
+        if id.eq_ignore_ascii_case("srgb_iec") {
+            return DisplayProfile::srgb_iec();
+        }
         let (key, row_name) = BUILTIN
             .iter()
             .find(|(k, n)| k.eq_ignore_ascii_case(id) || n.eq_ignore_ascii_case(id))
