@@ -81,6 +81,11 @@ fn main() {
         trace::run_scaling();
         ran = true;
     }
+    // Issue 25: render time through each BVH preset's tree, paired and idle-gated (~5 min).
+    if sections.iter().any(|a| *a == "trace-bvh-quality") {
+        trace::run_bvh_quality(&args);
+        ran = true;
+    }
     if want("relight") {
         relight::run();
         ran = true;
@@ -131,7 +136,7 @@ fn main() {
     if !ran {
         eprintln!(
             "unknown section(s) {args:?}; sections: engine, cache-put, relight-cli, colour, exr, capture, trace \
-             (= trace-peer + trace-adaptive + trace-scaling), relight, view, plugin, all; \
+             (= trace-peer + trace-adaptive + trace-scaling), trace-bvh-quality, relight, view, plugin, all; \
              cluster, cluster-shards; \
              evaluate [--check]; python"
         );

@@ -11,7 +11,8 @@
 //! - **scaling**: samples/s for N = 3, 6, 12, 81 bands and 10k, 100k, 1M triangles, as a ratio to
 //!   the N = 6, 100k row; also written to `docs/trace_scaling.md`.
 //!
-//! `cargo run --release -p specgraph-bench -- trace` (all three), `trace-peer`, `trace-scaling`.
+//! `cargo run --release -p specgraph-bench -- trace` (all three), `trace-peer`, `trace-scaling`;
+//! `trace-bvh-quality` ([`bvh_quality`]: render time through each BVH build preset) alone.
 //! One file per part: [`peer`] (the Mitsuba comparison and the cost per illuminant),
 //! [`mitsuba`] (running `mitsuba_trace.py`, reading its output), [`export`] (the mesh and
 //! environments both renderers read), [`convergence`] (time to equal relMSE) over
@@ -20,6 +21,7 @@
 //! installed the peer rows say why and the rest still runs.
 
 mod adaptive;
+mod bvh_quality;
 mod common;
 mod convergence;
 mod error_metrics;
@@ -37,5 +39,6 @@ mod worker;
 pub use options::VALUE_FLAGS;
 
 pub use adaptive::run_adaptive;
+pub use bvh_quality::run_bvh_quality;
 pub use peer::run_peer;
 pub use scaling::run_scaling;
