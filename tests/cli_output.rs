@@ -169,6 +169,22 @@ fn validate_reports_missing_files_at_the_param_that_names_them() {
     std::fs::create_dir_all(d.path().join("shots")).unwrap();
     std::fs::write(d.path().join("shots/a.jpg"), b"x").unwrap();
     specgraph(d.path(), &["validate", "g.ron"]).ok();
+    // Issue 24: a reflectance table in percent parses but is refused, before the run, with
+    // the remedy; the exit code is the validation failure's.
+    std::fs::write(
+        d.path().join("paint.csv"),
+        "wavelength_nm,a\n380,50\n780,40\n",
+    )
+    .unwrap();
+    let r = specgraph(d.path(), &["validate", "g.ron"]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(
+        r.stderr.contains("error[bad-file]")
+            && r.stderr.contains("paint.csv:2: sample `a` is 50")
+            && r.stderr.contains("scale: 0.01"),
+        "{}",
+        r.stderr
+    );
 }
 
 /// Issue 28: `optimise_bands` trains and validates on a user's spectra (`csv:`), and

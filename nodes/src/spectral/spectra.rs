@@ -4,11 +4,16 @@
 //! |---|---|---|
 //! | `source` | `"builtin:colorchecker_n_ohta"` | `builtin:<set>` (see below) or `csv:<path>` (first column `wavelength_nm`, one column a sample) |
 //! | `select` | `[]` | keep only these sample names, in this order (empty = all) |
+//! | `scale` | `1.0` | factor applied to a `csv:` table's values (`0.01` for a table in percent) |
 //! | `interpolation` | `Sprague` | `Sprague` (CIE 167, for smooth reflectances; linear when the source step is not uniform) or `Linear` |
 //!
 //! Shipped sets: `colorchecker_n_ohta` (alias `colorchecker`), `colorchecker_babelcolor`,
 //! `ces99` (CIE 224:2017 CES), `ces99_1nm`, `cri_tcs` (CIE 13.3 TCS01–14),
 //! `tcs15_japanese_skin`, `cqs_vs`, `pmc_chart`, `rawtoaces_190`.
+//!
+//! A user's reflectance above 1.5 (after `scale`) is an error — `validate` says so before a run:
+//! it is a table in percent, or not a reflectance — and one between 1 and 1.5 a warning, since
+//! fluorescent whitening agents do reflect more than they receive in the visible range.
 //!
 //! Output `out`: Samples with a spectral layout on the graph's grid, resampled by Sprague
 //! interpolation where the table's step is uniform (linear otherwise), end values repeated
@@ -36,6 +41,7 @@ or a CSV (`csv:<path>`, first column `wavelength_nm`), resampled onto the graph'
 pub struct Spectra {
     pub source: String,
     pub select: Vec<String>,
+    pub scale: f64,
     pub interpolation: Interpolation,
 }
 
@@ -44,6 +50,7 @@ impl Default for Spectra {
         Spectra {
             source: "builtin:colorchecker_n_ohta".into(),
             select: Vec::new(),
+            scale: 1.0,
             interpolation: Interpolation::Sprague,
         }
     }
@@ -89,7 +96,16 @@ impl Node for Spectra {
         )]
     }
     fn check(&self) -> Result<(), String> {
-        parse_source(&self.source).map(|_| ())
+        if !(self.scale.is_finite() && self.scale > 0.0) {
+            return Err(format!("`scale` must be positive, got {}", self.scale));
+        }
+        match parse_source(&self.source)? {
+            Source::Builtin(_) if self.scale != 1.0 => Err(format!(
+                "`scale` applies to a `csv:` table; `{}` is a shipped set in fractions",
+                self.source
+            )),
+            _ => Ok(()),
+        }
     }
     fn files(&self, base_dir: &std::path::Path) -> Vec<PathBuf> {
         match parse_source(&self.source) {
@@ -99,7 +115,8 @@ impl Node for Spectra {
     }
     fn check_files(&self, base_dir: &std::path::Path) -> Result<(), String> {
         for path in self.files(base_dir) {
-            SpectralTable::read(&path).map_err(|e| e.to_string())?;
+            let table = SpectralTable::read(&path).map_err(|e| e.to_string())?;
+            check_fractions(&table, self.scale)?;
         }
         Ok(())
     }
@@ -109,13 +126,21 @@ impl Node for Spectra {
         let table: &SpectralTable = match parse_source(&self.source).map_err(NodeError::Invalid)? {
             Source::Builtin(file) => data::table(file).map_err(NodeError::invalid)?,
             Source::Csv(p) => {
-                owned = SpectralTable::read(&ctx.resolve(&p)).map_err(NodeError::invalid)?;
+                let mut t = SpectralTable::read(&ctx.resolve(&p)).map_err(NodeError::invalid)?;
+                check_fractions(&t, self.scale).map_err(NodeError::Invalid)?;
+                if self.scale != 1.0 {
+                    for v in t.columns.iter_mut().flatten() {
+                        *v *= self.scale;
+                    }
+                }
+                owned = t;
                 &owned
             }
         };
         table.check_overlap(&ctx.grid).map_err(NodeError::invalid)?;
         // Only a user's file: the shipped sets are what their provenance says they are.
         if matches!(parse_source(&self.source), Ok(Source::Csv(_))) {
+            // `table` is already scaled.
             for w in reflectance_warnings(table, &ctx.grid) {
                 ctx.warn(w);
             }
@@ -143,10 +168,42 @@ impl Node for Spectra {
     }
 }
 
-/// What a user's reflectance table may get wrong without being unreadable: values above 1 (a
-/// table in percent, not a fraction: every render would be ~100× too bright and not energy
-/// conserving) and a wavelength range short of the run's grid (CIE 015 holds the end values
-/// outside it, which is a guess the user should know about). Both are used as given.
+/// The largest value of each sample of `table` after `scale`: (sample, value, wavelength,
+/// file line).
+fn maxima(table: &SpectralTable, scale: f64) -> Vec<(&str, f64, f64, usize)> {
+    let mut out = Vec::new();
+    for (name, column) in table.names.iter().zip(&table.columns) {
+        if let Some((i, &max)) = column.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)) {
+            let line = table.lines.get(i).copied().unwrap_or(0);
+            out.push((name.as_str(), max * scale, table.wavelengths[i], line));
+        }
+    }
+    out
+}
+
+/// Above 1.5 no surface reflects (fluorescent whites reach ~1.3 in the visible): a table in
+/// percent, which would render ~100× too bright, or not a reflectance at all.
+const MAX_REFLECTANCE: f64 = 1.5;
+
+fn check_fractions(table: &SpectralTable, scale: f64) -> Result<(), String> {
+    match maxima(table, scale)
+        .into_iter()
+        .find(|m| m.1 > MAX_REFLECTANCE)
+    {
+        Some((name, max, w, line)) => Err(format!(
+            "{}:{line}: sample `{name}` is {max} at {w} nm{}, above {MAX_REFLECTANCE}: reflectances \
+             are fractions (0–1); if the file is in percent, divide it by 100 or set `scale: 0.01`",
+            table.source,
+            if scale != 1.0 { format!(" after `scale` {scale}") } else { String::new() },
+        )),
+        None => Ok(()),
+    }
+}
+
+/// What a user's reflectance table may get wrong without being refused: values between 1 and
+/// 1.5 (possible for fluorescent whites, a mistake otherwise) and a wavelength range short of
+/// the run's grid (CIE 015 holds the end values outside it, which is a guess the user should
+/// know about). Both are used as given.
 fn reflectance_warnings(table: &SpectralTable, grid: &specgraph_core::SpectralGrid) -> Vec<String> {
     let mut out = Vec::new();
     let (Some(&lo), Some(&hi)) = (table.wavelengths.first(), table.wavelengths.last()) else {
@@ -159,16 +216,12 @@ fn reflectance_warnings(table: &SpectralTable, grid: &specgraph_core::SpectralGr
             table.source
         ));
     }
-    for (name, column) in table.names.iter().zip(&table.columns) {
-        let Some((i, &max)) = column.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)) else {
-            continue;
-        };
+    for (name, max, w, line) in maxima(table, 1.0) {
         if max > 1.0 {
-            let line = table.lines.get(i).copied().unwrap_or(0);
             out.push(format!(
-                "{}:{line}: sample `{name}` is {max} at {} nm, above 1: reflectances are \
-                 fractions (0–1); if the file is in percent, divide it by 100. Used as given",
-                table.source, table.wavelengths[i]
+                "{}:{line}: sample `{name}` is {max} at {w} nm, above 1: more light than it \
+                 receives, which only a fluorescent white does; used as given",
+                table.source
             ));
         }
     }
@@ -194,13 +247,13 @@ mod tests {
     }
 
     #[test]
-    fn a_table_in_percent_or_short_of_the_grid_is_a_warning_naming_the_file() {
-        // A two-sample table: `a` is a fraction but covers only 400–700 nm of the default
-        // 380–780 nm grid; `b` is in percent (peaks at 87 at 550 nm, line 3 of the file).
+    fn a_fluorescent_white_or_a_short_range_is_a_warning_naming_the_file() {
+        // `a` is a fraction but covers only 400–700 nm of the default 380–780 nm grid; `b`
+        // reaches 1.2 at 550 nm (line 3), as a fluorescent white can.
         let d = tempfile::tempdir().unwrap();
         std::fs::write(
             d.path().join("paint.csv"),
-            "wavelength_nm,a,b\n400,0.2,20\n550,0.5,87\n700,0.4,40\n",
+            "wavelength_nm,a,b\n400,0.2,0.9\n550,0.5,1.2\n700,0.4,0.8\n",
         )
         .unwrap();
         let ctx = EvalContext::standalone(SpectralGrid::DEFAULT, d.path());
@@ -208,6 +261,7 @@ mod tests {
             source: "csv:paint.csv".into(),
             ..Default::default()
         };
+        assert_eq!(node.check_files(d.path()), Ok(()));
         let mut out = node.evaluate(&ctx, &Inputs::new()).unwrap();
         let w = ctx.take_warnings();
         assert_eq!(w.len(), 2, "{w:?}");
@@ -216,17 +270,61 @@ mod tests {
             "{w:?}"
         );
         assert!(
-            w[1].contains("paint.csv:3:") && w[1].contains("`b` is 87 at 550 nm"),
+            w[1].contains("paint.csv:3:") && w[1].contains("`b` is 1.2 at 550 nm"),
             "{w:?}"
         );
-        // Used as given: the percent column is not silently rescaled.
         let Some(Value::Samples(s)) = out.take("out") else {
             panic!("no samples")
         };
-        assert!(s.row(1).iter().any(|&v| v > 80.0));
+        assert!(s.row(1).iter().any(|&v| v > 1.1));
         // A shipped table raises neither.
         Spectra::default().evaluate(&ctx, &Inputs::new()).unwrap();
         assert!(ctx.take_warnings().is_empty());
+    }
+
+    #[test]
+    fn a_table_in_percent_is_refused_before_the_run_unless_scaled() {
+        let d = tempfile::tempdir().unwrap();
+        std::fs::write(
+            d.path().join("paint.csv"),
+            "wavelength_nm,a,b\n380,20,9\n550,50,87\n780,40,30\n",
+        )
+        .unwrap();
+        let ctx = EvalContext::standalone(SpectralGrid::DEFAULT, d.path());
+        let node = Spectra {
+            source: "csv:paint.csv".into(),
+            ..Default::default()
+        };
+        // `validate`'s hook and the run say the same: file, line, sample, value, the remedy.
+        let e = node.check_files(d.path()).unwrap_err();
+        assert!(
+            e.contains("paint.csv:3:")
+                && e.contains("`a` is 50 at 550 nm")
+                && e.contains("scale: 0.01"),
+            "{e}"
+        );
+        let run = node.evaluate(&ctx, &Inputs::new()).unwrap_err().to_string();
+        assert!(run.contains("`a` is 50"), "{run}");
+        // Scaled, it is the same table in fractions: 0.5 at 550 nm, as the file says in percent.
+        let scaled = Spectra {
+            scale: 0.01,
+            ..node
+        };
+        assert_eq!(scaled.check_files(d.path()), Ok(()));
+        let mut out = scaled.evaluate(&ctx, &Inputs::new()).unwrap();
+        let Some(Value::Samples(s)) = out.take("out") else {
+            panic!("no samples")
+        };
+        let at_550 = (550.0 - SpectralGrid::DEFAULT.start) / SpectralGrid::DEFAULT.step;
+        assert!((s.row(0)[at_550 as usize] - 0.5).abs() < 1e-12);
+        assert!(ctx.take_warnings().is_empty());
+        // `scale` is for a user's table only.
+        assert!(Spectra {
+            scale: 0.01,
+            ..Default::default()
+        }
+        .check()
+        .is_err());
     }
 
     #[test]
