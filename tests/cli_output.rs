@@ -154,7 +154,8 @@ fn validate_reports_missing_files_at_the_param_that_names_them() {
     assert!(
         r.stderr.contains(&format!(
             "g.ron:4:{c4}: error[missing-file]: node `shots`: cannot read"
-        )) && r.stderr.contains("no file matches this pattern"),
+        )) && r.stderr.contains("no file matches this pattern; ")
+            && r.stderr.contains("shots does not exist"),
         "{}",
         r.stderr
     );

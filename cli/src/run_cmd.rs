@@ -95,7 +95,15 @@ pub fn check_files(g: &Graph) -> Result<(), graph::LoadError> {
                 Err(files::ReadError::Io { .. })
                     if path.to_string_lossy().contains(['*', '?', '[']) =>
                 {
-                    Some("no file matches this pattern".to_string())
+                    // What the folder holds and the pattern that would match it.
+                    use specgraph_nodes::capture::file_pattern::{expand, PatternError};
+                    Some(match expand(&path) {
+                        Err(PatternError::NoMatch(hint)) => {
+                            format!("no file matches this pattern{hint}")
+                        }
+                        Err(e) => e.to_string(),
+                        Ok(_) => "no file matches this pattern".to_string(),
+                    })
                 }
                 Err(e) => Some(e.reason()),
             };

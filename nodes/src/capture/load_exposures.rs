@@ -2,7 +2,7 @@
 //!
 //! | param | default | meaning |
 //! |---|---|---|
-//! | `paths` | `[]` | files or glob patterns (`"bracket/*.png"`), relative to the graph's folder; a pattern's matches are taken in name order |
+//! | `paths` | `[]` | files or glob patterns (`"bracket/*.png"`), relative to the graph's folder; a pattern's matches are taken in name order, its file-name extension matched in any case (`*.jpg` finds `.JPG`; `file_pattern.rs`) |
 //! | `times` | `[]` | exposure times in seconds, one per file in the order listed (after glob expansion); used for files without EXIF `ExposureTime` |
 //! | `camera` | `"camera"` | the camera's name, carried into the HDR image's `CameraRgb` layout |
 //! | `orientation` | `Apply` | `Apply` turns each file's pixels as its EXIF/TIFF `Orientation` tag says (all 8 values, as OpenCV's `imread` and every viewer do; the tags applied are noted in the run report); `Ignore` keeps the stored pixel order |
@@ -68,16 +68,8 @@ impl LoadExposures {
         for p in &self.paths {
             let full = specgraph_core::files::resolve(base, std::path::Path::new(p));
             if is_pattern(p) {
-                let pattern = full.to_string_lossy().to_string();
-                let mut matches: Vec<PathBuf> = glob::glob(&pattern)
-                    .map_err(|e| NodeError::file(&full, format!("bad glob pattern: {e}")))?
-                    .filter_map(Result::ok)
-                    .filter(|m| m.is_file())
-                    .collect();
-                if matches.is_empty() {
-                    return Err(NodeError::file(&full, "the pattern matches no file"));
-                }
-                matches.sort();
+                let matches = super::file_pattern::expand(&full)
+                    .map_err(|e| NodeError::file(&full, e.to_string()))?;
                 out.extend(matches);
             } else {
                 out.push(full);

@@ -7,6 +7,7 @@
 pub use specgraph_capture as maths;
 
 pub mod adapt;
+pub mod file_pattern;
 pub mod response;
 pub mod response_csv;
 pub mod synthetic_files;
