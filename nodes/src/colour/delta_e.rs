@@ -25,6 +25,7 @@ use specgraph_core::{
 
 use specgraph_spectra::colour::difference::DeltaE;
 use specgraph_spectra::colour::lab::xyz_to_lab;
+use specgraph_spectra::evaluation::pairing::{pair_rows, Pairing};
 use specgraph_spectra::evaluation::statistics::stats;
 
 pub const DOC: &str = "Colour differences (CIE76, CIE94, CIEDE2000) between two XYZ sample sets \
@@ -39,67 +40,6 @@ pub struct DeltaENode {
     pub heatmap: PathBuf,
     pub heatmap_max: f64,
     pub pairing: Pairing,
-}
-
-/// How two sample sets are matched sample by sample.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Pairing {
-    /// By name: both sets hold the same names, each once, in any order.
-    #[default]
-    Name,
-    /// Row i of `a` with row i of `b`: for sets named differently (a measurement and its
-    /// estimate from two tools, say).
-    Position,
-}
-
-/// For each row of `a`, the row of `b` it is compared with; errors say which names differ.
-fn pair_rows(a: &SampleSet, b: &SampleSet, pairing: Pairing) -> Result<Vec<usize>, NodeError> {
-    if pairing == Pairing::Position {
-        if a.len() != b.len() {
-            return Err(NodeError::invalid(format!(
-                "`a` has {} samples and `b` {}: pairing by position needs equal counts",
-                a.len(),
-                b.len()
-            )));
-        }
-        return Ok((0..a.len()).collect());
-    }
-    fn index<'s>(
-        set: &'s SampleSet,
-        port: &str,
-    ) -> Result<std::collections::HashMap<&'s str, usize>, NodeError> {
-        let mut m = std::collections::HashMap::new();
-        for (i, n) in set.names.iter().enumerate() {
-            if m.insert(n.as_str(), i).is_some() {
-                return Err(NodeError::invalid(format!(
-                    "sample `{n}` appears more than once in `{port}`, so pairing by name is \
-                     ambiguous; set `pairing: Position`"
-                )));
-            }
-        }
-        Ok(m)
-    }
-    let (ia, ib) = (index(a, "a")?, index(b, "b")?);
-    let only = |set: &SampleSet, other: &std::collections::HashMap<&str, usize>| {
-        let v: Vec<&str> = set
-            .names
-            .iter()
-            .map(String::as_str)
-            .filter(|n| !other.contains_key(n))
-            .collect();
-        let shown: Vec<String> = v.iter().take(3).map(|n| format!("`{n}`")).collect();
-        (v.len(), shown.join(", "))
-    };
-    let ((na, sa), (nb, sb)) = (only(a, &ib), only(b, &ia));
-    if na + nb > 0 {
-        return Err(NodeError::invalid(format!(
-            "`a` and `b` name their samples differently: {na} only in `a` ({sa}{}), {nb} only \
-             in `b` ({sb}{}); set `pairing: Position` to compare them row by row",
-            if na > 3 { ", …" } else { "" },
-            if nb > 3 { ", …" } else { "" },
-        )));
-    }
-    Ok(a.names.iter().map(|n| ib[n.as_str()]).collect())
 }
 
 impl Default for DeltaENode {
@@ -188,7 +128,8 @@ impl Node for DeltaENode {
             match (inputs.get("a"), inputs.get("b")) {
                 (Some(Value::Samples(a)), Some(Value::Samples(b))) => {
                     let (wa, wb) = (white_of(&a.layout, "a")?, white_of(&b.layout, "b")?);
-                    let rows = pair_rows(a, b, self.pairing)?;
+                    let rows = pair_rows(a, b, self.pairing)
+                        .map_err(|e| NodeError::invalid(e.to_string()))?;
                     let d: Vec<f64> = rows
                         .iter()
                         .enumerate()
