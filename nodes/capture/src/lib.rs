@@ -15,6 +15,7 @@
 //! - [`hdr`] — the whole merge of a bracket: shifts, response, merge.
 //! - [`white`] — the exposure scale after the merge (`white: Patch/Scale/Auto`).
 //! - [`raster`] — decoding PNG/JPEG/TIFF into codes, EXIF exposure time and orientation.
+//! - [`exif_exposure`] — relative exposure t · ISO / N² from the EXIF, referred to one frame.
 //! - [`synthetic`] — a synthetic camera: knee response, counter-based noise, the test scene's
 //!   layout.
 //! - [`metrics`] — relative errors of a merge against a ground truth.
@@ -22,6 +23,7 @@
 pub mod align;
 pub mod curves;
 pub mod error;
+pub mod exif_exposure;
 pub mod frame;
 pub mod hdr;
 pub mod merge;

@@ -9,7 +9,11 @@
 //!
 //! Exposure times come from each file's EXIF `ExposureTime` when it has one, else from `times`
 //! (a `times` entry that disagrees with the EXIF by more than 1 % is reported as a warning and the
-//! EXIF wins). Checks, each an error naming the file: at least 2 images; all of the same size,
+//! EXIF wins). Where the frames' EXIF ISO or f-number differ (an auto-ISO phone, a bracket by
+//! aperture) each time becomes the relative exposure t · ISO / N² referred to the first frame's
+//! ISO and f-number (`specgraph_capture::exif_exposure`), named in the run report with the
+//! range; frames that do not state them are assumed to share the others' (a warning), and a
+//! series whose EXIF states neither says it merged on time alone. Checks, each an error naming the file: at least 2 images; all of the same size,
 //! channel count (RGBA → RGB, grey+alpha → grey) and bit depth; every time positive and distinct;
 //! unreadable, truncated or garbage files. The stack is sorted by exposure time.
 
@@ -21,7 +25,8 @@ use specgraph_core::{
     Value,
 };
 
-use specgraph_capture::raster::{exif_exposure_time, read_codes_oriented, Orientation};
+use specgraph_capture::exif_exposure::{ExifExposure, ExposureFactors};
+use specgraph_capture::raster::{read_codes_oriented, Orientation};
 
 use super::adapt::raster_error;
 
@@ -160,6 +165,7 @@ impl Node for LoadExposures {
             )));
         }
         let mut exposures: Vec<Exposure> = Vec::with_capacity(files.len());
+        let mut read_settings = Vec::with_capacity(files.len());
         let mut turned = Vec::new();
         for (i, path) in files.iter().enumerate() {
             ctx.check_cancel()?;
@@ -212,8 +218,8 @@ impl Node for LoadExposures {
                     ));
                 }
             }
-            let exif = exif_exposure_time(path);
-            let time = match (exif, self.times.get(i)) {
+            let settings = ExifExposure::read(path);
+            let time = match (settings.time, self.times.get(i)) {
                 (Some(e), Some(&t)) => {
                     if (e - t).abs() > 0.01 * e {
                         ctx.warn(format!(
@@ -232,6 +238,7 @@ impl Node for LoadExposures {
                     ))
                 }
             };
+            read_settings.push(settings);
             exposures.push(Exposure {
                 path: path.clone(),
                 time,
@@ -245,6 +252,7 @@ impl Node for LoadExposures {
         if !turned.is_empty() {
             ctx.note(format!("EXIF Orientation applied: {}", turned.join(", ")));
         }
+        refer_to_one_iso_and_aperture(ctx, &mut exposures, &read_settings);
         exposures.sort_by(|a, b| a.time.total_cmp(&b.time));
         for pair in exposures.windows(2) {
             if (pair[1].time - pair[0].time).abs() <= 1e-9 * pair[1].time {
@@ -266,6 +274,28 @@ impl Node for LoadExposures {
             }),
         ))
     }
+}
+
+/// Exposure from the EXIF as photographers compute it (`exif_exposure.rs`): each frame's time
+/// becomes t · S / N² referred to one frame's ISO S and f-number N, and the run report says
+/// so — or what it assumed where frames do not state them.
+fn refer_to_one_iso_and_aperture(
+    ctx: &EvalContext,
+    exposures: &mut [Exposure],
+    read: &[ExifExposure],
+) {
+    let f = ExposureFactors::of(read);
+    for (e, k) in exposures.iter_mut().zip(&f.factors) {
+        e.time *= k;
+    }
+    let names: Vec<String> = exposures
+        .iter()
+        .map(|e| e.path.file_name().map(|n| n.to_string_lossy().to_string()))
+        .map(Option::unwrap_or_default)
+        .collect();
+    let report = f.report(read, &names);
+    report.notes.into_iter().for_each(|n| ctx.note(n));
+    report.warnings.into_iter().for_each(|w| ctx.warn(w));
 }
 
 #[cfg(test)]
