@@ -1,0 +1,178 @@
+//! One three-channel image through OIDN's "RT" filter: the only caller of the C functions.
+
+use std::ffi::{c_char, c_void, CStr};
+
+use crate::error::DenoiseError;
+use crate::ffi::{Api, OidnDevice, OIDN_DEVICE_TYPE_CPU, OIDN_ERROR_NONE, OIDN_FORMAT_FLOAT3};
+use crate::library::Oidn;
+
+/// A committed CPU device, released on drop.
+pub(crate) struct Device<'a> {
+    api: &'a Api,
+    raw: OidnDevice,
+}
+
+impl<'a> Device<'a> {
+    pub(crate) fn new(api: &'a Api) -> Result<Device<'a>, DenoiseError> {
+        // SAFETY: the header's contract; a null device reports through the thread's error.
+        let raw = unsafe { (api.new_device)(OIDN_DEVICE_TYPE_CPU) };
+        if raw.is_null() {
+            return Err(last_error(api, raw, "creating the CPU device")
+                .unwrap_or_else(|| library_error("creating the CPU device", "no device")));
+        }
+        let device = Device { api, raw };
+        // SAFETY: `raw` is a live device.
+        unsafe { (api.commit_device)(raw) };
+        device.check("committing the CPU device")?;
+        Ok(device)
+    }
+
+    /// OIDN's `version` parameter (major·10000 + minor·100 + patch).
+    pub(crate) fn version(&self) -> i32 {
+        // SAFETY: a live device and a NUL-terminated name.
+        unsafe { (self.api.get_device_int)(self.raw, c"version".as_ptr()) }
+    }
+
+    fn check(&self, during: &'static str) -> Result<(), DenoiseError> {
+        match last_error(self.api, self.raw, during) {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+}
+
+impl Drop for Device<'_> {
+    fn drop(&mut self) {
+        // SAFETY: the device is live and released once; its filters were released before.
+        unsafe { (self.api.release_device)(self.raw) };
+    }
+}
+
+fn library_error(during: &'static str, message: &str) -> DenoiseError {
+    DenoiseError::Library {
+        during,
+        message: message.to_string(),
+    }
+}
+
+/// The error OIDN recorded on `device` (or the thread, for a null one), which reading clears.
+fn last_error(api: &Api, device: OidnDevice, during: &'static str) -> Option<DenoiseError> {
+    let mut message: *const c_char = std::ptr::null();
+    // SAFETY: `message` receives a string owned by OIDN, valid until the next call on `device`.
+    let code = unsafe { (api.get_device_error)(device, &mut message) };
+    if code == OIDN_ERROR_NONE {
+        return None;
+    }
+    let text = if message.is_null() {
+        format!("error code {code}")
+    } else {
+        // SAFETY: non-null, NUL-terminated, read before any other call on the device.
+        unsafe { CStr::from_ptr(message) }
+            .to_string_lossy()
+            .into_owned()
+    };
+    Some(library_error(during, &text))
+}
+
+/// Denoises three-channel pixel-interleaved images (`width`·`height`·3 floats each).
+pub trait DenoiseTriple {
+    fn denoise(
+        &mut self,
+        width: usize,
+        height: usize,
+        colour: &[f32],
+        albedo: Option<&[f32]>,
+        normal: Option<&[f32]>,
+    ) -> Result<Vec<f32>, DenoiseError>;
+}
+
+/// OIDN's "RT" filter on one CPU device, `hdr` on (the bands are linear radiance).
+pub struct OidnDenoiser<'a> {
+    device: Device<'a>,
+    clean_aux: bool,
+}
+
+impl<'a> OidnDenoiser<'a> {
+    /// `clean_aux`: the albedo and normal are noise-free (OIDN's `cleanAux`), so the filter
+    /// keeps more of their detail; leave it off for features traced with few samples.
+    pub fn new(oidn: &'a Oidn, clean_aux: bool) -> Result<OidnDenoiser<'a>, DenoiseError> {
+        Ok(OidnDenoiser {
+            device: Device::new(&oidn.api)?,
+            clean_aux,
+        })
+    }
+}
+
+impl DenoiseTriple for OidnDenoiser<'_> {
+    fn denoise(
+        &mut self,
+        width: usize,
+        height: usize,
+        colour: &[f32],
+        albedo: Option<&[f32]>,
+        normal: Option<&[f32]>,
+    ) -> Result<Vec<f32>, DenoiseError> {
+        let floats = width * height * 3;
+        for (port, image) in [
+            ("image", Some(colour)),
+            ("albedo", albedo),
+            ("normal", normal),
+        ] {
+            if image.is_some_and(|i| i.len() != floats) {
+                return Err(DenoiseError::Input {
+                    port,
+                    message: format!("a band group is not {width}×{height}×3 floats"),
+                });
+            }
+        }
+        let mut output = vec![0.0f32; floats];
+        let api = self.device.api;
+        // SAFETY: a live device and a NUL-terminated filter type.
+        let filter = unsafe { (api.new_filter)(self.device.raw, c"RT".as_ptr()) };
+        self.device.check("creating the RT filter")?;
+        if filter.is_null() {
+            return Err(library_error("creating the RT filter", "no filter"));
+        }
+        let set = |name: &CStr, data: *mut c_void| {
+            // SAFETY: `data` holds width·height tightly packed FLOAT3 pixels (checked above)
+            // and outlives the filter, which is released before this function returns. OIDN
+            // only reads the inputs; strides 0 mean "packed".
+            unsafe {
+                (api.set_shared_filter_image)(
+                    filter,
+                    name.as_ptr(),
+                    data,
+                    OIDN_FORMAT_FLOAT3,
+                    width,
+                    height,
+                    0,
+                    0,
+                    0,
+                )
+            }
+        };
+        set(c"color", colour.as_ptr() as *mut c_void);
+        if let Some(a) = albedo {
+            set(c"albedo", a.as_ptr() as *mut c_void);
+        }
+        if let Some(n) = normal {
+            set(c"normal", n.as_ptr() as *mut c_void);
+        }
+        set(c"output", output.as_mut_ptr() as *mut c_void);
+        // SAFETY: a live filter and NUL-terminated parameter names.
+        unsafe {
+            (api.set_filter_bool)(filter, c"hdr".as_ptr(), true);
+            (api.set_filter_bool)(filter, c"cleanAux".as_ptr(), self.clean_aux);
+            (api.commit_filter)(filter);
+        }
+        let committed = self.device.check("committing the RT filter");
+        if committed.is_ok() {
+            // SAFETY: a committed filter whose images are alive; the call is synchronous.
+            unsafe { (api.execute_filter)(filter) };
+        }
+        let executed = committed.and_then(|()| self.device.check("denoising"));
+        // SAFETY: released once, after its last use.
+        unsafe { (api.release_filter)(filter) };
+        executed.map(|()| output)
+    }
+}
