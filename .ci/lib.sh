@@ -38,3 +38,22 @@ ci_apt() {
     echo "ci: apt-get install ${missing[*]}"
     DEBIAN_FRONTEND=noninteractive ci_quiet apt-get install -y --no-install-recommends "${missing[@]}"
 }
+
+# ci_tools_pip SPEC...: pip install SPEC into the CI tools venv ($SPECGRAPH_CI_TOOLS/venv,
+#   default /opt/specgraph-ci/venv; the one setup-cluster.sh uses), quietly, once per SPEC list
+#   (a stamp file records it). Sets CI_TOOLS_VENV to the venv.
+ci_tools_pip() {
+    local tools="${SPECGRAPH_CI_TOOLS:-/opt/specgraph-ci}"
+    CI_TOOLS_VENV="$tools/venv"
+    local stamp
+    stamp="$CI_TOOLS_VENV/.pip-$(printf '%s ' "$@" | md5sum | cut -c1-16)"
+    [ -e "$stamp" ] && return 0
+    command -v python3 >/dev/null || ci_apt python3 || return 1
+    python3 -c 'import venv, ensurepip' 2>/dev/null || ci_apt python3-venv || return 1
+    mkdir -p "$tools"
+    [ -x "$CI_TOOLS_VENV/bin/python" ] || ci_quiet python3 -m venv "$CI_TOOLS_VENV" || return 1
+    echo "ci: pip install $* into $CI_TOOLS_VENV"
+    ci_quiet "$CI_TOOLS_VENV/bin/python" -m pip install --quiet --disable-pip-version-check "$@" \
+        || return 1
+    touch "$stamp"
+}

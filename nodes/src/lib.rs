@@ -7,7 +7,7 @@
 //! | [`estimation`] | virtual cameras, Wiener estimation, band projection; `sensitivity`, `wiener_matrix`, `wiener_estimate`, `band_project` |
 //! | [`colour`] | observers, XYZ, CIELAB, CCT, adaptation, ΔE; `to_xyz`, `illuminant_multiply`, `illuminant_cct`, `delta_e` |
 //! | [`display`] | display profiles, the fused encode kernel, deferred display images, relighting files (`relight`); `display`, `chromaticity_plot` |
-//! | [`trace`] | the N-band path tracer (Step A's renderer); `nband_trace` |
+//! | [`trace`] | the N-band path tracer (Step A's renderer) and its denoiser; `nband_trace`, `denoise` |
 //! | [`evaluation`] | the quantitative colour evaluation; `relight_delta_e`, `camera_albedo`, `rgb_relight_matrix`, `evaluation_report` |
 //! | [`io`] | atomic file writing, OpenEXR (spectral layout); `write_table`, `write_image` |
 
@@ -41,6 +41,7 @@ pub fn register_builtins(reg: &mut Registry) -> Result<(), DuplicateNodeType> {
     reg.register::<estimation::band_project::BandProject>()?;
     reg.register::<estimation::optimise_bands::OptimiseBands>()?;
     reg.register::<trace::NBandTrace>()?;
+    reg.register::<trace::Denoise>()?;
     reg.register::<colour::illuminant_cct::IlluminantCct>()?;
     reg.register::<colour::delta_e::DeltaENode>()?;
     reg.register::<display::to_display::Display>()?;

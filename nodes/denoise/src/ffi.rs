@@ -3,7 +3,7 @@
 //! of PyPI's `pyoidn` 2.5.1, `pyoidn/capi.py`), resolved from a library opened at run time.
 //!
 //! Nothing else in the project declares OIDN symbols; `library.rs` opens the file and
-//! `filter.rs` is the only caller of these pointers.
+//! `device.rs` and `filter.rs` are the only callers of these pointers.
 
 use std::ffi::{c_char, c_void};
 

@@ -1,78 +1,11 @@
-//! One three-channel image through OIDN's "RT" filter: the only caller of the C functions.
+//! One three-channel image through OIDN's "RT" filter (with `device.rs`, the only caller of the C functions).
 
-use std::ffi::{c_char, c_void, CStr};
+use std::ffi::{c_void, CStr};
 
+use crate::device::{library_error, Device};
 use crate::error::DenoiseError;
-use crate::ffi::{Api, OidnDevice, OIDN_DEVICE_TYPE_CPU, OIDN_ERROR_NONE, OIDN_FORMAT_FLOAT3};
+use crate::ffi::OIDN_FORMAT_FLOAT3;
 use crate::library::Oidn;
-
-/// A committed CPU device, released on drop.
-pub(crate) struct Device<'a> {
-    api: &'a Api,
-    raw: OidnDevice,
-}
-
-impl<'a> Device<'a> {
-    pub(crate) fn new(api: &'a Api) -> Result<Device<'a>, DenoiseError> {
-        // SAFETY: the header's contract; a null device reports through the thread's error.
-        let raw = unsafe { (api.new_device)(OIDN_DEVICE_TYPE_CPU) };
-        if raw.is_null() {
-            return Err(last_error(api, raw, "creating the CPU device")
-                .unwrap_or_else(|| library_error("creating the CPU device", "no device")));
-        }
-        let device = Device { api, raw };
-        // SAFETY: `raw` is a live device.
-        unsafe { (api.commit_device)(raw) };
-        device.check("committing the CPU device")?;
-        Ok(device)
-    }
-
-    /// OIDN's `version` parameter (major·10000 + minor·100 + patch).
-    pub(crate) fn version(&self) -> i32 {
-        // SAFETY: a live device and a NUL-terminated name.
-        unsafe { (self.api.get_device_int)(self.raw, c"version".as_ptr()) }
-    }
-
-    fn check(&self, during: &'static str) -> Result<(), DenoiseError> {
-        match last_error(self.api, self.raw, during) {
-            Some(e) => Err(e),
-            None => Ok(()),
-        }
-    }
-}
-
-impl Drop for Device<'_> {
-    fn drop(&mut self) {
-        // SAFETY: the device is live and released once; its filters were released before.
-        unsafe { (self.api.release_device)(self.raw) };
-    }
-}
-
-fn library_error(during: &'static str, message: &str) -> DenoiseError {
-    DenoiseError::Library {
-        during,
-        message: message.to_string(),
-    }
-}
-
-/// The error OIDN recorded on `device` (or the thread, for a null one), which reading clears.
-fn last_error(api: &Api, device: OidnDevice, during: &'static str) -> Option<DenoiseError> {
-    let mut message: *const c_char = std::ptr::null();
-    // SAFETY: `message` receives a string owned by OIDN, valid until the next call on `device`.
-    let code = unsafe { (api.get_device_error)(device, &mut message) };
-    if code == OIDN_ERROR_NONE {
-        return None;
-    }
-    let text = if message.is_null() {
-        format!("error code {code}")
-    } else {
-        // SAFETY: non-null, NUL-terminated, read before any other call on the device.
-        unsafe { CStr::from_ptr(message) }
-            .to_string_lossy()
-            .into_owned()
-    };
-    Some(library_error(during, &text))
-}
 
 /// Denoises three-channel pixel-interleaved images (`width`·`height`·3 floats each).
 pub trait DenoiseTriple {

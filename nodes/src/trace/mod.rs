@@ -4,9 +4,13 @@
 //! - [`nband_trace`]: the node (params, ports, checks, evaluation, sharding).
 //! - [`prepare`]: the node's inputs (`env`, `materials`, the scene file) → a renderable scene.
 //! - [`assemble`]: a sharded render's outputs put back together.
+//! - [`denoise`]: the node `denoise`, a render's bands through Open Image Denoise
+//!   (`specgraph_denoise`, in `nodes/denoise/`), still relightable.
 
 pub mod assemble;
+pub mod denoise;
 pub mod nband_trace;
 pub mod prepare;
 
+pub use denoise::Denoise;
 pub use nband_trace::NBandTrace;
