@@ -96,6 +96,14 @@ pub fn check(images: &BandImages) -> Result<(), DenoiseError> {
     Ok(())
 }
 
+/// How many values of `data` are below 0, and the least. OIDN's HDR mode takes them as 0 (a
+/// bias the caller may want to warn about).
+pub fn negatives(data: &[f32]) -> (usize, f32) {
+    data.iter()
+        .filter(|v| **v < 0.0)
+        .fold((0, 0.0f32), |(n, least), &v| (n + 1, least.min(v)))
+}
+
 /// Denoises every band, in `groups` of three (each band in at least one group), through
 /// `denoiser`; the result has the colour's layout. Checks the images first ([`check`]).
 pub fn denoise_bands(

@@ -13,7 +13,8 @@ pub(crate) struct Device<'a> {
 }
 
 impl<'a> Device<'a> {
-    pub(crate) fn new(api: &'a Api) -> Result<Device<'a>, DenoiseError> {
+    /// `threads`: OIDN's `numThreads` (None: every hardware thread, its default).
+    pub(crate) fn new(api: &'a Api, threads: Option<i32>) -> Result<Device<'a>, DenoiseError> {
         // SAFETY: the header's contract; a null device reports through the thread's error.
         let raw = unsafe { (api.new_device)(OIDN_DEVICE_TYPE_CPU) };
         if raw.is_null() {
@@ -21,8 +22,13 @@ impl<'a> Device<'a> {
                 .unwrap_or_else(|| library_error("creating the CPU device", "no device")));
         }
         let device = Device { api, raw };
-        // SAFETY: `raw` is a live device.
-        unsafe { (api.commit_device)(raw) };
+        // SAFETY: `raw` is a live, not yet committed device; the name is NUL-terminated.
+        unsafe {
+            if let Some(n) = threads {
+                (api.set_device_int)(raw, c"numThreads".as_ptr(), n);
+            }
+            (api.commit_device)(raw);
+        }
         device.check("committing the CPU device")?;
         Ok(device)
     }

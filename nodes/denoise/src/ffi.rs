@@ -60,6 +60,9 @@ pub struct Api {
     pub release_filter: unsafe extern "C" fn(OidnFilter),
     /// `int oidnGetDeviceInt(OIDNDevice device, const char* name);` (the `"version"`)
     pub get_device_int: unsafe extern "C" fn(OidnDevice, *const c_char) -> i32,
+    /// `void oidnSetDeviceInt(OIDNDevice device, const char* name, int value);`
+    /// (`"numThreads"`)
+    pub set_device_int: unsafe extern "C" fn(OidnDevice, *const c_char, i32),
 }
 
 impl Api {
@@ -91,6 +94,7 @@ impl Api {
             execute_filter: sym!("oidnExecuteFilter"),
             release_filter: sym!("oidnReleaseFilter"),
             get_device_int: sym!("oidnGetDeviceInt"),
+            set_device_int: sym!("oidnSetDeviceInt"),
         })
     }
 }

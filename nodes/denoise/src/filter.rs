@@ -29,8 +29,18 @@ impl<'a> OidnDenoiser<'a> {
     /// `clean_aux`: the albedo and normal are noise-free (OIDN's `cleanAux`), so the filter
     /// keeps more of their detail; leave it off for features traced with few samples.
     pub fn new(oidn: &'a Oidn, clean_aux: bool) -> Result<OidnDenoiser<'a>, DenoiseError> {
+        Self::with_threads(oidn, clean_aux, None)
+    }
+
+    /// [`OidnDenoiser::new`] with OIDN's own thread count (`numThreads`; `None` = every
+    /// hardware thread). The bits do not depend on it (tests/with_library.rs).
+    pub fn with_threads(
+        oidn: &'a Oidn,
+        clean_aux: bool,
+        threads: Option<i32>,
+    ) -> Result<OidnDenoiser<'a>, DenoiseError> {
         Ok(OidnDenoiser {
-            device: Device::new(&oidn.api)?,
+            device: Device::new(&oidn.api, threads)?,
             clean_aux,
         })
     }

@@ -18,7 +18,7 @@ mod ffi;
 pub mod filter;
 pub mod library;
 
-pub use bands::{band_groups, check, denoise_bands, BandImages};
+pub use bands::{band_groups, check, denoise_bands, negatives, BandImages};
 pub use error::DenoiseError;
 pub use filter::{DenoiseTriple, OidnDenoiser};
 pub use library::{open, open_from_environment, Oidn, LIBRARY_NAMES, LIBRARY_VARIABLE};

@@ -82,7 +82,7 @@ fn checked(lib: &'static Library, name: &OsString) -> Result<Oidn, DenoiseError>
     let api = Api::resolve(lib, &shown)?;
     let path = loaded_file(api.new_device as *const c_void).unwrap_or_else(|| PathBuf::from(name));
     let path = path.canonicalize().unwrap_or(path);
-    let device = crate::device::Device::new(&api)?;
+    let device = crate::device::Device::new(&api, None)?;
     let version = device.version();
     drop(device);
     if version / 10000 != 2 {

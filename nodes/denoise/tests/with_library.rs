@@ -190,3 +190,67 @@ fn the_same_input_gives_the_same_bits() {
     let b = denoise(oidn, &images, &band_groups(6));
     assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
 }
+
+#[test]
+fn the_bits_do_not_depend_on_oidns_thread_count() {
+    // The project's results are bit-identical for any thread count; OIDN runs its own threads.
+    let Some(oidn) = library() else { return };
+    let truth = clean(4);
+    let noisy = noisy(&truth, 5);
+    let images = BandImages {
+        width: W,
+        height: H,
+        bands: 4,
+        colour: &noisy,
+        albedo: None,
+        normal: None,
+    };
+    let run = |threads| {
+        let mut d = OidnDenoiser::with_threads(oidn, false, threads).unwrap();
+        denoise_bands(&images, &band_groups(4), &mut d).unwrap()
+    };
+    let (one, two, default) = (run(Some(1)), run(Some(2)), run(None));
+    let same = |a: &[f32], b: &[f32]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+    assert!(same(&one, &two) && same(&two, &default));
+}
+
+#[test]
+fn negative_values_are_taken_as_zero_as_the_node_documents() {
+    // What the node's doc (and its warning) says of negative input, checked: half the image
+    // shifted below zero comes out non-negative, and its mean rises towards that of
+    // max(x, 0) — the values were clipped, not kept.
+    let Some(oidn) = library() else { return };
+    let mut colour = noisy(&clean(3), 9);
+    for (i, v) in colour.iter_mut().enumerate() {
+        if (i / 3) % W < W / 2 {
+            *v -= 0.5;
+        }
+    }
+    assert!(specgraph_denoise::negatives(&colour).0 > 1000);
+    let images = BandImages {
+        width: W,
+        height: H,
+        bands: 3,
+        colour: &colour,
+        albedo: None,
+        normal: None,
+    };
+    let out = denoise(oidn, &images, &band_groups(3));
+    assert!(out.iter().all(|&v| v >= 0.0), "a negative value came out");
+    let left = |d: &[f32], f: fn(f32) -> f32| {
+        let v: Vec<f32> = d
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| (i / 3) % W < W / 2)
+            .map(|(_, &v)| f(v))
+            .collect();
+        v.iter().map(|&x| f64::from(x)).sum::<f64>() / v.len() as f64
+    };
+    let (kept, clipped, got) = (
+        left(&colour, |v| v),
+        left(&colour, |v| v.max(0.0)),
+        left(&out, |v| v),
+    );
+    eprintln!("left half: mean in {kept:.4}, of max(in, 0) {clipped:.4}, out {got:.4}");
+    assert!((got - clipped).abs() < (got - kept).abs());
+}

@@ -18,8 +18,9 @@
 //! `bands.rs` says why, and its tests show the result depends on the grouping far less than on
 //! the noise it removes. An image with a pending map (a deferred linear stage) is denoised in
 //! its stored channels, the map kept. NaN or infinite values in any input are an error naming
-//! the port and the pixel (OIDN would spread them); negative values are OIDN's to handle (its
-//! HDR mode treats them as 0).
+//! the port and the pixel (OIDN would spread them); negative values (a Wiener-estimated
+//! environment can give a few) are taken as 0 by OIDN's HDR mode, a bias the run warns about
+//! with their count.
 //!
 //! The library is loaded at run time, so the default build needs nothing: the file
 //! `SPECGRAPH_OIDN_LIB` names, else `libOpenImageDenoise.so.2` or `libOpenImageDenoise.so` on
@@ -128,7 +129,7 @@ impl Node for Denoise {
             .unwrap_or_default()
     }
 
-    fn evaluate(&self, _ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError> {
+    fn evaluate(&self, ctx: &EvalContext, inputs: &Inputs) -> Result<Outputs, NodeError> {
         let image = inputs.image("image")?;
         let bands = image.stored_channels();
         let albedo = feature(inputs, "albedo", image, bands)?;
@@ -143,6 +144,13 @@ impl Node for Denoise {
         };
         // Bad input is reported before the library is even looked for.
         specgraph_denoise::check(&images).map_err(port_error)?;
+        let (negative, least) = specgraph_denoise::negatives(&image.data);
+        if negative > 0 {
+            ctx.warn(format!(
+                "`image` has {negative} negative value(s), the least {least}: Open Image \
+                 Denoise takes them as 0, which brightens those pixels"
+            ));
+        }
         let oidn = specgraph_denoise::open_from_environment().map_err(port_error)?;
         let groups = band_groups(bands);
         let mut denoiser = OidnDenoiser::new(oidn, self.clean_aux).map_err(port_error)?;
