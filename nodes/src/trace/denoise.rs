@@ -251,11 +251,22 @@ mod tests {
 
     #[test]
     fn the_output_keeps_the_layout_pending_map_and_attributes_or_says_the_library_is_missing() {
-        let mut noisy = image(16, 12, 4);
+        // A deferred linear stage on the render (4 stored bands → 2 channels): the bands are
+        // denoised, the map kept.
+        let map = specgraph_core::LinearMap {
+            input: image(1, 1, 4).layout,
+            output: ChannelLayout::Named(vec!["p".into(), "q".into()]),
+            data: vec![1.0, 0.0, 0.5, 0.0, 0.0, 1.0, 0.0, 0.5],
+        };
+        let mut noisy = image(16, 12, 4).then_linear(&map);
         noisy
             .attrs
             .insert("virtual_camera".into(), "gaussian:4".into());
-        match run(Inputs::new().with("image", Value::Image(noisy.clone()))) {
+        let inputs = Inputs::new()
+            .with("image", Value::Image(noisy.clone()))
+            .with("albedo", Value::Image(image(16, 12, 4)))
+            .with("normal", Value::Image(image(16, 12, 3)));
+        match run(inputs) {
             Err(e) => {
                 // Without the library: the message says how to get it (tests/denoise.rs and
                 // nodes/denoise/tests run it where it is installed).
@@ -276,7 +287,12 @@ mod tests {
                 assert_eq!((d.width, d.height, &d.layout), (16, 12, &noisy.layout));
                 assert_eq!(d.pending, noisy.pending);
                 assert_eq!(d.attrs["virtual_camera"], "gaussian:4");
-                assert!(d.attrs[ATTR].contains("band groups [[0, 1, 2], [3, 3, 3]]"));
+                let how = &d.attrs[ATTR];
+                assert!(
+                    how.contains("albedo and normal, band groups [[0, 1, 2], [3, 3, 3]]"),
+                    "{how}"
+                );
+                assert!(d.pending.is_some() && d.data.len() == 16 * 12 * 4);
             }
         }
     }
