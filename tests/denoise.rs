@@ -1,6 +1,7 @@
 //! The `denoise` node end to end: a denoised render is as relightable as the noisy one (a
 //! `specgraph relight` of its EXR gives the graph's own Step B of the denoised image, byte for
-//! byte, under several illuminants, and `specgraph view` opens it), and without the library
+//! byte, under several illuminants, and `specgraph view` opens it), a denoised 4-spp render is
+//! much closer to a 1024-spp one than the noisy render, and without the library
 //! the run fails with a message saying how to get it, writing nothing downstream.
 //!
 //! The tests that need Open Image Denoise skip loudly without it on a developer machine and
@@ -11,6 +12,7 @@ mod common;
 use std::path::Path;
 
 use common::specgraph;
+use specgraph_formats::exr;
 
 /// Open Image Denoise is there, or the test must skip loudly (never under CI=true).
 fn library_available() -> bool {
@@ -37,9 +39,9 @@ const DENOISED_NODES: &str = r#"        (id: "denoised", type: "denoise", inputs
          inputs: {"image": "display"}),
 "#;
 
-fn project() -> tempfile::TempDir {
+fn project(width: u32, height: u32) -> tempfile::TempDir {
     let d = tempfile::tempdir().expect("temp dir");
-    let graph = common::toy_relight_graph(48, 32, DENOISED_NODES);
+    let graph = common::toy_relight_graph(width, height, DENOISED_NODES);
     // Step B and the relightable EXR read the denoised image; `noisy` and `denoised` itself
     // read the trace.
     let graph = graph
@@ -77,7 +79,7 @@ fn a_relight_of_the_denoised_exr_is_the_graphs_step_b_of_the_denoised_image_byte
     if !library_available() {
         return;
     }
-    let d = project();
+    let d = project(48, 32);
     for illuminant in ["A", "D65", "F11"] {
         let set = format!("illuminant.spec=\"{illuminant}\"");
         specgraph(d.path(), &["run", "paper.ron", "--set", &set]).ok();
@@ -106,7 +108,7 @@ fn a_relight_of_the_denoised_exr_is_the_graphs_step_b_of_the_denoised_image_byte
 
 #[test]
 fn without_the_library_the_run_fails_saying_how_to_get_it_and_writes_nothing_downstream() {
-    let d = project();
+    let d = project(48, 32);
     let r = std::process::Command::new(common::bin())
         .current_dir(d.path())
         .args(["run", "paper.ron", "--no-cache"])
@@ -135,4 +137,49 @@ fn without_the_library_the_run_fails_saying_how_to_get_it_and_writes_nothing_dow
             "{downstream} was written"
         );
     }
+}
+
+/// How many times lower the denoised relMSE must be (12× when written, OIDN 2.5.1).
+const FACTOR: f64 = 4.0;
+
+/// relMSE of `x` against `reference`, over every stored value: mean of (x − r)² / (r² + 0.01).
+fn rel_mse(x: &[f32], reference: &[f32]) -> f64 {
+    assert_eq!(x.len(), reference.len());
+    x.iter()
+        .zip(reference)
+        .map(|(&a, &r)| f64::from(a - r).powi(2) / (f64::from(r).powi(2) + 0.01))
+        .sum::<f64>()
+        / x.len() as f64
+}
+
+#[test]
+fn a_denoised_4_spp_render_is_much_closer_to_a_1024_spp_reference_than_the_noisy_one() {
+    // The independent expectation: the same scene traced with 256× the samples.
+    if !library_available() {
+        return;
+    }
+    let d = project(96, 64);
+    specgraph(d.path(), &["run", "paper.ron", "--no-cache"]).ok();
+    let noisy = exr::read(&d.path().join("out/noisy.exr")).unwrap();
+    let denoised = exr::read(&d.path().join("out/render.exr")).unwrap();
+    let set = [
+        "run",
+        "paper.ron",
+        "--no-cache",
+        "--set",
+        "trace.spp=1024",
+        "--target",
+        "noisy",
+    ];
+    specgraph(d.path(), &set).ok();
+    let reference = exr::read(&d.path().join("out/noisy.exr")).unwrap();
+    let (before, after) = (
+        rel_mse(&noisy.data, &reference.data),
+        rel_mse(&denoised.data, &reference.data),
+    );
+    eprintln!(
+        "relMSE against 1024 spp: 4 spp {before:.5}, denoised {after:.5} ({:.1}×)",
+        before / after
+    );
+    assert!(after * FACTOR < before, "{before} → {after}");
 }
