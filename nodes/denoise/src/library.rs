@@ -62,6 +62,8 @@ pub fn open(file: Option<OsString>) -> Result<&'static Oidn, DenoiseError> {
         // SAFETY: opening a library runs its initialisers; OIDN's only start its runtime.
         match unsafe { Library::new(&name) } {
             Ok(lib) => {
+                // Kept even if the check below fails: its initialisers have run (OIDN's start
+                // TBB), and unloading such a library under running threads is not safe.
                 let lib: &'static Library = Box::leak(Box::new(lib));
                 let oidn: &'static Oidn = Box::leak(Box::new(checked(lib, &name)?));
                 opened.push((name, oidn));
