@@ -179,6 +179,9 @@ pub struct BsdfSample<const C: usize> {
     pub weight: Bands<C>,
     pub pdf: f32,
     pub delta: bool,
+    /// The GGX roughness of the lobe drawn (1 for a diffuse lobe, 0 for a delta): whether path
+    /// regularisation counts the vertex as rough (`firefly`).
+    pub roughness: f32,
 }
 
 impl<const C: usize> Bsdf<C> {
@@ -195,6 +198,42 @@ impl<const C: usize> Bsdf<C> {
     pub fn emitted(&self) -> Option<Bands<C>> {
         match *self {
             Bsdf::PaperGloss { f, k } if k > 0.0 => Some(f.scale(k)),
+            _ => None,
+        }
+    }
+
+    /// The first-hit albedo a denoiser is guided by: the surface's reflectance in bands, its
+    /// colour without the light. Diffuse ρ; glossy paint its base ρ (the coat is colourless);
+    /// metal its Schlick reflectance at the viewing angle (a mirror's exact weight); the
+    /// paper's model its f.
+    pub fn albedo(&self, wo: Vec3, n: usize) -> Bands<C> {
+        match *self {
+            Bsdf::Diffuse { rho } | Bsdf::GlossyPaint { rho, .. } => rho,
+            Bsdf::Metal { f0, .. } => schlick(f0, wo.z, n),
+            Bsdf::PaperGloss { f, .. } => f,
+        }
+    }
+
+    /// This BSDF with its GGX roughness raised to `min_alpha` (path regularisation,
+    /// Kaplanyan & Dachsbacher 2013; `firefly`), or `None` if it is already that rough or has
+    /// no GGX lobe (diffuse; the paper's model, whose mirror has no roughness to raise).
+    pub fn regularised(&self, min_alpha: f32) -> Option<Bsdf<C>> {
+        match *self {
+            Bsdf::GlossyPaint {
+                rho,
+                rho_mean,
+                alpha,
+                eta,
+            } if alpha < min_alpha => Some(Bsdf::GlossyPaint {
+                rho,
+                rho_mean,
+                alpha: min_alpha,
+                eta,
+            }),
+            Bsdf::Metal { f0, alpha } if alpha < min_alpha => Some(Bsdf::Metal {
+                f0,
+                alpha: min_alpha,
+            }),
             _ => None,
         }
     }
@@ -263,6 +302,7 @@ impl<const C: usize> Bsdf<C> {
                     weight: rho,
                     pdf: wi.z * FRAC_1_PI,
                     delta: false,
+                    roughness: 1.0,
                 })
             }
             Bsdf::GlossyPaint {
@@ -279,12 +319,13 @@ impl<const C: usize> Bsdf<C> {
                         weight: Bands::flat(fo / pc, n),
                         pdf: pc,
                         delta: true,
+                        roughness: 0.0,
                     });
                 }
-                let wi = if u_lobe < pc {
-                    reflect(wo, ggx_sample_vndf(wo, alpha, u))
+                let (wi, roughness) = if u_lobe < pc {
+                    (reflect(wo, ggx_sample_vndf(wo, alpha, u)), alpha)
                 } else {
-                    cosine_hemisphere(u)
+                    (cosine_hemisphere(u), 1.0)
                 };
                 let (f, pdf) = self.eval(wo, wi, n);
                 (pdf > 0.0).then(|| BsdfSample {
@@ -292,6 +333,7 @@ impl<const C: usize> Bsdf<C> {
                     weight: f.scale(1.0 / pdf),
                     pdf,
                     delta: false,
+                    roughness,
                 })
             }
             Bsdf::Metal { f0, alpha } => {
@@ -301,6 +343,7 @@ impl<const C: usize> Bsdf<C> {
                         weight: schlick(f0, wo.z, n),
                         pdf: 1.0,
                         delta: true,
+                        roughness: 0.0,
                     });
                 }
                 let h = ggx_sample_vndf(wo, alpha, u);
@@ -315,6 +358,7 @@ impl<const C: usize> Bsdf<C> {
                     weight: schlick(f0, wo.dot(h), n).scale(w),
                     pdf: ggx_pdf(wo, h, alpha),
                     delta: false,
+                    roughness: alpha,
                 })
             }
             Bsdf::PaperGloss { f, .. } => Some(BsdfSample {
@@ -322,6 +366,7 @@ impl<const C: usize> Bsdf<C> {
                 weight: f,
                 pdf: 1.0,
                 delta: true,
+                roughness: 0.0,
             }),
         }
     }

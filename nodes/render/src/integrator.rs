@@ -17,6 +17,13 @@
 //! value, and Russian roulette is off (its survival probability is a band value); `max_depth`
 //! bounds the path instead. All three keep the estimator unbiased.
 //!
+//! Firefly control (`firefly`, both off by default and both biased): the indirect clamp
+//! gathers a path's light that two or more surfaces reflected — NEE at vertex ≥ 1, the flat
+//! term of vertex ≥ 2, an escaped BSDF ray after vertex ≥ 1 (vertices counted from 0) — apart and scales it to the band-mean limit at the end of
+//! the path; path regularisation shades near-specular vertices after a rough one with a raised
+//! roughness. Off, every contribution is added to the path's radiance in its original order.
+//! Each path also records the denoiser's features at its first hit (albedo, shading normal).
+//!
 //! `max_depth` counts surface bounces (pbrt's convention): 1 is direct lighting only.
 //! Mitsuba 3's `max_depth` counts path segments, so ours = Mitsuba's − 1.
 
@@ -25,6 +32,9 @@ use super::bands::Bands;
 use super::bsdf::{Bsdf, Frame};
 use super::camera::PinholeCamera;
 use super::environment::EnvironmentMap;
+use super::firefly::{clamp_band_mean, FireflyControl, FireflyStats};
+pub use super::progress::remaining_seconds;
+use super::progress::Progress;
 use super::sampler::PixelSampler;
 use super::settings::{RenderSettings, Strategy};
 use glam::Vec3;
@@ -92,8 +102,8 @@ pub struct PreparedScene {
 /// samples a pixel takes never depends on the thread count or on when a pass ends.
 pub const PASS_SPP: u32 = 8;
 
-/// The rendered N-band image (`height × width × n`), its object coverage mask and the samples
-/// each pixel took.
+/// The rendered N-band image (`height × width × n`), its object coverage mask, the samples
+/// each pixel took, the denoiser's features and what the firefly controls did.
 pub struct Rendered {
     pub image: Vec<f32>,
     pub mask: Vec<f32>,
@@ -101,6 +111,33 @@ pub struct Rendered {
     pub spp: Vec<u32>,
     /// Whole passes rendered (1 without a time budget).
     pub passes: u32,
+    /// First-hit albedo (`height × width × n`, [`Bsdf::albedo`]; [`BACKGROUND_ALBEDO`] where
+    /// the camera ray escapes), averaged over the pixel's samples like `image`.
+    pub albedo: Vec<f32>,
+    /// First-hit world-space shading normal (`height × width × 3`, facing the camera; 0 where
+    /// the camera ray escapes), averaged over the pixel's samples (so not unit length at an
+    /// edge).
+    pub normal: Vec<f32>,
+    /// The firefly controls' tallies (all zero with both off).
+    pub firefly: FireflyStats,
+}
+
+/// The albedo of a background pixel in every band: the pixel is the environment itself
+/// (F = f_back, no surface in front), so the factor between it and its "irradiance" is 1 —
+/// the one value under which image ÷ albedo is the light arriving everywhere.
+pub const BACKGROUND_ALBEDO: f32 = 1.0;
+
+/// One camera path's result.
+struct PathSample<const C: usize> {
+    l: Bands<C>,
+    /// The camera ray hit an object.
+    hit: bool,
+    albedo: Bands<C>,
+    normal: Vec3,
+    /// The band-mean the indirect clamp removed.
+    removed: f32,
+    /// Vertices shaded regularised.
+    regularised: u32,
 }
 
 /// The running error estimate of one pixel (Welford 1962 on the band mean of each sample).
@@ -178,16 +215,34 @@ impl<const C: usize> Tracer<'_, C> {
         }
     }
 
-    /// One path from the camera: (radiance, did the camera ray hit an object).
-    fn li(&self, mut o: Vec3, mut d: Vec3, sampler: &mut PixelSampler) -> (Bands<C>, bool) {
+    /// One path from the camera: its radiance, whether the camera ray hit an object, the
+    /// first hit's albedo and shading normal, and what the firefly controls did to it.
+    fn li(&self, mut o: Vec3, mut d: Vec3, sampler: &mut PixelSampler) -> PathSample<C> {
         let n = self.scene.n;
         let env = &self.scene.environment;
         let strategy = self.settings.strategy;
+        let FireflyControl {
+            clamp_indirect,
+            regularise,
+        } = self.settings.firefly;
         let mut l = Bands::<C>::ZERO;
+        // With the clamp on, light that has met two or more surfaces gathers here (`firefly`);
+        // with it off, everything goes straight into `l` in the order it always did.
+        let mut l_indirect = Bands::<C>::ZERO;
+        let clamping = clamp_indirect.is_some();
         let mut beta = Bands::<C>::flat(1.0, n);
         let mut prev_pdf = 0.0f32;
         let mut prev_delta = true;
-        let mut hit_object = false;
+        let mut out = PathSample {
+            l: Bands::ZERO,
+            hit: false,
+            albedo: Bands::flat(BACKGROUND_ALBEDO, n),
+            normal: Vec3::ZERO,
+            removed: 0.0,
+            regularised: 0,
+        };
+        // Whether the path has left a rough vertex: regularisation starts after one.
+        let mut rough_seen = false;
         for bounce in 0..=self.settings.max_depth {
             let Some(hit) = self.scene.geometry.intersect(o, d) else {
                 if bounce == 0 {
@@ -202,19 +257,31 @@ impl<const C: usize> Tracer<'_, C> {
                     Strategy::Mis => power_heuristic(prev_pdf, env.pdf_at(d, uv)),
                 };
                 if w > 0.0 {
-                    l += beta * env.radiance_at::<C>(uv).scale(w);
+                    let target = if clamping && bounce >= 2 {
+                        &mut l_indirect
+                    } else {
+                        &mut l
+                    };
+                    *target += beta * env.radiance_at::<C>(uv).scale(w);
                 }
                 break;
             };
-            if bounce == 0 {
-                hit_object = true;
+            let mut bsdf = &self.bsdfs[hit.material as usize];
+            let roughened;
+            if let (Some(min_alpha), true) = (regularise, rough_seen) {
+                if let Some(r) = bsdf.regularised(min_alpha) {
+                    roughened = r;
+                    bsdf = &roughened;
+                    out.regularised += 1;
+                }
             }
-            let bsdf = &self.bsdfs[hit.material as usize];
             if let Some(e) = bsdf.emitted() {
-                l += beta * e;
-            }
-            if bounce == self.settings.max_depth {
-                break;
+                let target = if clamping && bounce >= 2 {
+                    &mut l_indirect
+                } else {
+                    &mut l
+                };
+                *target += beta * e;
             }
             // Shade in the shading normal's frame unless it disagrees with the geometry about
             // which side the viewer is on (then the geometric normal is the safer frame).
@@ -226,6 +293,14 @@ impl<const C: usize> Tracer<'_, C> {
             };
             let frame = Frame::new(ns);
             let wo = frame.to_local(wo_world);
+            if bounce == 0 {
+                out.hit = true;
+                out.albedo = bsdf.albedo(wo, n);
+                out.normal = ns;
+            }
+            if bounce == self.settings.max_depth {
+                break;
+            }
 
             let u_light = sampler.get2d();
             let u_lobe = sampler.get1d();
@@ -233,6 +308,11 @@ impl<const C: usize> Tracer<'_, C> {
             let u_rr = sampler.get1d();
 
             if !bsdf.is_delta() {
+                let target = if clamping && bounce >= 1 {
+                    &mut l_indirect
+                } else {
+                    &mut l
+                };
                 if strategy != Strategy::BsdfOnly {
                     if let Some(s) = env.sample::<C>(u_light) {
                         if s.wi.dot(hit.ng) > 0.0 {
@@ -245,7 +325,7 @@ impl<const C: usize> Tracer<'_, C> {
                                     } else {
                                         1.0
                                     };
-                                    l += beta * f * s.radiance.scale(w / s.pdf);
+                                    *target += beta * f * s.radiance.scale(w / s.pdf);
                                 }
                             }
                         }
@@ -261,7 +341,7 @@ impl<const C: usize> Tracer<'_, C> {
                                 .geometry
                                 .unoccluded(origin, to_light, f32::INFINITY)
                             {
-                                l += beta * f.scale(k);
+                                *target += beta * f.scale(k);
                             }
                         }
                     }
@@ -274,6 +354,9 @@ impl<const C: usize> Tracer<'_, C> {
             let wi = frame.to_world(s.wi);
             if wi.dot(hit.ng) <= 0.0 {
                 break;
+            }
+            if let Some(min_alpha) = regularise {
+                rough_seen |= s.roughness >= min_alpha;
             }
             beta *= s.weight;
             prev_pdf = s.pdf;
@@ -291,7 +374,13 @@ impl<const C: usize> Tracer<'_, C> {
             o = self.offset(hit.p, hit.ng, wi);
             d = wi;
         }
-        (l, hit_object)
+        if let Some(limit) = clamp_indirect {
+            let (kept, removed) = clamp_band_mean(l_indirect, n, limit);
+            l += kept;
+            out.removed = removed;
+        }
+        out.l = l;
+        out
     }
 
     /// Samples `[from, to)` of every still-active pixel of one tile, accumulating into `tile`.
@@ -302,6 +391,7 @@ impl<const C: usize> Tracer<'_, C> {
         let s = self.settings;
         let (x0, y0, tw) = (tile.x0, tile.y0, tile.w);
         let adaptive = s.noise_threshold > 0.0;
+        let firefly = s.firefly.any();
         let (mut taken, mut skipped) = (0u64, 0u64);
         for k in 0..tile.taken.len() {
             if tile.taken[k] >= to || tile.done(k) {
@@ -310,18 +400,27 @@ impl<const C: usize> Tracer<'_, C> {
             let (x, y) = (x0 + (k as u32 % tw), y0 + (k as u32 / tw));
             let pixel = y as u64 * s.width as u64 + x as u64;
             let mut acc = Bands::<C>::from_slice(&tile.sum[k * n..(k + 1) * n]);
+            let mut albedo = Bands::<C>::from_slice(&tile.albedo[k * n..(k + 1) * n]);
+            let mut normal = Vec3::from_slice(&tile.normal[k * 3..(k + 1) * 3]);
             let mut hits = tile.hits[k];
             let mut i = tile.taken[k].max(from);
             while i < to {
                 let mut sampler = PixelSampler::new(s.seed, pixel, i);
                 let j = sampler.get2d();
                 let (o, d) = self.scene.camera.ray(x as f32 + j[0], y as f32 + j[1]);
-                let (l, hit) = self.li(o, d, &mut sampler);
+                let path = self.li(o, d, &mut sampler);
+                let l = path.l;
                 let finite = l.is_finite();
                 if finite {
                     acc += l;
+                    if firefly {
+                        let mean = l.sum() / n as f32 + path.removed;
+                        tile.firefly.add_path(mean, path.removed, path.regularised);
+                    }
                 }
-                hits += hit as u32;
+                albedo += path.albedo;
+                normal += path.normal;
+                hits += path.hit as u32;
                 i += 1;
                 if adaptive {
                     let c = &mut tile.convergence[k];
@@ -345,6 +444,8 @@ impl<const C: usize> Tracer<'_, C> {
             tile.taken[k] = i;
             tile.hits[k] = hits;
             tile.sum[k * n..(k + 1) * n].copy_from_slice(&acc.0[..n]);
+            tile.albedo[k * n..(k + 1) * n].copy_from_slice(&albedo.0[..n]);
+            tile.normal[k * 3..(k + 1) * 3].copy_from_slice(&normal.to_array());
         }
         (taken, skipped)
     }
@@ -357,10 +458,15 @@ struct TileState {
     /// The tile's first row in the rendered (possibly partial) image.
     out_y0: u32,
     w: u32,
-    /// Per pixel: Σ L (n bands), camera-ray hits, samples taken.
+    /// Per pixel: Σ L (n bands), camera-ray hits, samples taken, Σ first-hit albedo (n bands)
+    /// and normal (3).
     sum: Vec<f32>,
     hits: Vec<u32>,
     taken: Vec<u32>,
+    albedo: Vec<f32>,
+    normal: Vec<f32>,
+    /// The firefly controls' tallies over the tile's samples.
+    firefly: FireflyStats,
     /// Adaptive sampling only (empty otherwise).
     convergence: Vec<Convergence>,
     converged: Vec<bool>,
@@ -388,65 +494,6 @@ fn tiles(width: u32, height: u32, tile_rows: &[u32]) -> Vec<(u32, u32, u32)> {
         out_y0 += (y0 + TILE).min(height) - y0;
     }
     out
-}
-
-/// The progress bar: samples done of the most the render can take, with a remaining-time
-/// estimate from the rate so far (capped by the time budget). Drawn on an interactive terminal
-/// only; it never affects the pixels.
-struct Progress {
-    bar: indicatif::ProgressBar,
-    start: std::time::Instant,
-    budget_s: f32,
-}
-
-impl Progress {
-    fn new(total: u64, budget_s: f32) -> Self {
-        let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
-            let bar = indicatif::ProgressBar::new(total);
-            if let Ok(style) = indicatif::ProgressStyle::with_template(
-                "nband_trace {wide_bar} {percent:>3}% {msg}",
-            ) {
-                bar.set_style(style);
-            }
-            bar
-        } else {
-            indicatif::ProgressBar::hidden()
-        };
-        Progress {
-            bar,
-            start: std::time::Instant::now(),
-            budget_s,
-        }
-    }
-
-    fn inc(&self, samples: u64) {
-        if self.bar.is_hidden() {
-            return;
-        }
-        self.bar.inc(samples);
-        let (done, total) = (self.bar.position(), self.bar.length().unwrap_or(0));
-        let elapsed = self.start.elapsed().as_secs_f64();
-        let mut left = remaining_seconds(elapsed, done, total);
-        if self.budget_s > 0.0 {
-            left = left.min((self.budget_s as f64 - elapsed).max(0.0));
-        }
-        self.bar.set_message(format!("~{left:.0} s left"));
-    }
-
-    /// Samples a converged pixel will not take: the total shrinks, so the estimate does too.
-    fn skip(&self, samples: u64) {
-        if let Some(t) = self.bar.length() {
-            self.bar.set_length(t.saturating_sub(samples));
-        }
-    }
-}
-
-/// Time left at a constant rate: elapsed · (total − done) / done (∞ before any work is done).
-pub fn remaining_seconds(elapsed_s: f64, done: u64, total: u64) -> f64 {
-    if done == 0 {
-        return f64::INFINITY;
-    }
-    elapsed_s * total.saturating_sub(done) as f64 / done as f64
 }
 
 /// Render at band capacity C (`n ≤ C`). Deterministic for any rayon pool: every pixel's value
@@ -492,6 +539,9 @@ fn render_with<const C: usize>(
                 sum: vec![0.0; px * n],
                 hits: vec![0; px],
                 taken: vec![0; px],
+                albedo: vec![0.0; px * n],
+                normal: vec![0.0; px * 3],
+                firefly: FireflyStats::default(),
                 convergence: if adaptive {
                     vec![Convergence::default(); px]
                 } else {
@@ -557,7 +607,11 @@ fn render_with<const C: usize>(
     let mut image = vec![0.0f32; w * h * n];
     let mut mask = vec![0.0f32; w * h];
     let mut spp = vec![0u32; w * h];
+    let mut albedo = vec![0.0f32; w * h * n];
+    let mut normal = vec![0.0f32; w * h * 3];
+    let mut firefly = FireflyStats::default();
     for tile in &states {
+        firefly.merge(&tile.firefly);
         for k in 0..tile.taken.len() {
             let (x, y) = (
                 (tile.x0 + k as u32 % tile.w) as usize,
@@ -572,6 +626,18 @@ fn render_with<const C: usize>(
             {
                 *d = v * inv;
             }
+            for (d, &v) in albedo[p * n..(p + 1) * n]
+                .iter_mut()
+                .zip(&tile.albedo[k * n..(k + 1) * n])
+            {
+                *d = v * inv;
+            }
+            for (d, &v) in normal[p * 3..(p + 1) * 3]
+                .iter_mut()
+                .zip(&tile.normal[k * 3..(k + 1) * 3])
+            {
+                *d = v * inv;
+            }
             mask[p] = tile.hits[k] as f32 * inv;
             spp[p] = tile.taken[k];
         }
@@ -581,6 +647,9 @@ fn render_with<const C: usize>(
         mask,
         spp,
         passes,
+        albedo,
+        normal,
+        firefly,
     })
 }
 

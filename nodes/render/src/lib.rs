@@ -13,7 +13,9 @@
 //! - [`accel`]: obvhs BVH traversal, [`bvh_build`]: its build; [`camera`]: pinhole.
 //! - [`prepare`]: scene + environment + reflectances → a renderable scene.
 //! - [`settings`]: what one render does, and its limits; [`integrator`]: the path tracer;
-//!   [`shards`]: a render split by tile rows and put back together.
+//!   [`progress`]: its progress bar; [`shards`]: a render split by tile rows and put back together.
+//! - [`firefly`]: the biased firefly controls (indirect clamp, path regularisation), off by
+//!   default, and their tallies.
 //! - [`error`]: the crate's error type.
 
 pub mod accel;
@@ -25,10 +27,12 @@ pub mod camera;
 pub mod distribution;
 pub mod environment;
 pub mod error;
+pub mod firefly;
 pub mod integrator;
 pub mod mesh;
 pub mod mesh_io;
 pub mod prepare;
+pub mod progress;
 pub mod sampler;
 pub mod scene;
 pub mod settings;

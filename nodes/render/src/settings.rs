@@ -3,6 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::RenderError;
+use crate::firefly::FireflyControl;
 
 /// Which estimators light the scene: MIS of both (the default) or one alone, for the
 /// convergence tests that show the three agree.
@@ -16,8 +17,8 @@ pub enum Strategy {
     LightOnly,
 }
 
-/// What one render does: image size, samples, depth, seed, strategy, adaptive sampling and
-/// time budget (`nband_trace`'s params of the same names).
+/// What one render does: image size, samples, depth, seed, strategy, adaptive sampling, time
+/// budget and firefly control (`nband_trace`'s params of the same names).
 #[derive(Clone, Copy, Debug)]
 pub struct RenderSettings {
     pub width: u32,
@@ -36,6 +37,8 @@ pub struct RenderSettings {
     /// Stop after the last whole pass that fits in this many seconds (0 = no budget). See
     /// `integrator::render` for what stays deterministic.
     pub time_budget_s: f32,
+    /// The biased firefly controls, off by default (`firefly`).
+    pub firefly: FireflyControl,
 }
 
 impl RenderSettings {
@@ -51,6 +54,7 @@ impl RenderSettings {
             noise_threshold: 0.0,
             min_spp: DEFAULT_MIN_SPP,
             time_budget_s: 0.0,
+            firefly: FireflyControl::default(),
         }
     }
 }
@@ -106,6 +110,7 @@ impl RenderSettings {
                 self.time_budget_s
             ));
         }
+        self.firefly.check()?;
         if self.max_depth == 0 || self.max_depth > MAX_DEPTH {
             return bad(format!(
                 "max_depth must be in 1..={MAX_DEPTH}, got {}",

@@ -5,6 +5,7 @@
 mod common;
 
 use common::{bits, render_on, Env, Mats, Run};
+use specgraph_render::firefly::FireflyControl;
 use specgraph_render::integrator::Rendered;
 use specgraph_render::scene::{Reflectance, SceneDesc};
 use specgraph_render::standard_scene::{
@@ -45,6 +46,35 @@ fn image_is_bit_identical_for_one_and_two_threads() {
     assert_eq!(bits(&a.image), bits(&b.image));
     assert_eq!(bits(&a.mask), bits(&b.mask));
     assert!(a.mask.iter().any(|&m| m > 0.0), "the knot must be in view");
+}
+
+#[test]
+fn firefly_controls_and_features_are_bit_identical_for_one_and_two_threads() {
+    // Both biased controls on (the knot's paint has a glossy coat for regularisation to
+    // roughen), adaptive too: image, features and tallies repeat on any pool.
+    let run = small(16, |r| {
+        r.settings.firefly = FireflyControl {
+            clamp_indirect: Some(0.05),
+            regularise: Some(0.3),
+        };
+        r.settings.noise_threshold = 0.05;
+        r.settings.min_spp = 8;
+    });
+    let (a, b) = (on(1, run), on(2, run));
+    assert_eq!(bits(&a.image), bits(&b.image));
+    assert_eq!(bits(&a.albedo), bits(&b.albedo));
+    assert_eq!(bits(&a.normal), bits(&b.normal));
+    assert_eq!(a.spp, b.spp);
+    assert_eq!(a.firefly, b.firefly);
+    assert!(
+        a.firefly.clamped > 0 && a.firefly.regularised > 0,
+        "{:?}",
+        a.firefly
+    );
+    // The default render's features repeat too.
+    let (c, d) = (on(1, small(4, |_| ())), on(2, small(4, |_| ())));
+    assert_eq!(bits(&c.albedo), bits(&d.albedo));
+    assert_eq!(bits(&c.normal), bits(&d.normal));
 }
 
 #[test]

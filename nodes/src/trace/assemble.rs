@@ -1,16 +1,23 @@
-//! Putting a sharded `nband_trace` render back together: each shard's `image`, `mask` and
-//! `spp` rows in place (`specgraph_render::shards` does the arithmetic), checked to tile the
-//! whole image, and the whole image's mean spp.
+//! Putting a sharded `nband_trace` render back together: each shard's `image`, `mask`, `spp`,
+//! `albedo` and `normal` rows in place (`specgraph_render::shards` does the arithmetic),
+//! checked to tile the whole image, and the whole image's mean spp and firefly tallies.
 
 use specgraph_core::{NodeError, Outputs, Value};
 use specgraph_render::shards;
 
+use super::firefly_report;
 use super::prepare::node_error;
 
-/// The whole `image`, `mask` and `spp` of a `width × height` render from its shards' outputs
-/// (shard I of N holds tile rows I, I+N, …, `specgraph_render::shards`), and the whole
-/// image's `nband_trace.mean_spp`.
-pub fn assemble_shards(width: u32, height: u32, parts: Vec<Outputs>) -> Result<Outputs, NodeError> {
+/// The whole outputs of a `width × height` render from its shards' outputs (shard I of N
+/// holds tile rows I, I+N, …, `specgraph_render::shards`), and the whole image's
+/// `nband_trace.mean_spp` and firefly attributes.
+pub fn assemble_shards(
+    width: u32,
+    height: u32,
+    parts: Vec<Outputs>,
+    clamp_indirect: Option<f64>,
+    regularise: Option<f64>,
+) -> Result<Outputs, NodeError> {
     let count = parts.len();
     if count == 0 {
         return Err(NodeError::invalid("no shards to assemble"));
@@ -24,7 +31,13 @@ pub fn assemble_shards(width: u32, height: u32, parts: Vec<Outputs>) -> Result<O
         shard_rows.push(shards::pixel_row_spans(height, &rows));
     }
     let mut out = Outputs::default();
-    for port in ["image", "mask", "spp"] {
+    let mut shard_attrs = Vec::with_capacity(count);
+    for p in &parts {
+        if let Some(Value::Image(img)) = p.map.get("image") {
+            shard_attrs.push(img.attrs.clone());
+        }
+    }
+    for port in ["image", "mask", "spp", "albedo", "normal"] {
         let mut images = Vec::with_capacity(count);
         for (i, p) in parts.iter().enumerate() {
             match p.map.get(port) {
@@ -71,6 +84,11 @@ pub fn assemble_shards(width: u32, height: u32, parts: Vec<Outputs>) -> Result<O
         image
             .attrs
             .insert("nband_trace.mean_spp".into(), mean_spp(&spp.data));
+        // The whole render's firefly tallies: the shards' integer sums.
+        let refs: Vec<_> = shard_attrs.iter().collect();
+        if let Some(total) = firefly_report::merged(&refs) {
+            firefly_report::record(&mut image.attrs, &total, clamp_indirect, regularise);
+        }
     }
     Ok(out)
 }

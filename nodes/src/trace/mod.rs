@@ -3,10 +3,14 @@
 //!
 //! - [`nband_trace`]: the node (params, ports, checks, evaluation, sharding).
 //! - [`prepare`]: the node's inputs (`env`, `materials`, the scene file) → a renderable scene.
+//! - [`outputs`]: a render's buffers as the node's output images.
+//! - [`firefly_report`]: what the firefly controls did, as attributes and a note.
 //! - [`assemble`]: a sharded render's outputs put back together.
 
 pub mod assemble;
+pub mod firefly_report;
 pub mod nband_trace;
+pub mod outputs;
 pub mod prepare;
 
 pub use nband_trace::NBandTrace;

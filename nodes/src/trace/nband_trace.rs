@@ -24,6 +24,11 @@
 //! | `min_spp`   | 16               | adaptive sampling: samples before a pixel's error is first tested (≥ 2) |
 //! | `time_budget_s` | 0 (none)     | stop after the last whole 8-spp pass that fits in this many seconds (a budgeted render does not shard) |
 //! | `crn`       | false            | common random numbers: band-independent lobe choice, no Russian roulette |
+//! | `clamp_indirect` | None (off)  | biased: scale each path's indirect light (reflected by ≥ 2 surfaces) to this band-mean, one factor for all bands (colour kept) |
+//! | `regularise` | None (off)      | biased: after a rough vertex, raise near-specular GGX roughness to this (Kaplanyan & Dachsbacher 2013), caustics by light sampling |
+//!
+//! Firefly control (`specgraph_render::firefly`): off by default (the image as without it); on,
+//! the `nband_trace.firefly` attribute and the run report say what it did.
 //!
 //! Adaptive sampling is deterministic (a pixel's stop depends only on its own samples); a time
 //! budget is not, but its image is bit for bit that of a budget-free render with `spp` = the
@@ -37,23 +42,27 @@
 //! Common random numbers: renders of one scene in different band sets given the same `seed`,
 //! `guide` and `crn: true` take the same sampling decisions (`specgraph_render::integrator`).
 //! Outputs: `image` (N-band Image with `env`'s channel layout and attributes), `mask`
-//! (coverage of objects per pixel, 0..1) and `spp` (samples each pixel took).
+//! (coverage of objects per pixel, 0..1), `spp` (samples each pixel took), and a denoiser's
+//! features, averaged over each pixel's samples like `image`: `albedo` (`env`'s layout: the
+//! first hit's reflectance — diffuse ρ, glossy paint's base ρ, metal's Schlick reflectance at
+//! the viewing angle, the paper model's f — and 1 in every band on the background) and
+//! `normal` (X, Y, Z: the first hit's world-space shading normal, facing the camera; 0 on the
+//! background).
 
 use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
-use specgraph_core::{
-    ChannelLayout, EvalContext, Image, Inputs, Node, NodeError, Outputs, PortSpec, PortType, Shard,
-    Value,
-};
+use specgraph_core::{EvalContext, Inputs, Node, NodeError, Outputs, PortSpec, PortType, Shard};
 use specgraph_render::accel::BvhLayout;
+use specgraph_render::firefly::FireflyControl;
 use specgraph_render::integrator::render_tile_rows;
 use specgraph_render::scene::SceneSource;
 use specgraph_render::settings::{RenderSettings, Strategy, DEFAULT_MIN_SPP};
 use specgraph_render::shards;
 use specgraph_render::standard_scene::standard_scene;
 
-use super::assemble::{assemble_shards, mean_spp};
+use super::assemble::assemble_shards;
+use super::outputs::{render_outputs, RenderParams};
 use super::prepare::{load_scene, node_error, prepare, scene_files, set_guide};
 
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
@@ -71,6 +80,10 @@ pub struct NBandTrace {
     pub min_spp: u32,
     pub time_budget_s: f32,
     pub crn: bool,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub clamp_indirect: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub regularise: Option<f64>,
 }
 
 impl Default for NBandTrace {
@@ -88,6 +101,8 @@ impl Default for NBandTrace {
             min_spp: DEFAULT_MIN_SPP,
             time_budget_s: 0.0,
             crn: false,
+            clamp_indirect: None,
+            regularise: None,
         }
     }
 }
@@ -105,13 +120,17 @@ impl NBandTrace {
             noise_threshold: self.noise_threshold,
             min_spp: self.min_spp,
             time_budget_s: self.time_budget_s,
+            firefly: FireflyControl {
+                clamp_indirect: self.clamp_indirect.map(|c| c as f32),
+                regularise: self.regularise.map(|r| r as f32),
+            },
         }
     }
 }
 
 impl Node for NBandTrace {
     const TYPE: &'static str = "nband_trace";
-    const VERSION: u32 = 2;
+    const VERSION: u32 = 3;
     const DOC: &'static str = "N-band path tracer (Step A): renders the illuminant-independent \
 reflectance image F = f·(k + f_back) of a scene lit by an N-band environment reflectance image.
 
@@ -129,11 +148,15 @@ reflectance image F = f·(k + f_back) of a scene lit by an N-band environment re
 | min_spp | 16 | adaptive: samples before the first error test |
 | time_budget_s | 0 (none) | stop after the last whole 8-spp pass that fits (not deterministic: the image is that of spp = passes × 8; not shardable) |
 | crn | false | common random numbers: lobe choice independent of the bands, no Russian roulette |
+| clamp_indirect | None | biased: each path's indirect light scaled to this band-mean, colour kept |
+| regularise | None | biased: near-specular roughness raised to this after a rough vertex (Kaplanyan & Dachsbacher 2013) |
 
 inputs: env (N-band equirectangular Image, Mitsuba envmap mapping), materials (N-band Samples, optional), \
 guide (optional Image of env's size: sample the environment by its channel sum; with crn, renders \
 in different band sets given one guide and seed share their sampling decisions)
-outputs: image (N-band, env's layout), mask (object coverage), spp (samples per pixel)";
+outputs: image (N-band, env's layout), mask (object coverage), spp (samples per pixel), albedo \
+(first-hit reflectance in env's bands; 1 on the background), normal (first-hit world-space \
+shading normal X, Y, Z; 0 on the background)";
 
     fn inputs() -> Vec<PortSpec> {
         vec![
@@ -160,6 +183,8 @@ outputs: image (N-band, env's layout), mask (object coverage), spp (samples per 
             PortSpec::output("image", PortType::Image, "N-band reflectance image F"),
             PortSpec::output("mask", PortType::Image, "object coverage per pixel"),
             PortSpec::output("spp", PortType::Image, "samples each pixel took"),
+            PortSpec::output("albedo", PortType::Image, "first-hit albedo in bands"),
+            PortSpec::output("normal", PortType::Image, "first-hit shading normal"),
         ]
     }
 
@@ -198,7 +223,13 @@ outputs: image (N-band, env's layout), mask (object coverage), spp (samples per 
     }
 
     fn assemble(&self, parts: Vec<Outputs>) -> Result<Outputs, NodeError> {
-        assemble_shards(self.width, self.height, parts)
+        assemble_shards(
+            self.width,
+            self.height,
+            parts,
+            self.clamp_indirect,
+            self.regularise,
+        )
     }
 }
 
@@ -213,8 +244,7 @@ impl NBandTrace {
         shards::shard_tile_rows(self.height, shard.index, shard.count).map_err(node_error)
     }
 
-    /// Render tile rows `tile_rows` into `image`, `mask` and `spp` images holding their pixel
-    /// rows one after the other.
+    /// Render tile rows `tile_rows` into the outputs, their pixel rows one after the other.
     fn render_tiles(
         &self,
         ctx: &EvalContext,
@@ -251,31 +281,19 @@ impl NBandTrace {
         ctx.check_cancel()?;
         let rendered = render_tile_rows(&scene, settings, tile_rows, &|| ctx.cancelled())
             .ok_or(NodeError::Cancelled)?;
-        let w = self.width as usize;
-        let h = rendered.mask.len() / w.max(1);
-        let mut image = Image::new(w, h, env.logical_layout().clone(), rendered.image);
-        image.attrs = env.attrs.clone();
-        image
-            .attrs
-            .insert("nband_trace.spp".into(), self.spp.to_string());
-        image
-            .attrs
-            .insert("nband_trace.max_depth".into(), self.max_depth.to_string());
-        let spp: Vec<f32> = rendered.spp.iter().map(|&s| s as f32).collect();
-        image
-            .attrs
-            .insert("nband_trace.mean_spp".into(), mean_spp(&spp));
-        image
-            .attrs
-            .insert("nband_trace.passes".into(), rendered.passes.to_string());
-        if self.crn {
-            image.attrs.insert("nband_trace.crn".into(), "true".into());
+        let params = RenderParams {
+            width: self.width,
+            spp: self.spp,
+            max_depth: self.max_depth,
+            crn: self.crn,
+            clamp_indirect: self.clamp_indirect,
+            regularise: self.regularise,
+        };
+        let (out, note) = render_outputs(rendered, env, &params);
+        if let Some(n) = note {
+            ctx.note(n);
         }
-        let mask = Image::new(w, h, ChannelLayout::Mask, rendered.mask);
-        let spp = Image::new(w, h, ChannelLayout::Named(vec!["spp".into()]), spp);
-        Ok(Outputs::one("image", Value::Image(image))
-            .with("mask", Value::Image(mask))
-            .with("spp", Value::Image(spp)))
+        Ok(out)
     }
 }
 
@@ -289,7 +307,7 @@ mod tests {
     use std::path::Path;
 
     use specgraph_core::node::params_from_ron;
-    use specgraph_core::{SampleSet, SpectralGrid};
+    use specgraph_core::{ChannelLayout, Image, SampleSet, SpectralGrid, Value};
     use specgraph_render::integrator::render;
     use specgraph_render::prepare::{EnvironmentData, NamedSamples};
 
@@ -399,6 +417,18 @@ mod tests {
             (
                 "(time_budget_s: -1)",
                 "time_budget_s must be a finite number of seconds ≥ 0",
+            ),
+            (
+                "(clamp_indirect: Some(0))",
+                "clamp_indirect must be a finite",
+            ),
+            (
+                "(clamp_indirect: Some(1e300))",
+                "clamp_indirect must be a finite",
+            ),
+            (
+                "(regularise: Some(2))",
+                "regularise must be a GGX roughness",
             ),
         ] {
             let e = node(params).check().unwrap_err();
@@ -530,11 +560,35 @@ mod tests {
         let ctx = EvalContext::standalone(SpectralGrid::DEFAULT, Path::new("."));
         let inputs = Inputs::new().with("env", Value::Image(env));
         let enc = |o: &Outputs, port: &str| specgraph_core::cache::encode(&o.map[port]).unwrap();
-        for extra in ["spp: 4", "spp: 32, noise_threshold: 0.05, min_spp: 8"] {
+        // With the firefly controls: a diffuse ball beside a chrome one, so there is indirect
+        // light to clamp and a mirror to roughen after the diffuse ball's bounce.
+        let pair = format!(
+            "scene: ({SPHERE_CAMERA}, materials: {{\"m\": Diffuse(reflectance: Flat(0.5)), \
+             \"chrome\": Metal(reflectance: Flat(0.9), roughness: 0)}}, objects: [\
+             (shape: IcoSphere(radius: 0.5, subdivisions: 3), material: \"m\", \
+              transform: (translate: (-0.5, 0, 0))), \
+             (shape: IcoSphere(radius: 0.5, subdivisions: 3), material: \"chrome\", \
+              transform: (translate: (0.5, 0, 0)))])"
+        );
+        for (extra, scene) in [
+            ("spp: 4", &scene),
+            ("spp: 32, noise_threshold: 0.05, min_spp: 8", &scene),
+            (
+                "spp: 8, clamp_indirect: Some(0.1), regularise: Some(0.2)",
+                &pair,
+            ),
+        ] {
             let t = node(&format!(
                 "(width: 20, height: 50, max_depth: 3, {extra}, {scene})"
             ));
             let whole = t.evaluate(&ctx, &inputs).unwrap();
+            if t.clamp_indirect.is_some() {
+                let Value::Image(img) = &whole.map["image"] else {
+                    panic!("no image")
+                };
+                let tally = super::super::firefly_report::tally(&img.attrs).unwrap();
+                assert!(tally.clamped > 0 && tally.regularised > 0, "{tally:?}");
+            }
             // 50 rows are 4 tile rows (16, 16, 16, 2).
             assert_eq!(t.max_shards(), Some(4));
             let Value::Image(whole_image) = &whole.map["image"] else {
@@ -567,7 +621,7 @@ mod tests {
                     );
                 }
                 let got = t.assemble(parts).unwrap();
-                for port in ["image", "mask", "spp"] {
+                for port in ["image", "mask", "spp", "albedo", "normal"] {
                     assert!(
                         enc(&got, port) == enc(&whole, port),
                         "{extra}: {count} shards, {port}"
@@ -629,6 +683,34 @@ mod tests {
         assert_eq!(img.attrs["source"], "test");
         assert_eq!(img.attrs["nband_trace.spp"], "4");
         assert_eq!(img.attrs["nband_trace.mean_spp"], "4.000");
+        // No firefly control, no firefly attributes.
+        assert!(!img.attrs.contains_key("nband_trace.firefly"));
+        // The features are the render crate's too, albedo in env's layout.
+        let ctx = EvalContext::standalone(SpectralGrid::DEFAULT, Path::new("."));
+        let inputs = Inputs::new()
+            .with("env", Value::Image(env.clone()))
+            .with("materials", Value::Samples(mats.clone()));
+        let out = t.evaluate(&ctx, &inputs).unwrap();
+        let (Value::Image(albedo), Value::Image(normal)) = (&out.map["albedo"], &out.map["normal"])
+        else {
+            panic!("no features")
+        };
+        assert_eq!(albedo.data.as_slice(), direct.albedo.as_slice());
+        assert_eq!(albedo.layout, env.layout);
+        assert_eq!(normal.data.as_slice(), direct.normal.as_slice());
+        assert_eq!(normal.layout.channel_names(), ["X", "Y", "Z"]);
+        // With a control on, the run report gets what it did, as the attribute says.
+        let clamped = NBandTrace {
+            clamp_indirect: Some(0.01),
+            ..t.clone()
+        };
+        let out = clamped.evaluate(&ctx, &inputs).unwrap();
+        let Value::Image(img) = &out.map["image"] else {
+            panic!("no image")
+        };
+        let notes = ctx.take_notes();
+        assert_eq!(notes, [img.attrs["nband_trace.firefly"].clone()]);
+        assert!(notes[0].starts_with("clamp_indirect 0.01: "), "{notes:?}");
     }
 
     #[test]
