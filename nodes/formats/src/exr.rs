@@ -25,6 +25,10 @@
 //! order after encoding (same bytes, same length, so the chunk offsets stay valid). Scan-line
 //! blocks are written in increasing order. The same image therefore always gives the same bytes.
 //!
+//! **Layers.** [`encode_with_layers`] stores images of the same size beside the main one as
+//! channels `<layer>.<channel>` (`albedo.B01_420nm`, `normal.X`): the denoiser's features of a
+//! relightable render. The reader of the main image ignores them; [`decode_layer`] reads one.
+//!
 //! **Bad files.** Sizes are checked from the header before any pixel is allocated
 //! ([`MAX_SIDE`], [`MAX_DECODED_BYTES`]); truncated or garbage files are errors naming the file.
 
@@ -224,32 +228,53 @@ pub fn exr_channel_names(layout: &ChannelLayout, kind: SpectralKind) -> Vec<Stri
 /// Encode an image as a single-part scan-line OpenEXR file (f32 channels). A pending linear map
 /// is applied first. Spectral images use the Fichet et al. 2021 layout (see the module doc).
 pub fn encode(image: &Image, compression: ExrCompression) -> Result<Vec<u8>, ExrError> {
+    encode_with_layers(image, &[], compression)
+}
+
+/// An image of the same size stored beside the main one as the channels `<name>.<channel>`
+/// (OpenEXR's layer naming): `nband_trace`'s denoiser features, `albedo.B01_420nm`, …,
+/// `normal.X`/`Y`/`Z`. Readers that know only the main image skip them (its channels are
+/// found by name); [`decode_layer`] reads one back.
+#[derive(Clone, Copy, Debug)]
+pub struct AuxLayer<'a> {
+    pub name: &'a str,
+    pub image: &'a Image,
+}
+
+/// [`encode`] with `layers` stored beside the image; with no layers, the same bytes.
+pub fn encode_with_layers(
+    image: &Image,
+    layers: &[AuxLayer<'_>],
+    compression: ExrCompression,
+) -> Result<Vec<u8>, ExrError> {
     let img = image.materialize();
     let kind = SpectralKind::of(&img.attrs);
-    let names = exr_channel_names(&img.layout, kind);
-    let c = img.stored_channels();
-    if names.len() != c {
-        return Err(ExrError::Encode(format!(
-            "layout names {} channels, the image stores {c}",
-            names.len()
-        )));
+    if img.width == 0 || img.height == 0 {
+        return Err(ExrError::Encode("the image is empty".into()));
+    }
+    let mut channels = named_planes(&img, "")?;
+    for layer in layers {
+        let l = layer.image.materialize();
+        if (l.width, l.height) != (img.width, img.height) {
+            return Err(ExrError::Encode(format!(
+                "layer `{}` is {}×{}, the image {}×{}",
+                layer.name, l.width, l.height, img.width, img.height
+            )));
+        }
+        channels.extend(named_planes(&l, &format!("{}.", layer.name))?);
     }
     let mut seen = std::collections::BTreeSet::new();
-    for n in &names {
+    for (n, _) in &channels {
         if !seen.insert(n.as_str()) {
             return Err(ExrError::Encode(format!(
                 "channel name `{n}` appears twice"
             )));
         }
     }
-    if img.width == 0 || img.height == 0 {
-        return Err(ExrError::Encode("the image is empty".into()));
-    }
-    let planes = channel_planes(&img.data, c, img.pixels());
-    let mut channels = Vec::with_capacity(c);
-    for (name, plane) in names.iter().zip(planes) {
-        channels.push(x::AnyChannel::new(text(name)?, x::FlatSamples::F32(plane)));
-    }
+    let channels = channels
+        .into_iter()
+        .map(|(name, plane)| Ok(x::AnyChannel::new(text(&name)?, x::FlatSamples::F32(plane))))
+        .collect::<Result<Vec<_>, ExrError>>()?;
     let mut attrs = x::LayerAttributes::default();
     let mut put = |k: &str, v: &str| -> Result<(), ExrError> {
         attrs
@@ -291,6 +316,94 @@ pub fn encode(image: &Image, compression: ExrCompression) -> Result<Vec<u8>, Exr
     let mut bytes = buf.into_inner();
     canonical_attribute_order(&mut bytes)?;
     Ok(bytes)
+}
+
+/// The channels of a materialised image as (`prefix` + channel name, plane).
+fn named_planes(img: &Image, prefix: &str) -> Result<Vec<(String, Vec<f32>)>, ExrError> {
+    let names = exr_channel_names(&img.layout, SpectralKind::of(&img.attrs));
+    let c = img.stored_channels();
+    if names.len() != c {
+        return Err(ExrError::Encode(format!(
+            "layout names {} channels, the image stores {c}",
+            names.len()
+        )));
+    }
+    let planes = channel_planes(&img.data, c, img.pixels());
+    Ok(names
+        .into_iter()
+        .map(|n| format!("{prefix}{n}"))
+        .zip(planes)
+        .collect())
+}
+
+/// Layer `name` of an EXR written by [`encode_with_layers`] (`None` if the file has no
+/// channel `name.*`): the main image's layout when its channels are the main image's, as
+/// `nband_trace`'s `albedo` is, else the channels by their names in the file's (alphabetical)
+/// order; no attributes.
+pub fn decode_layer(bytes: &[u8], name: &str) -> Result<Option<Image>, ExrError> {
+    let main = decode(bytes)?;
+    let image = x::read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .first_valid_layer()
+        .all_attributes()
+        .from_buffered(Cursor::new(bytes))
+        .map_err(|e| ExrError::Decode(e.to_string()))?;
+    let prefix = format!("{name}.");
+    let found: Vec<(String, &x::FlatSamples)> = image
+        .layer_data
+        .channel_data
+        .list
+        .iter()
+        .filter_map(|c| {
+            let n = c.name.to_string();
+            n.strip_prefix(&prefix)
+                .map(|rest| (rest.to_string(), &c.sample_data))
+        })
+        .collect();
+    if found.is_empty() {
+        return Ok(None);
+    }
+    let main_names = exr_channel_names(&main.layout, SpectralKind::of(&main.attrs));
+    let same = main_names.len() == found.len()
+        && main_names.iter().all(|n| found.iter().any(|f| &f.0 == n));
+    let (layout, names) = if same {
+        (main.layout.clone(), main_names)
+    } else {
+        let names: Vec<String> = found.iter().map(|f| f.0.clone()).collect();
+        (ChannelLayout::Named(names.clone()), names)
+    };
+    let (w, h) = (main.width, main.height);
+    let c = names.len();
+    let mut data = vec![0f32; w * h * c];
+    for (k, n) in names.iter().enumerate() {
+        let Some((_, samples)) = found.iter().find(|f| &f.0 == n) else {
+            continue;
+        };
+        let values: Vec<f32> = match samples {
+            x::FlatSamples::F32(v) => v.clone(),
+            x::FlatSamples::F16(v) => v.iter().map(|s| s.to_f32()).collect(),
+            x::FlatSamples::U32(v) => v.iter().map(|&s| s as f32).collect(),
+        };
+        if values.len() != w * h {
+            return Err(ExrError::Decode(format!(
+                "channel `{prefix}{n}` has {} samples for {w}×{h} pixels",
+                values.len()
+            )));
+        }
+        for (p, v) in values.into_iter().enumerate() {
+            data[p * c + k] = v;
+        }
+    }
+    Ok(Some(Image {
+        width: w,
+        height: h,
+        layout,
+        data: Arc::new(data),
+        pending: None,
+        attrs: BTreeMap::new(),
+    }))
 }
 
 /// Pixels per task of [`channel_planes`]: 64 pixels × 81 bands of f32 are 20 KiB, an L1's worth.

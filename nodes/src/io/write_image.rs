@@ -8,7 +8,10 @@
 //!
 //! Inputs: `image`; optional `reconstruction` — the Wiener matrix W_v (LinearMap, bands →
 //! spectra) recorded in the EXR header as `specgraph.reconstruction`, so the file can be
-//! relit without the graph (`specgraph relight`; `display::relight`).
+//! relit without the graph (`specgraph relight`; `display::relight`); optional `albedo` and
+//! `normal` (Images of the same size, e.g. `nband_trace`'s denoiser features), EXR only,
+//! stored as the layers `albedo.<channel>` and `normal.X/Y/Z` beside the image
+//! (`specgraph_formats::exr::decode_layer` reads them; the relightable image is unchanged).
 //!
 //! EXR: f32 channels of any layout. Spectral images use the OpenEXR spectral layout of Fichet et
 //! al. 2021 (`T.550,000000nm` for reflectances, `S0.…` for radiance, chosen by the image's
@@ -41,7 +44,8 @@ pub const DOC: &str =
 et al. 2021 layout, N-band images with their virtual camera in the header) or PNG (8/16-bit, \
 values clamped to 0..1; a `display` image is encoded with its transfer curve in one fused pass). \
 Optional `reconstruction` input: the Wiener matrix recorded in the EXR header for `specgraph \
-relight`. Written atomically.";
+relight`; optional `albedo` and `normal` inputs: EXR layers `albedo.*` and `normal.*` beside the \
+image (a denoiser's features). Written atomically.";
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -151,6 +155,16 @@ impl Node for WriteImage {
                 PortType::LinearMap,
                 "W_v (bands → spectra), recorded in the EXR header for `specgraph relight`",
             ),
+            PortSpec::optional(
+                "albedo",
+                PortType::Image,
+                "EXR layer `albedo.*` beside the image (nband_trace's albedo)",
+            ),
+            PortSpec::optional(
+                "normal",
+                PortType::Image,
+                "EXR layer `normal.*` beside the image (nband_trace's normal)",
+            ),
         ]
     }
     fn outputs() -> Vec<PortSpec> {
@@ -186,7 +200,19 @@ impl Node for WriteImage {
             }
             None => image,
         };
+        let mut layers = Vec::new();
+        for name in ["albedo", "normal"] {
+            if let Some(l) = inputs.image_opt(name)? {
+                layers.push(exr_io::AuxLayer { name, image: l });
+            }
+        }
+        if format == Format::Png && !layers.is_empty() {
+            ctx.warn("`albedo` and `normal` are only written as EXR layers; ignored for a PNG");
+        }
         let record = match format {
+            Format::Exr if !layers.is_empty() => {
+                exr_io::write_with_layers(&path, image, &layers, self.compression)?
+            }
             Format::Exr => exr_io::write(&path, image, self.compression)?,
             Format::Png => {
                 let bytes = encode_png(image, self.bits).map_err(|e| NodeError::file(&path, e))?;
@@ -257,6 +283,53 @@ mod tests {
             let expect = data[3 * p] + data[3 * p + 1] + data[3 * p + 2];
             assert!((back.data[p] - expect).abs() < 1e-6);
         }
+    }
+
+    #[test]
+    fn albedo_and_normal_become_exr_layers_beside_an_unchanged_image() {
+        // The image read back is the one written without layers, bit for bit; the layers are
+        // the inputs, bit for bit.
+        let dir = tempfile::tempdir().unwrap();
+        let ctx = EvalContext::standalone(SpectralGrid::DEFAULT, dir.path());
+        let bands = ChannelLayout::Named(vec!["B1".into(), "B2".into(), "B3".into(), "B4".into()]);
+        let img = Image::new(
+            2,
+            2,
+            bands.clone(),
+            (0..16).map(|v| v as f32 * 0.5).collect(),
+        );
+        let albedo = Image::new(2, 2, bands, (0..16).map(|v| v as f32 / 16.0).collect());
+        let xyz = ChannelLayout::Named(vec!["X".into(), "Y".into(), "Z".into()]);
+        let normal = Image::new(2, 2, xyz, (0..12).map(|v| v as f32 / 12.0).collect());
+        let write = |path: &str, inputs: Inputs| {
+            let node = WriteImage {
+                path: path.into(),
+                ..Default::default()
+            };
+            node.evaluate(&ctx, &inputs).unwrap();
+            std::fs::read(dir.path().join(path)).unwrap()
+        };
+        let plain = write(
+            "plain.exr",
+            Inputs::new().with("image", Value::Image(img.clone())),
+        );
+        let layered = write(
+            "layered.exr",
+            Inputs::new()
+                .with("image", Value::Image(img.clone()))
+                .with("albedo", Value::Image(albedo.clone()))
+                .with("normal", Value::Image(normal.clone())),
+        );
+        let (a, b) = (
+            exr_io::decode(&layered).unwrap(),
+            exr_io::decode(&plain).unwrap(),
+        );
+        assert_eq!((a.layout.clone(), a.attrs.clone()), (b.layout, b.attrs));
+        assert_eq!(a.data, img.data);
+        let al = exr_io::decode_layer(&layered, "albedo").unwrap().unwrap();
+        assert_eq!((al.layout, al.data), (albedo.layout, albedo.data));
+        let nl = exr_io::decode_layer(&layered, "normal").unwrap().unwrap();
+        assert_eq!((nl.layout, nl.data), (normal.layout, normal.data));
     }
 
     #[test]

@@ -195,3 +195,59 @@ fn truncated_garbage_and_oversized_files_are_errors() {
         .to_string();
     assert!(e.contains("/nonexistent/x.exr"), "{e}");
 }
+
+#[test]
+fn layers_sit_beside_an_unchanged_main_image_and_read_back_exactly() {
+    // A 6-band image with an albedo in its bands and a 3-channel normal: the main image reads
+    // back bit for bit as it does from the file without layers, each layer reads back bit for
+    // bit in its own layout, and without layers the bytes are `encode`'s.
+    let bands = ChannelLayout::Named((1..=6).map(|b| format!("B{b:02}")).collect());
+    let (w, h) = (5, 3);
+    let px =
+        |c: usize, k: f32| -> Vec<f32> { (0..w * h * c).map(|i| (i as f32 * k).sin()).collect() };
+    let mut main = Image::new(w, h, bands.clone(), px(6, 0.37));
+    main.attrs.insert("reconstruction".into(), "{}".into());
+    let albedo = Image::new(w, h, bands.clone(), px(6, 0.11));
+    let xyz = ChannelLayout::Named(vec!["X".into(), "Y".into(), "Z".into()]);
+    let normal = Image::new(w, h, xyz.clone(), px(3, 0.23));
+    let layers = [
+        AuxLayer {
+            name: "albedo",
+            image: &albedo,
+        },
+        AuxLayer {
+            name: "normal",
+            image: &normal,
+        },
+    ];
+    let bytes = encode_with_layers(&main, &layers, ExrCompression::Zip).unwrap();
+    let plain = encode(&main, ExrCompression::Zip).unwrap();
+    assert_eq!(
+        encode_with_layers(&main, &[], ExrCompression::Zip).unwrap(),
+        plain
+    );
+    let (a, b) = (decode(&bytes).unwrap(), decode(&plain).unwrap());
+    assert_eq!(a.layout, b.layout);
+    assert_eq!(a.attrs, b.attrs);
+    let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&a.data), bits(&main.data));
+    let al = decode_layer(&bytes, "albedo").unwrap().unwrap();
+    assert_eq!(al.layout, bands);
+    assert_eq!(bits(&al.data), bits(&albedo.data));
+    let nl = decode_layer(&bytes, "normal").unwrap().unwrap();
+    assert_eq!(nl.layout, xyz);
+    assert_eq!(bits(&nl.data), bits(&normal.data));
+    assert!(decode_layer(&plain, "albedo").unwrap().is_none());
+    // A layer of another size is refused, naming it.
+    let small = Image::new(2, 2, xyz, vec![0.0; 12]);
+    let e = encode_with_layers(
+        &main,
+        &[AuxLayer {
+            name: "normal",
+            image: &small,
+        }],
+        ExrCompression::Zip,
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("layer `normal` is 2×2"), "{e}");
+}
