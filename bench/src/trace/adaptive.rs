@@ -132,8 +132,7 @@ pub(super) fn write_heat_map(path: &Path, spp: &[u32], w: u32, h: u32) -> Result
         };
         rgb.extend([r as u8, g as u8, b as u8]);
     }
-    image::RgbImage::from_raw(w, h, rgb)
-        .ok_or_else(|| "heat map size mismatch".to_string())?
-        .save(path)
-        .map_err(|e| e.to_string())
+    let png = specgraph_formats::png::rgb8_png(w as usize, h as usize, &rgb)
+        .map_err(|e| e.to_string())?;
+    std::fs::write(path, png).map_err(|e| format!("{}: {e}", path.display()))
 }

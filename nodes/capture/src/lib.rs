@@ -14,7 +14,8 @@
 //! - [`align`] — Ward's MTB alignment, sub-pixel refinement, shifting codes.
 //! - [`hdr`] — the whole merge of a bracket: shifts, response, merge.
 //! - [`white`] — the exposure scale after the merge (`white: Patch/Scale/Auto`).
-//! - [`raster`] — decoding PNG/JPEG/TIFF into codes, EXIF exposure time and orientation.
+//! - [`raster`] — decoding PNG/JPEG/TIFF into codes (one file a format, the codec crates
+//!   image 0.25 used), EXIF exposure time and orientation.
 //! - [`synthetic`] — a synthetic camera: knee response, counter-based noise, the test scene's
 //!   layout.
 //! - [`metrics`] — relative errors of a merge against a ground truth.

@@ -17,6 +17,23 @@ const MAX_PIXELS: usize = 1 << 27;
 /// Largest tile PNG read.
 const MAX_TILE_FILE_BYTES: u64 = 1 << 30;
 
+/// One tile's pixels as 8-bit RGB.
+struct Tile {
+    width: usize,
+    height: usize,
+    rgb: Vec<u8>,
+}
+
+impl Tile {
+    fn of(codes: &specgraph_capture::raster::Codes) -> Tile {
+        Tile {
+            width: codes.width,
+            height: codes.height,
+            rgb: codes.to_rgb8(),
+        }
+    }
+}
+
 /// Tile `tiles` (label, PNG path) into one PNG, `columns` per row (0 = a near-square grid).
 pub fn contact_sheet(tiles: &[(String, PathBuf)], columns: usize) -> Result<Vec<u8>, String> {
     if tiles.is_empty() {
@@ -28,21 +45,12 @@ pub fn contact_sheet(tiles: &[(String, PathBuf)], columns: usize) -> Result<Vec<
         // for a FIFO meanwhile must not hang the sweep).
         let bytes = specgraph_core::files::read_limited(path, MAX_TILE_FILE_BYTES)
             .map_err(|e| e.to_string())?;
-        let img = image::load_from_memory(&bytes)
-            .map_err(|e| format!("{}: {e}", path.display()))?
-            .to_rgb8();
-        images.push((label.clone(), img));
+        let codes =
+            specgraph_capture::raster::decode_bytes(path, &bytes).map_err(|e| e.to_string())?;
+        images.push((label.clone(), Tile::of(&codes)));
     }
-    let tw = images
-        .iter()
-        .map(|(_, i)| i.width() as usize)
-        .max()
-        .unwrap_or(1);
-    let th = images
-        .iter()
-        .map(|(_, i)| i.height() as usize)
-        .max()
-        .unwrap_or(1);
+    let tw = images.iter().map(|(_, i)| i.width).max().unwrap_or(1);
+    let th = images.iter().map(|(_, i)| i.height).max().unwrap_or(1);
     let cols = if columns == 0 {
         (images.len() as f64).sqrt().ceil() as usize
     } else {
@@ -63,11 +71,9 @@ pub fn contact_sheet(tiles: &[(String, PathBuf)], columns: usize) -> Result<Vec<
             GAP + (k % cols) * (tw + GAP),
             GAP + (k / cols) * (th + LABEL + GAP),
         );
-        for (y, row) in img.rows().enumerate() {
-            for (x, p) in row.enumerate() {
-                let o = ((y0 + y) * w + x0 + x) * 3;
-                buf[o..o + 3].copy_from_slice(&p.0);
-            }
+        for (y, row) in img.rgb.chunks_exact((img.width * 3).max(1)).enumerate() {
+            let o = ((y0 + y) * w + x0) * 3;
+            buf[o..o + row.len()].copy_from_slice(row);
         }
     }
     register_font()?;
@@ -76,7 +82,7 @@ pub fn contact_sheet(tiles: &[(String, PathBuf)], columns: usize) -> Result<Vec<
         let style = TextStyle::from(("sans-serif", 18).into_font()).color(&BLACK);
         for (k, (label, img)) in images.iter().enumerate() {
             let x = GAP + (k % cols) * (tw + GAP);
-            let y = GAP + (k / cols) * (th + LABEL + GAP) + img.height() as usize + 6;
+            let y = GAP + (k / cols) * (th + LABEL + GAP) + img.height + 6;
             root.draw_text(label, &style, (x as i32, y as i32))
                 .map_err(|e| format!("cannot draw a label: {e}"))?;
         }

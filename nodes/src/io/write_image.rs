@@ -33,7 +33,9 @@ use specgraph_core::{
 };
 
 use super::exr::{self as exr_io, ExrCompression};
-use specgraph_formats::png::png_bytes;
+use specgraph_formats::png::{
+    encode_png as png_encode, png_bytes, PngChannels, PngFilter, PngSamples,
+};
 use specgraph_spectra::display::deferred::DisplayEncoding;
 
 pub const DOC: &str =
@@ -90,7 +92,6 @@ fn format_of(path: &Path) -> Result<Format, String> {
 /// Encode an image as PNG bytes: a deferred display image through its display encoding (fused
 /// kernel), any other image with values clamped to 0..1 at `bits` (0 = 16).
 pub fn encode_png(image: &Image, bits: u32) -> Result<Vec<u8>, String> {
-    use image::{ColorType, ImageEncoder};
     if let Some(enc) = DisplayEncoding::of(image).map_err(|e| e.to_string())? {
         return png_bytes(image, &enc, bits)
             .map(|(b, _)| b)
@@ -99,13 +100,10 @@ pub fn encode_png(image: &Image, bits: u32) -> Result<Vec<u8>, String> {
     let bits = if bits == 0 { 16 } else { bits };
     let img = image.materialize();
     let c = img.stored_channels();
-    let color = match (c, bits) {
-        (1, 8) => ColorType::L8,
-        (3, 8) => ColorType::Rgb8,
-        (4, 8) => ColorType::Rgba8,
-        (1, 16) => ColorType::L16,
-        (3, 16) => ColorType::Rgb16,
-        (4, 16) => ColorType::Rgba16,
+    let channels = match (c, bits) {
+        (1, 8 | 16) => PngChannels::Grey,
+        (3, 8 | 16) => PngChannels::Rgb,
+        (4, 8 | 16) => PngChannels::Rgba,
         (_, 8 | 16) => {
             return Err(format!(
                 "PNG holds 1, 3 or 4 channels; this image has {c} ({}) — write it as .exr",
@@ -122,19 +120,26 @@ pub fn encode_png(image: &Image, bits: u32) -> Result<Vec<u8>, String> {
         let v = if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) };
         (v * max).round()
     };
-    let bytes: Vec<u8> = if bits == 8 {
-        img.data.iter().map(|&v| q(v, 255.0) as u8).collect()
+    let encoded = if bits == 8 {
+        let samples: Vec<u8> = img.data.iter().map(|&v| q(v, 255.0) as u8).collect();
+        png_encode(
+            w,
+            h,
+            channels,
+            PngSamples::Eight(&samples),
+            PngFilter::Adaptive,
+        )
     } else {
-        img.data
-            .iter()
-            .flat_map(|&v| (q(v, 65535.0) as u16).to_ne_bytes())
-            .collect()
+        let samples: Vec<u16> = img.data.iter().map(|&v| q(v, 65535.0) as u16).collect();
+        png_encode(
+            w,
+            h,
+            channels,
+            PngSamples::Sixteen(&samples),
+            PngFilter::Adaptive,
+        )
     };
-    let mut out = Vec::new();
-    image::codecs::png::PngEncoder::new(&mut out)
-        .write_image(&bytes, w, h, color.into())
-        .map_err(|e| format!("cannot encode PNG: {e}"))?;
-    Ok(out)
+    encoded.map_err(|e| e.to_string())
 }
 
 impl Node for WriteImage {
