@@ -15,7 +15,7 @@
 //! - [`hdr`] — the whole merge of a bracket: shifts, response, merge.
 //! - [`white`] — the exposure scale after the merge (`white: Patch/Scale/Auto`).
 //! - [`raster`] — decoding PNG/JPEG/TIFF into codes (one file a format, the codec crates
-//!   image 0.25 used), EXIF exposure time and orientation.
+//!   image 0.25 used), EXIF orientation.
 //! - [`exif_exposure`] — relative exposure t · ISO / N² from the EXIF, referred to one frame.
 //! - [`synthetic`] — a synthetic camera: knee response, counter-based noise, the test scene's
 //!   layout.

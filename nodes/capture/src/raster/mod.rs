@@ -18,5 +18,5 @@ mod tiff;
 
 pub use codes::{Codes, MAX_ALLOC, MAX_FILE_BYTES, MAX_SIDE};
 pub use error::{DecodeError, RasterError, RasterReason};
-pub use orient::{exif_exposure_time, exif_orientation, orient, read_codes_oriented, Orientation};
+pub use orient::{exif_orientation, orient, read_codes_oriented, Orientation};
 pub use read::{decode_bytes, read_codes};

@@ -1,4 +1,4 @@
-//! The EXIF exposure time and orientation of a raster file, and its codes turned the way the
+//! The EXIF orientation of a raster file (its exposure fields: `exif_exposure.rs`), and its codes turned the way the
 //! orientation tag says.
 
 use std::path::Path;
@@ -6,20 +6,6 @@ use std::path::Path;
 use super::codes::Codes;
 use super::error::RasterError;
 use super::read::{open_bounded, read_codes};
-
-/// The EXIF `ExposureTime` of a file in seconds, if it has one.
-pub fn exif_exposure_time(path: &Path) -> Option<f64> {
-    let mut buf = open_bounded(path).ok()?;
-    let exif = exif::Reader::new().read_from_container(&mut buf).ok()?;
-    let field = exif.get_field(exif::Tag::ExposureTime, exif::In::PRIMARY)?;
-    match &field.value {
-        exif::Value::Rational(v) if !v.is_empty() && v[0].denom != 0 => {
-            let t = v[0].to_f64();
-            (t > 0.0 && t.is_finite()).then_some(t)
-        }
-        _ => None,
-    }
-}
 
 /// Whether a loader applies the file's EXIF/TIFF `Orientation` tag.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize, Default)]
