@@ -208,6 +208,12 @@ impl Node for WriteImage {
         let mut layers = Vec::new();
         for name in ["albedo", "normal"] {
             if let Some(l) = inputs.image_opt(name)? {
+                if l.width == 0 && l.height == 0 {
+                    return Err(NodeError::invalid(format!(
+                        "input `{name}` is empty: the nband_trace that makes it renders its \
+                         features only with `features: true`"
+                    )));
+                }
                 layers.push(exr_io::AuxLayer { name, image: l });
             }
         }

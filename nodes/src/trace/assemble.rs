@@ -50,6 +50,11 @@ pub fn assemble_shards(
             }
         }
         let first = images[0];
+        // Features not asked for (`features: false`) are 0×0 in every shard, and in the whole.
+        if port != "image" && images.iter().all(|i| i.width == 0 && i.height == 0) {
+            out.map.insert(port.into(), Value::Image(first.clone()));
+            continue;
+        }
         let c = first.data.len() / (first.width * first.height).max(1);
         let fits = images.iter().zip(&shard_rows).all(|(img, spans)| {
             let rows: usize = spans.iter().map(|(a, b)| b - a).sum();

@@ -68,6 +68,12 @@ fn feature(
     let Some(f) = inputs.image_opt(port)? else {
         return Ok(None);
     };
+    if f.width == 0 && f.height == 0 {
+        return Err(NodeError::invalid(format!(
+            "input `{port}` is empty: the nband_trace that makes it renders its features only \
+             with `features: true`"
+        )));
+    }
     if (f.width, f.height) != (image.width, image.height) {
         return Err(NodeError::invalid(format!(
             "input `{port}` is {}×{}, but `image` is {}×{}: connect the same render's {port}",

@@ -10,22 +10,7 @@
 //! (power heuristic) and Russian roulette after 3 bounces; obvhs CWBVH; a per-pixel
 //! Owen-scrambled Sobol sampler, so the image is bit-identical for any thread count.
 //!
-//! | param       | default          | meaning |
-//! |-------------|------------------|---------|
-//! | `width`     | 320              | image width in pixels (1..=16384, width·height ≤ 2^26) |
-//! | `height`    | 240              | image height in pixels |
-//! | `spp`       | 64               | samples per pixel (1..=1048576) |
-//! | `max_depth` | 8                | surface bounces (1 = direct light only; Mitsuba's `max_depth` − 1) |
-//! | `seed`      | 0                | sampler seed |
-//! | `scene`     | the standard scene | `"file.ron"` (relative to the graph) or an inline `(camera: …, materials: {…}, objects: […], …)`; see `docs/scene.md` |
-//! | `strategy`  | `Mis`            | debug: `Mis`, `BsdfOnly` or `LightOnly` |
-//! | `bvh`       | `Cwbvh`          | `Cwbvh` or `Bvh2` (obvhs layouts) |
-//! | `noise_threshold` | 0 (off)    | adaptive sampling: stop a pixel when the relative error of its mean at 95 % confidence is below this (e.g. 0.02); `spp` is then the most a pixel takes |
-//! | `min_spp`   | 16               | adaptive sampling: samples before a pixel's error is first tested (≥ 2) |
-//! | `time_budget_s` | 0 (none)     | stop after the last whole 8-spp pass that fits in this many seconds (a budgeted render does not shard) |
-//! | `crn`       | false            | common random numbers: band-independent lobe choice, no Russian roulette |
-//! | `clamp_indirect` | None (off)  | biased: scale each path's indirect light (reflected by ≥ 2 surfaces) to this band-mean, one factor for all bands (colour kept) |
-//! | `regularise` | None (off)      | biased: after a rough vertex, raise near-specular GGX roughness to this (Kaplanyan & Dachsbacher 2013), caustics by light sampling |
+//! Params: the table in `DOC` below (`specgraph nodes nband_trace` prints it).
 //!
 //! Firefly control (`specgraph_render::firefly`): off by default (the image as without it); on,
 //! the `nband_trace.firefly` attribute and the run report say what it did.
@@ -84,6 +69,9 @@ pub struct NBandTrace {
     pub clamp_indirect: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub regularise: Option<f64>,
+    /// Fill the denoiser's features `albedo` and `normal` (else they are 0×0, so a render
+    /// nobody denoises does not store two more images in the cache).
+    pub features: bool,
 }
 
 impl Default for NBandTrace {
@@ -103,6 +91,7 @@ impl Default for NBandTrace {
             crn: false,
             clamp_indirect: None,
             regularise: None,
+            features: false,
         }
     }
 }
@@ -150,13 +139,14 @@ reflectance image F = f·(k + f_back) of a scene lit by an N-band environment re
 | crn | false | common random numbers: lobe choice independent of the bands, no Russian roulette |
 | clamp_indirect | None | biased: each path's indirect light scaled to this band-mean, colour kept |
 | regularise | None | biased: near-specular roughness raised to this after a rough vertex (Kaplanyan & Dachsbacher 2013) |
+| features | false | fill the `albedo` and `normal` outputs (a denoiser's features); else they are 0×0 |
 
 inputs: env (N-band equirectangular Image, Mitsuba envmap mapping), materials (N-band Samples, optional), \
 guide (optional Image of env's size: sample the environment by its channel sum; with crn, renders \
 in different band sets given one guide and seed share their sampling decisions)
-outputs: image (N-band, env's layout), mask (object coverage), spp (samples per pixel), albedo \
-(first-hit reflectance in env's bands; 1 on the background), normal (first-hit world-space \
-shading normal X, Y, Z; 0 on the background)";
+outputs: image (N-band, env's layout), mask (object coverage), spp (samples per pixel); with \
+features: true, albedo (first-hit reflectance in env's bands; 1 on the background) and normal \
+(first-hit world-space shading normal X, Y, Z; 0 on the background), else 0×0";
 
     fn inputs() -> Vec<PortSpec> {
         vec![
@@ -288,6 +278,7 @@ impl NBandTrace {
             crn: self.crn,
             clamp_indirect: self.clamp_indirect,
             regularise: self.regularise,
+            features: self.features,
         };
         let (out, note) = render_outputs(rendered, env, &params);
         if let Some(n) = note {
@@ -574,7 +565,7 @@ mod tests {
             ("spp: 4", &scene),
             ("spp: 32, noise_threshold: 0.05, min_spp: 8", &scene),
             (
-                "spp: 8, clamp_indirect: Some(0.1), regularise: Some(0.2)",
+                "spp: 8, clamp_indirect: Some(0.1), regularise: Some(0.2), features: true",
                 &pair,
             ),
         ] {
@@ -690,7 +681,19 @@ mod tests {
         let inputs = Inputs::new()
             .with("env", Value::Image(env.clone()))
             .with("materials", Value::Samples(mats.clone()));
+        // Not asked for, they are 0×0 (nothing more to store in the cache).
         let out = t.evaluate(&ctx, &inputs).unwrap();
+        for port in ["albedo", "normal"] {
+            let Value::Image(f) = &out.map[port] else {
+                panic!("no {port}")
+            };
+            assert_eq!((f.width, f.height, f.data.len()), (0, 0, 0), "{port}");
+        }
+        let with_features = NBandTrace {
+            features: true,
+            ..t.clone()
+        };
+        let out = with_features.evaluate(&ctx, &inputs).unwrap();
         let (Value::Image(albedo), Value::Image(normal)) = (&out.map["albedo"], &out.map["normal"])
         else {
             panic!("no features")

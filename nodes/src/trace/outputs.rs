@@ -16,6 +16,8 @@ pub struct RenderParams {
     pub crn: bool,
     pub clamp_indirect: Option<f64>,
     pub regularise: Option<f64>,
+    /// Whether `albedo` and `normal` are filled (else 0×0).
+    pub features: bool,
 }
 
 /// The layout of the `normal` output: world-space X, Y, Z.
@@ -35,7 +37,9 @@ pub fn render_outputs(
     let layout = env.logical_layout().clone();
     let mut image = Image::new(w, h, layout.clone(), rendered.image);
     image.attrs = env.attrs.clone();
-    let mut albedo = Image::new(w, h, layout, rendered.albedo);
+    let (fw, fh) = if p.features { (w, h) } else { (0, 0) };
+    let keep = |v: Vec<f32>| if p.features { v } else { Vec::new() };
+    let mut albedo = Image::new(fw, fh, layout, keep(rendered.albedo));
     albedo.attrs = env.attrs.clone();
     let attrs = &mut image.attrs;
     attrs.insert("nband_trace.spp".into(), p.spp.to_string());
@@ -53,7 +57,7 @@ pub fn render_outputs(
     });
     let mask = Image::new(w, h, ChannelLayout::Mask, rendered.mask);
     let spp = Image::new(w, h, ChannelLayout::Named(vec!["spp".into()]), spp);
-    let normal = Image::new(w, h, normal_layout(), rendered.normal);
+    let normal = Image::new(fw, fh, normal_layout(), keep(rendered.normal));
     let out = Outputs::one("image", Value::Image(image))
         .with("mask", Value::Image(mask))
         .with("spp", Value::Image(spp))
