@@ -21,10 +21,17 @@
 //!   Minimising the spectral error also minimises every linear (XYZ) error under any light:
 //!   the unregularised minimiser R B⁺ zeroes the gradient of ‖A(W B − R)‖ for every A. So W is
 //!   solved in closed form, and only S (2N numbers) is searched.
-//! - **Search**: Nelder–Mead (argmin), from equally spaced bands of FWHM = spacing, restarted
-//!   `restarts` times around the best vertex (Nelder–Mead's simplex collapses early in 12–16
-//!   dimensions; a restart is the standard remedy). Deterministic: fixed start, fixed
-//!   deterministic training products, and a cost summed in a fixed order.
+//! - **Search** (`search`): `Local`, the default, is Nelder–Mead (argmin) from equally spaced
+//!   bands of FWHM = spacing, restarted `restarts` times around the best vertex (Nelder–Mead's
+//!   simplex collapses early in 12–16 dimensions; a restart is the standard remedy). It can stop
+//!   at a local optimum. `Global(starts: K, seed: S)` polishes the shipped optimum's bands (this
+//!   node at its defaults for this N), equally spaced bands and K seeded random band sets, each
+//!   by the same Nelder–Mead, with every light's training mean held to the shipped optimum's,
+//!   and returns the best that is no worse on any training light, or the shipped optimum itself
+//!   (`specgraph_spectra::estimation::global_search`). Cost: (K + 2) local searches plus the
+//!   shipped one, in parallel. Deterministic either way: fixed starts, fixed training products,
+//!   costs summed in a fixed order, starts compared in start order — the same bits on any
+//!   thread count.
 //!
 //! | param | default | meaning |
 //! |---|---|---|
@@ -38,12 +45,16 @@
 //! | `fwhm_nm` | `(10, 160)` | the box the FWHMs stay in |
 //! | `ridge` | 1e-6 | λ of W_v relative to tr(B Bᵀ)/N |
 //! | `max_iters` | 1000 | Nelder–Mead iterations per start |
-//! | `restarts` | 1 | restarts around the best vertex |
+//! | `restarts` | 1 | restarts around the best vertex (per start) |
+//! | `search` | `Local` | `Local` or `Global(starts: K, seed: S)` (K ≤ 256): see Search |
 //!
 //! No inputs. Outputs: `sensitivity` (the N×L bands; the BandSet's name records the centres,
 //! FWHMs and the training error, so an EXR rendered in these bands carries them in its header),
 //! `reconstruction` (W_v, L×N), `report` (Table: per band its centre and FWHM, then the mean and
-//! max ΔE00 per illuminant on the training and held-out sets, and those of the starting bands).
+//! max ΔE00 per illuminant on the training and held-out sets, and those of the starting bands),
+//! `accuracy` (Table: per set (`training`, `held-out`), band set (`optimised`; with `Global`
+//! also `shipped`) and illuminant, then `all`, the mean and max ΔE00 of single reflections and
+//! of products apart).
 
 use std::path::{Path, PathBuf};
 
@@ -51,6 +62,7 @@ use serde::{Deserialize, Serialize};
 use specgraph_core::{
     EvalContext, Inputs, Node, NodeError, Outputs, PortSpec, PortType, SpectralGrid, Value,
 };
+use specgraph_spectra::estimation::global_search::Search;
 use specgraph_spectra::estimation::optimise::{OptimiseError, OptimiseSpec};
 use specgraph_spectra::estimation::training::ReflectanceSource;
 use specgraph_spectra::spectral::table::SpectralTable;
@@ -61,7 +73,9 @@ pub use specgraph_spectra::estimation::optimise::{OptimisedBands, MAX_BANDS, MAX
 pub const DOC: &str = "Optimised virtual cameras: N Gaussian bands (centres, FWHMs) and their \
 ridge least-squares reconstruction W_v minimising the mean ΔE00 of relighting training \
 reflectances and their products of two and three under a set of illuminants (Nelder–Mead, \
-argmin). Outputs sensitivity, reconstruction, report.";
+argmin; `search: Global(starts, seed)` for a guarded multi-start never worse than the shipped \
+optimum on any training light). Outputs sensitivity, reconstruction, report, accuracy (singles \
+and products apart).";
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -78,6 +92,7 @@ pub struct OptimiseBands {
     pub ridge: f64,
     pub max_iters: u64,
     pub restarts: usize,
+    pub search: Search,
 }
 
 impl Default for OptimiseBands {
@@ -97,6 +112,7 @@ impl Default for OptimiseBands {
             ridge: s.ridge,
             max_iters: s.max_iters,
             restarts: s.restarts,
+            search: s.search,
         }
     }
 }
@@ -117,6 +133,7 @@ impl OptimiseBands {
             ridge: self.ridge,
             max_iters: self.max_iters,
             restarts: self.restarts,
+            search: self.search,
             base_dir: PathBuf::new(),
         }
     }
@@ -136,7 +153,7 @@ impl OptimiseBands {
         &self,
         grid: SpectralGrid,
         base_dir: &Path,
-        cancelled: &dyn Fn() -> bool,
+        cancelled: &(dyn Fn() -> bool + Sync),
     ) -> Result<OptimisedBands, NodeError> {
         let spec = OptimiseSpec {
             base_dir: base_dir.to_path_buf(),
@@ -151,7 +168,7 @@ impl OptimiseBands {
 
 impl Node for OptimiseBands {
     const TYPE: &'static str = "optimise_bands";
-    const VERSION: u32 = 1;
+    const VERSION: u32 = 2;
     const DOC: &'static str = DOC;
 
     fn inputs() -> Vec<PortSpec> {
@@ -174,6 +191,11 @@ impl Node for OptimiseBands {
                 PortType::Table,
                 "bands and training / held-out ΔE00",
             ),
+            PortSpec::output(
+                "accuracy",
+                PortType::Table,
+                "ΔE00 per set and illuminant, singles and products apart",
+            ),
         ]
     }
     fn check(&self) -> Result<(), String> {
@@ -191,10 +213,12 @@ impl Node for OptimiseBands {
     fn evaluate(&self, ctx: &EvalContext, _inputs: &Inputs) -> Result<Outputs, NodeError> {
         let o = self.optimise(ctx.grid, &ctx.base_dir, &|| ctx.cancelled())?;
         let table = o.table();
+        let accuracy = o.accuracy_table();
         Ok(
             Outputs::one("sensitivity", Value::Sensitivity(o.sensitivity))
                 .with("reconstruction", Value::LinearMap(o.reconstruction))
-                .with("report", Value::Table(table)),
+                .with("report", Value::Table(table))
+                .with("accuracy", Value::Table(accuracy)),
         )
     }
 }

@@ -3,8 +3,10 @@
 //! (Gaussian bands minimising the ΔE00 of relighting: `optimise`, `bands_model`, `products`),
 //! and the spectra of the synthetic capture's known scene.
 
+pub mod accuracy;
 pub mod bands_model;
 pub mod camera;
+pub mod global_search;
 pub mod optimise;
 pub mod products;
 pub mod synthetic_scene;

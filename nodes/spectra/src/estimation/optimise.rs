@@ -4,14 +4,14 @@
 
 use std::path::{Path, PathBuf};
 
-use argmin::core::{Executor, State};
-use argmin::solver::neldermead::NelderMead;
 use specgraph_types::{
     Cell, ChannelLayout, LinearMap, SampleSet, Sensitivity, SpectralGrid, Table,
 };
 
-use super::bands_model::{errors, lights, mean_of, Problem};
+use super::accuracy::{accuracy_table, errors_by_case, Accuracy};
+use super::bands_model::{errors, lights, mean_of, Light, Problem};
 use super::camera::gaussian_bands;
+use super::global_search::{nelder_mead, polish_starts, Guarded, Search, SearchStop, MAX_STARTS};
 use super::products::Products;
 use super::training::{training_set, without_colorchecker, ReflectanceSource};
 use crate::spectral::illuminants::IlluminantSpec;
@@ -31,6 +31,8 @@ pub struct OptimiseSpec {
     pub ridge: f64,
     pub max_iters: u64,
     pub restarts: usize,
+    /// Local (issue 16, the default) or the guarded multi-start global search (issue 28).
+    pub search: Search,
     /// The folder `csv:` entries of `training` and `held_out` are relative to (the graph's).
     pub base_dir: PathBuf,
 }
@@ -53,6 +55,7 @@ impl Default for OptimiseSpec {
             ridge: 1e-6,
             max_iters: 1000,
             restarts: 1,
+            search: Search::Local,
             base_dir: PathBuf::new(),
         }
     }
@@ -90,6 +93,15 @@ pub struct OptimisedBands {
     pub start_mean: f64,
     pub training_samples: usize,
     pub held_out_samples: usize,
+    /// ΔE00 per light, singles and products apart, on the training and held-out sets, of the
+    /// result and (global search) of the shipped optimum.
+    pub accuracy: Vec<Accuracy>,
+    /// The global search found nothing better than the shipped optimum on every training
+    /// light, and returned it.
+    pub kept_shipped: bool,
+    /// Global search: the shipped optimum's (mean, max) training ΔE00 per light, the bounds the
+    /// result is held to; empty for the local search.
+    pub shipped_training: Vec<(f64, f64)>,
 }
 
 fn load_sets(
@@ -140,6 +152,13 @@ impl OptimiseSpec {
                 self.centres_nm, self.fwhm_nm
             ));
         }
+        if let Search::Global { starts, .. } = self.search {
+            if starts > MAX_STARTS {
+                return Err(format!(
+                    "search: Global starts must be ≤ {MAX_STARTS}, got {starts}"
+                ));
+            }
+        }
         if !(self.ridge >= 0.0 && self.ridge.is_finite()) {
             return Err(format!("ridge must be ≥ 0, got {}", self.ridge));
         }
@@ -150,10 +169,11 @@ impl OptimiseSpec {
     pub fn optimise(
         &self,
         grid: SpectralGrid,
-        cancelled: &dyn Fn() -> bool,
+        cancelled: &(dyn Fn() -> bool + Sync),
     ) -> Result<OptimisedBands, OptimiseError> {
         self.check().map_err(invalid)?;
         let n = self.bands;
+        let l = grid.len();
         let train_set = load_sets(
             &self.training,
             grid,
@@ -189,47 +209,74 @@ impl OptimiseSpec {
                 .max(self.fwhm_nm.0 * 1.01);
             n
         ];
-        let start_mean = problem
-            .solve(&start_c, &start_w)
-            .map(|(_, _, e)| mean_of(&e))
-            .ok_or_else(|| invalid("the starting bands are degenerate"))?;
-        let mut best = problem.unshape(&start_c, &start_w);
-        let mut step = 0.6;
-        for _ in 0..=self.restarts {
-            if cancelled() {
-                return Err(OptimiseError::Cancelled);
-            }
-            let mut simplex = vec![best.clone()];
-            for k in 0..2 * n {
-                let mut v = best.clone();
-                v[k] += step;
-                simplex.push(v);
-            }
-            let solver = NelderMead::new(simplex)
-                .with_sd_tolerance(1e-7)
-                .map_err(|e| invalid(format!("Nelder–Mead: {e}")))?;
-            let res = Executor::new(problem, solver)
-                .configure(|s| s.max_iters(self.max_iters))
-                .run()
-                .map_err(|e| invalid(format!("Nelder–Mead: {e}")))?;
-            if let Some(p) = res.state().get_best_param() {
-                best = p.clone();
-            }
-            step *= 0.5;
-        }
-        let (centres, fwhms) = problem.shape(&best);
-        // Report the bands in wavelength order (the optimiser may swap two).
-        let mut order: Vec<usize> = (0..n).collect();
-        order.sort_by(|&a, &b| centres[a].total_cmp(&centres[b]));
-        let centres: Vec<f64> = order.iter().map(|&i| centres[i]).collect();
-        let fwhms: Vec<f64> = order.iter().map(|&i| fwhms[i]).collect();
-        let (s, w, train_e) = problem
-            .solve(&centres, &fwhms)
-            .ok_or_else(|| invalid("the optimised bands are degenerate"))?;
         let start_e = problem
             .solve(&start_c, &start_w)
             .map(|(_, _, e)| e)
-            .unwrap_or_default();
+            .ok_or_else(|| invalid("the starting bands are degenerate"))?;
+        let start_mean = mean_of(&start_e);
+        let start_x = problem.unshape(&start_c, &start_w);
+        let (chosen, shipped) = match self.search {
+            Search::Local => {
+                let best = nelder_mead(problem, start_x, self.max_iters, self.restarts, cancelled)
+                    .map_err(stopped)?;
+                let chosen = solved(&problem, &best)
+                    .ok_or_else(|| invalid("the optimised bands are degenerate"))?;
+                (chosen, None)
+            }
+            Search::Global { starts, seed } => {
+                let shipped = shipped_optimum(n, grid, cancelled)?;
+                let shipped_e = errors(&train, &train_lights, &shipped.s, &shipped.w, n, l);
+                let reference: Vec<f64> = shipped_e.iter().map(|e| e.0).collect();
+                let reference_e = shipped_e.clone();
+                let guarded = Guarded {
+                    problem,
+                    reference: &reference,
+                };
+                let fixed = vec![problem.unshape(&shipped.centres, &shipped.fwhms), start_x];
+                let candidates = polish_starts(
+                    guarded,
+                    fixed,
+                    starts,
+                    seed,
+                    self.max_iters,
+                    self.restarts,
+                    cancelled,
+                )
+                .map_err(stopped)?;
+                // Exactly, in start order: the best candidate no worse on any light than the
+                // shipped optimum, else the shipped optimum itself (bands and W_v).
+                let mut best: Option<Chosen> = None;
+                for x in &candidates {
+                    let Some(c) = solved(&problem, x) else {
+                        continue;
+                    };
+                    let no_worse = c.train_e.iter().zip(&reference).all(|(e, r)| e.0 <= *r);
+                    let to_beat = best
+                        .as_ref()
+                        .map_or(mean_of(&shipped_e), |b| mean_of(&b.train_e));
+                    if no_worse && mean_of(&c.train_e) < to_beat {
+                        best = Some(c);
+                    }
+                }
+                let chosen = best.unwrap_or_else(|| Chosen {
+                    centres: shipped.centres.clone(),
+                    fwhms: shipped.fwhms.clone(),
+                    s: shipped.s.clone(),
+                    w: shipped.w.clone(),
+                    train_e: shipped_e,
+                    kept_shipped: true,
+                });
+                (chosen, Some((shipped, reference_e)))
+            }
+        };
+        let Chosen {
+            centres,
+            fwhms,
+            s,
+            w,
+            train_e,
+            kept_shipped,
+        } = chosen;
 
         let held_set = load_sets(
             &self.held_out,
@@ -241,10 +288,56 @@ impl OptimiseSpec {
         let held = Products::new(&held_set, self.pairs, self.triples);
         let held_lights = lights(&self.illuminants, &grid, &held).map_err(invalid)?;
         let held_e = if !held.terms.is_empty() {
-            errors(&held, &held_lights, &s, &w, n, grid.len())
+            errors(&held, &held_lights, &s, &w, n, l)
         } else {
             vec![(f64::NAN, f64::NAN); self.illuminants.len()]
         };
+        let by_case = |set: &str, bands: &str, p: &Products, ls: &[Light], s: &[f64], w: &[f64]| {
+            let e = errors_by_case(p, ls, s, w, n, l);
+            Accuracy {
+                set: set.into(),
+                bands: bands.into(),
+                per_light: self.illuminants.iter().cloned().zip(e).collect(),
+            }
+        };
+        let mut accuracy = vec![by_case(
+            "training",
+            "optimised",
+            &train,
+            &train_lights,
+            &s,
+            &w,
+        )];
+        if !held.terms.is_empty() {
+            accuracy.push(by_case(
+                "held-out",
+                "optimised",
+                &held,
+                &held_lights,
+                &s,
+                &w,
+            ));
+        }
+        if let Some((sh, _)) = &shipped {
+            accuracy.push(by_case(
+                "training",
+                "shipped",
+                &train,
+                &train_lights,
+                &sh.s,
+                &sh.w,
+            ));
+            if !held.terms.is_empty() {
+                accuracy.push(by_case(
+                    "held-out",
+                    "shipped",
+                    &held,
+                    &held_lights,
+                    &sh.s,
+                    &sh.w,
+                ));
+            }
+        }
         let training_mean = mean_of(&train_e);
         let fmt = |v: &[f64]| {
             v.iter()
@@ -282,7 +375,7 @@ impl OptimiseSpec {
                     train_e[i].1,
                     held_e[i].0,
                     held_e[i].1,
-                    start_e.get(i).map_or(f64::NAN, |e| e.0),
+                    start_e[i].0,
                 )
             })
             .collect();
@@ -297,8 +390,76 @@ impl OptimiseSpec {
             start_mean,
             training_samples: train.len(),
             held_out_samples: held.len(),
+            accuracy,
+            kept_shipped,
+            shipped_training: shipped.map(|(_, e)| e).unwrap_or_default(),
         })
     }
+}
+
+/// A solved band set of a search: sorted bands, S, W_v and the training errors per light.
+struct Chosen {
+    centres: Vec<f64>,
+    fwhms: Vec<f64>,
+    s: Vec<f64>,
+    w: Vec<f64>,
+    train_e: Vec<(f64, f64)>,
+    kept_shipped: bool,
+}
+
+/// The bands of search point `x` in wavelength order (the optimiser may swap two), solved.
+fn solved(problem: &Problem, x: &[f64]) -> Option<Chosen> {
+    let (centres, fwhms) = problem.shape(x);
+    let mut order: Vec<usize> = (0..problem.n).collect();
+    order.sort_by(|&a, &b| centres[a].total_cmp(&centres[b]));
+    let centres: Vec<f64> = order.iter().map(|&i| centres[i]).collect();
+    let fwhms: Vec<f64> = order.iter().map(|&i| fwhms[i]).collect();
+    let (s, w, train_e) = problem.solve(&centres, &fwhms)?;
+    Some(Chosen {
+        centres,
+        fwhms,
+        s,
+        w,
+        train_e,
+        kept_shipped: false,
+    })
+}
+
+fn stopped(stop: SearchStop) -> OptimiseError {
+    match stop {
+        SearchStop::Cancelled => OptimiseError::Cancelled,
+        SearchStop::Solver(m) => OptimiseError::Invalid(m),
+    }
+}
+
+/// The shipped optimum for N bands on `grid`: what `optimise_bands` gives at its defaults
+/// (CES99 minus the ColorChecker, D50, D65, A, FL2, FL11, LED-B3, the local search).
+pub struct ShippedOptimum {
+    pub centres: Vec<f64>,
+    pub fwhms: Vec<f64>,
+    /// S (N × L) and W_v (L × N), row-major.
+    pub s: Vec<f64>,
+    pub w: Vec<f64>,
+}
+
+/// Computes the shipped optimum (the default search, ~2.5 s for N = 6), so it is the same on
+/// any grid the user runs, never a stale copy.
+pub fn shipped_optimum(
+    n: usize,
+    grid: SpectralGrid,
+    cancelled: &(dyn Fn() -> bool + Sync),
+) -> Result<ShippedOptimum, OptimiseError> {
+    let o = OptimiseSpec {
+        bands: n,
+        ..OptimiseSpec::default()
+    }
+    .optimise(grid, cancelled)?;
+    Ok(ShippedOptimum {
+        centres: o.centres,
+        fwhms: o.fwhms,
+        s: o.sensitivity.data,
+        w: o.reconstruction.data,
+    })
 }
 
 impl OptimisedBands {
@@ -340,6 +501,11 @@ impl OptimisedBands {
             columns: vec!["what".into(), "illuminant".into(), "value".into()],
             rows,
         }
+    }
+
+    /// The `accuracy` table ([`accuracy_table`]).
+    pub fn accuracy_table(&self) -> Table {
+        accuracy_table(&self.accuracy)
     }
 }
 

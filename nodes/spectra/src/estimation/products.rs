@@ -15,7 +15,7 @@ pub(crate) struct Products {
 }
 
 /// splitmix64 (Steele, Lea & Flood 2014): a fixed, portable sequence for choosing products.
-fn splitmix(state: &mut u64) -> u64 {
+pub(crate) fn splitmix(state: &mut u64) -> u64 {
     *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
     let mut z = *state;
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
