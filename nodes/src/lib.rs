@@ -27,6 +27,7 @@ use specgraph_core::Registry;
 pub fn register_builtins(reg: &mut Registry) -> Result<(), DuplicateNodeType> {
     reg.register::<spectral::spectra::Spectra>()?;
     reg.register::<spectral::illuminant::Illuminant>()?;
+    reg.register::<spectral::reflectance_products::ReflectanceProducts>()?;
     reg.register::<colour::to_xyz::ToXyz>()?;
     reg.register::<colour::illuminant_multiply::IlluminantMultiply>()?;
     reg.register::<io::write_table::WriteTable>()?;
