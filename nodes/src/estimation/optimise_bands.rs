@@ -251,6 +251,29 @@ mod tests {
     }
 
     #[test]
+    fn the_global_search_reads_from_ron_and_its_starts_are_bounded() {
+        let n: OptimiseBands =
+            ron::from_str("(bands: 6, search: Global(starts: 8, seed: 28))").unwrap();
+        assert_eq!(
+            n.spec().search,
+            Search::Global {
+                starts: 8,
+                seed: 28
+            }
+        );
+        assert_eq!(OptimiseBands::default().search, Search::Local);
+        let too_many = OptimiseBands {
+            search: Search::Global {
+                starts: 257,
+                seed: 1,
+            },
+            ..Default::default()
+        };
+        let e = too_many.check().unwrap_err();
+        assert!(e.contains("≤ 256") && e.contains("257"), "{e}");
+    }
+
+    #[test]
     fn the_spec_carries_every_param() {
         let n = OptimiseBands::default();
         let s = n.spec();
