@@ -127,6 +127,8 @@ impl Node for Spectra {
             Source::Builtin(file) => data::table(file).map_err(NodeError::invalid)?,
             Source::Csv(p) => {
                 let mut t = SpectralTable::read(&ctx.resolve(&p)).map_err(NodeError::invalid)?;
+                // A table off the grid is the more basic mistake: say that first.
+                t.check_overlap(&ctx.grid).map_err(NodeError::invalid)?;
                 check_fractions(&t, self.scale).map_err(NodeError::Invalid)?;
                 if self.scale != 1.0 {
                     for v in t.columns.iter_mut().flatten() {
