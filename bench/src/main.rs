@@ -10,10 +10,12 @@
 //! [--idle-timeout S] [--threads N] [--quick]`: paired rounds gated on an idle machine),
 //! `relight`, `view` (the viewer's frame time in headless
 //! Chromium), `plugin`, `exr` (EXR write speed against OpenImageIO, installed into bench/.venv);
-//! default: all of these. `cluster` (issue 12: remote cache, sharded render) is not in `all`:
-//! it starts many processes and needs an S3 server for one figure; `cluster-shards` is its
-//! sharded render alone, which needs no S3 server. `evaluate` regenerates the colour
-//! evaluation and its docs, `evaluate --check` compares a fresh run with the docs; it is not
+//! default: all of these. `denoise [--quick]` (issue 26: noisy, clamped and denoised against a
+//! 4096-spp reference, relit; needs SPECGRAPH_OIDN_LIB for the denoised column) is not in
+//! `all`. `cluster` (issue 12: remote cache, sharded render) is not in `all`: it starts many
+//! processes and needs an S3 server for one figure; `cluster-shards` is its sharded render
+//! alone, which needs no S3 server. `evaluate` regenerates the colour evaluation and its docs,
+//! `evaluate --check` compares a fresh run with the docs; it is not
 //! part of `all` because it rewrites files. `python` (issue 13) builds the Python package into
 //! target/pyvenv and measures it; not part of `all` either.
 //!
@@ -86,6 +88,12 @@ fn main() {
         trace::run_bvh_quality(&args);
         ran = true;
     }
+    // Issue 26: noisy, clamped and denoised renders against a 4096-spp reference (idle-gated,
+    // tens of minutes): only when asked for.
+    if sections.iter().any(|a| *a == "denoise") {
+        trace::run_denoise(&args);
+        ran = true;
+    }
     if want("relight") {
         relight::run();
         ran = true;
@@ -136,7 +144,7 @@ fn main() {
     if !ran {
         eprintln!(
             "unknown section(s) {args:?}; sections: engine, cache-put, relight-cli, colour, exr, capture, trace \
-             (= trace-peer + trace-adaptive + trace-scaling), trace-bvh-quality, relight, view, plugin, all; \
+             (= trace-peer + trace-adaptive + trace-scaling), trace-bvh-quality, denoise [--quick], relight, view, plugin, all; \
              cluster, cluster-shards; \
              evaluate [--check]; python"
         );

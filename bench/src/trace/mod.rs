@@ -16,7 +16,8 @@
 //! One file per part: [`peer`] (the Mitsuba comparison and the cost per illuminant),
 //! [`mitsuba`] (running `mitsuba_trace.py`, reading its output), [`export`] (the mesh and
 //! environments both renderers read), [`convergence`] (time to equal relMSE) over
-//! [`error_metrics`] (relMSE, split references), [`adaptive`], [`scaling`].
+//! [`error_metrics`] (relMSE, split references), [`adaptive`], [`scaling`]; `denoise`
+//! (issue 26: noisy, clamped and denoised against a reference) over [`denoise_relight`].
 //! Files (meshes, EXRs, Mitsuba's images) go to `out/bench_trace/`. If Mitsuba cannot be
 //! installed the peer rows say why and the rest still runs.
 
@@ -24,6 +25,8 @@ mod adaptive;
 mod bvh_quality;
 mod common;
 mod convergence;
+mod denoise;
+mod denoise_relight;
 mod error_metrics;
 mod export;
 mod idle;
@@ -40,5 +43,6 @@ pub use options::VALUE_FLAGS;
 
 pub use adaptive::run_adaptive;
 pub use bvh_quality::run_bvh_quality;
+pub use denoise::run_denoise;
 pub use peer::run_peer;
 pub use scaling::run_scaling;

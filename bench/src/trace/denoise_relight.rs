@@ -1,0 +1,178 @@
+//! The `denoise` section's colour figures: a 6-band frame relit through Step B's nodes
+//! (`wiener_estimate` → `illuminant_multiply` → `to_xyz`, as `specgraph relight` runs them),
+//! its mean CIEDE2000 against the reference's, and the side-by-side sRGB picture.
+
+use specgraph_nodes::colour::illuminant_multiply::IlluminantMultiply;
+use specgraph_nodes::colour::to_xyz::ToXyz;
+use specgraph_spectra::colour::difference::delta_e_ciede2000;
+use specgraph_spectra::colour::lab::xyz_to_lab;
+
+use super::common::*;
+use super::peer::illuminant_values;
+
+/// The illuminants of the relight figure: (the project's spec, the name printed).
+pub(super) const RELIGHT_ILLUMINANTS: [(&str, &str); 3] =
+    [("D65", "D65"), ("A", "A"), ("FL11", "F11")];
+
+/// Step B's inputs that do not depend on the frame: the virtual camera's Wiener matrix and its
+/// band layout (the bench's `gaussian:6:420-680:60` camera, CES-99 training set, as `trace-peer`).
+pub(super) struct StepB {
+    wiener: Value,
+    bands: ChannelLayout,
+}
+
+impl StepB {
+    pub(super) fn new() -> StepB {
+        let camera = eval(
+            &SensitivityNode {
+                camera: "gaussian:6:420-680:60".into(),
+            },
+            Inputs::new(),
+            "out",
+        );
+        let training = eval(
+            &Spectra {
+                source: "builtin:ces99".into(),
+                ..Default::default()
+            },
+            Inputs::new(),
+            "out",
+        );
+        let wiener = eval(
+            &WienerMatrixNode::default(),
+            Inputs::new()
+                .with("sensitivity", camera.clone())
+                .with("training", training),
+            "out",
+        );
+        let bands = match &camera {
+            Value::Sensitivity(s) => s.output.clone(),
+            _ => panic!("sensitivity: not a Sensitivity"),
+        };
+        StepB { wiener, bands }
+    }
+
+    /// XYZ (a perfect diffuser under the illuminant at Y = 100) of every pixel of a 6-band
+    /// frame relit under `spec`.
+    pub(super) fn xyz(&self, frame: &[f32], w: u32, h: u32, spec: &str) -> Vec<f32> {
+        let image = Image::new(w as usize, h as usize, self.bands.clone(), frame.to_vec());
+        let estimated = eval(
+            &WienerEstimate::default(),
+            Inputs::new()
+                .with("image", Value::Image(image))
+                .with("matrix", self.wiener.clone()),
+            "out",
+        );
+        let illuminant = eval(
+            &IlluminantNode {
+                spec: spec.into(),
+                ..Default::default()
+            },
+            Inputs::new(),
+            "out",
+        );
+        let lit = eval(
+            &IlluminantMultiply {},
+            Inputs::new()
+                .with("image", estimated)
+                .with("illuminant", illuminant.clone()),
+            "out",
+        );
+        let xyz = eval(
+            &ToXyz {
+                observer: Observer::CIE1931_2,
+                integration: Default::default(),
+            },
+            Inputs::new()
+                .with("spectra", lit)
+                .with("illuminant", illuminant),
+            "out",
+        );
+        match xyz {
+            Value::Image(i) => i.materialize().data.to_vec(),
+            _ => panic!("to_xyz: not an image"),
+        }
+    }
+}
+
+/// The white `spec`'s Lab is taken against: the perfect diffuser's XYZ under it, scaled so its
+/// Y is the reference's 99th-percentile Y (the frame is radiance of a sky-lit scene, brighter
+/// than a diffuser under the illuminant; the same exposure `specgraph relight --y-white` sets).
+pub(super) fn lab_white(reference_xyz: &[f32], spec: &str) -> [f64; 3] {
+    let cmfs = match Observer::CIE1931_2.cmfs(&grid()) {
+        Ok(c) => c,
+        Err(e) => panic!("CMFs: {e}"),
+    };
+    let white = TristimulusWeights::new(&cmfs, &illuminant_values(spec)).white;
+    let y = percentile_y(reference_xyz, 0.99);
+    white.map(|c| c * y / white[1])
+}
+
+fn percentile_y(xyz: &[f32], q: f64) -> f64 {
+    let mut ys: Vec<f32> = xyz.chunks_exact(3).map(|p| p[1]).collect();
+    ys.sort_by(|a, b| a.total_cmp(b));
+    let i = ((ys.len() as f64 - 1.0) * q).round() as usize;
+    ys.get(i).map_or(100.0, |&y| (y as f64).max(1e-6))
+}
+
+/// Mean ΔE00 of `a` against `b` (XYZ, 3 per pixel) over the selected pixels.
+pub(super) fn mean_delta_e(
+    a: &[f32],
+    b: &[f32],
+    white: [f64; 3],
+    keep: &dyn Fn(usize) -> bool,
+) -> f64 {
+    let lab = |p: &[f32]| xyz_to_lab([p[0] as f64, p[1] as f64, p[2] as f64], white);
+    let (mut sum, mut n) = (0.0, 0usize);
+    for (i, (x, y)) in a.chunks_exact(3).zip(b.chunks_exact(3)).enumerate() {
+        if keep(i) {
+            sum += delta_e_ciede2000(lab(x), lab(y));
+            n += 1;
+        }
+    }
+    sum / n.max(1) as f64
+}
+
+/// 8-bit sRGB of XYZ pixels with `white` (Lab's white) shown as display white: XYZ scaled to
+/// Y = 1 at the white, IEC 61966-2-1's matrix and curve, clipped.
+pub(super) fn srgb8(xyz: &[f32], white: [f64; 3]) -> Vec<u8> {
+    const M: [[f64; 3]; 3] = [
+        [3.2406, -1.5372, -0.4986],
+        [-0.9689, 1.8758, 0.0415],
+        [0.0557, -0.2040, 1.0570],
+    ];
+    let curve = |v: f64| {
+        let v = v.clamp(0.0, 1.0);
+        let s = if v <= 0.003_130_8 {
+            12.92 * v
+        } else {
+            1.055 * v.powf(1.0 / 2.4) - 0.055
+        };
+        (s * 255.0).round() as u8
+    };
+    xyz.chunks_exact(3)
+        .flat_map(|p| {
+            let v = [p[0], p[1], p[2]].map(|c| c as f64 / white[1]);
+            M.map(|r| curve(r[0] * v[0] + r[1] * v[1] + r[2] * v[2]))
+        })
+        .collect()
+}
+
+/// Frames of the same size (8-bit RGB) side by side with a `gap`-pixel black gutter, as one
+/// PNG.
+pub(super) fn side_by_side_png(frames: &[Vec<u8>], w: u32, h: u32, gap: usize) -> Vec<u8> {
+    let (w, h) = (w as usize, h as usize);
+    let total_w = frames.len() * w + gap * frames.len().saturating_sub(1);
+    let mut rgb = vec![0u8; total_w * h * 3];
+    for (k, f) in frames.iter().enumerate() {
+        let x0 = k * (w + gap);
+        for y in 0..h {
+            let dst = (y * total_w + x0) * 3;
+            rgb[dst..dst + w * 3].copy_from_slice(&f[y * w * 3..(y + 1) * w * 3]);
+        }
+    }
+    match specgraph_formats::png::rgb8_png(total_w, h, &rgb) {
+        Ok(b) => b,
+        Err(e) => panic!("PNG: {e}"),
+    }
+}
