@@ -356,3 +356,47 @@ fn relight_and_picture(
            (middle), denoised with albedo and normal (right).*\n";
     md
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Rows whose noisy relMSE is exactly 1/spp at 0.01 s per spp; clamped the same; denoised
+    /// 4× lower at 0.05 s of denoising.
+    fn rows() -> Vec<Row> {
+        SPPS.iter()
+            .map(|&spp| {
+                let (e, t) = (1.0 / spp as f64, 0.01 * spp as f64);
+                Row {
+                    spp,
+                    noisy: (e, t),
+                    clamped: (e, t),
+                    clamp_share: (0.0, 0.0),
+                    denoised: Some((e / 4.0, t + 0.05)),
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn time_to_reach_follows_the_stated_method() {
+        let md = reach(&rows());
+        // Noisy and clamped need their 64 spp (0.64 s); denoised reaches 1/64 at 16 spp:
+        // 16 × 0.01 + 0.05 = 0.21 s, 0.328 of the noisy 64-spp time.
+        assert!(md.contains("| clamped | 64.0 | 0.64 | 1.00 |"), "{md}");
+        assert!(md.contains("| denoised | 16.0 | 0.21 | 0.33 |"), "{md}");
+        assert!(md.contains("wall time: **0.328**"), "{md}");
+        assert!(md.contains("(reached)"), "{md}");
+    }
+
+    #[test]
+    fn without_the_denoiser_its_row_is_empty() {
+        let mut r = rows();
+        for row in &mut r {
+            row.denoised = None;
+        }
+        let md = reach(&r);
+        assert!(md.contains("| denoised | – | – | – |"), "{md}");
+        assert!(!md.contains("goal ≤ 0.25"), "{md}");
+    }
+}

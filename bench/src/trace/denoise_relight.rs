@@ -176,3 +176,53 @@ pub(super) fn side_by_side_png(frames: &[Vec<u8>], w: u32, h: u32, gap: usize) -
         Err(e) => panic!("PNG: {e}"),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const D65_WHITE: [f64; 3] = [95.047, 100.0, 108.883];
+
+    #[test]
+    fn srgb_shows_white_as_white_and_mid_grey_at_its_code() {
+        // 18 % of the white is linear 0.18, sRGB-encoded 0.4614 → code 118 (IEC 61966-2-1).
+        let grey = D65_WHITE.map(|c| (0.18 * c) as f32);
+        let white = D65_WHITE.map(|c| c as f32);
+        let px = srgb8(&[white, grey, [0.0; 3]].concat(), D65_WHITE);
+        for c in &px[0..3] {
+            assert!(*c >= 254, "white shown as {:?}", &px[0..3]);
+        }
+        for c in &px[3..6] {
+            assert!((117..=119).contains(c), "mid grey shown as {:?}", &px[3..6]);
+        }
+        assert_eq!(&px[6..9], &[0, 0, 0]);
+    }
+
+    #[test]
+    fn frames_are_placed_left_to_right_with_a_black_gutter() {
+        let (w, h, gap) = (3u32, 2u32, 1usize);
+        let frame = |v: u8| vec![v; (w * h * 3) as usize];
+        let png = side_by_side_png(&[frame(10), frame(20), frame(30)], w, h, gap);
+        let img = image::load_from_memory(&png).unwrap().to_rgb8();
+        assert_eq!((img.width(), img.height()), (3 * w + 2, h));
+        let at = |x: u32| img.get_pixel(x, 1).0[0];
+        assert_eq!(
+            [at(0), at(2), at(3), at(4), at(7), at(10)],
+            [10, 10, 0, 20, 0, 30]
+        );
+    }
+
+    #[test]
+    fn delta_e_is_zero_on_equal_pixels_and_counts_only_the_kept_ones() {
+        let a = [50.0f32, 50.0, 50.0, 20.0, 30.0, 40.0];
+        let mut b = a;
+        b[3] = 60.0;
+        assert_eq!(mean_delta_e(&a, &a, D65_WHITE, &|_| true), 0.0);
+        assert_eq!(mean_delta_e(&a, &b, D65_WHITE, &|i| i == 0), 0.0);
+        // Two pixels, one equal: the mean is half the differing pixel's ΔE00.
+        let one = mean_delta_e(&a[3..], &b[3..], D65_WHITE, &|_| true);
+        assert!(one > 1.0);
+        let both = mean_delta_e(&a, &b, D65_WHITE, &|_| true);
+        assert!((both - one / 2.0).abs() < 1e-12, "{both} vs {one}/2");
+    }
+}
