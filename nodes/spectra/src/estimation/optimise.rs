@@ -245,19 +245,11 @@ impl OptimiseSpec {
                 .map_err(stopped)?;
                 // Exactly, in start order: the best candidate no worse on any light than the
                 // shipped optimum, else the shipped optimum itself (bands and W_v).
-                let mut best: Option<Chosen> = None;
-                for x in &candidates {
-                    let Some(c) = solved(&problem, x) else {
-                        continue;
-                    };
-                    let no_worse = c.train_e.iter().zip(&reference).all(|(e, r)| e.0 <= *r);
-                    let to_beat = best
-                        .as_ref()
-                        .map_or(mean_of(&shipped_e), |b| mean_of(&b.train_e));
-                    if no_worse && mean_of(&c.train_e) < to_beat {
-                        best = Some(c);
-                    }
-                }
+                let best = best_no_worse(
+                    candidates.iter().filter_map(|x| solved(&problem, x)),
+                    &reference,
+                    mean_of(&shipped_e),
+                );
                 let chosen = best.unwrap_or_else(|| Chosen {
                     centres: shipped.centres.clone(),
                     fwhms: shipped.fwhms.clone(),
@@ -405,6 +397,26 @@ struct Chosen {
     w: Vec<f64>,
     train_e: Vec<(f64, f64)>,
     kept_shipped: bool,
+}
+
+/// The global search's choice (issue 28): of `candidates`, in order, the one with the lowest
+/// mean training error among those no worse than `reference` (the shipped optimum's per-light
+/// means) on every light and better than `shipped_mean` on average; `None` keeps the shipped
+/// optimum.
+fn best_no_worse(
+    candidates: impl Iterator<Item = Chosen>,
+    reference: &[f64],
+    shipped_mean: f64,
+) -> Option<Chosen> {
+    let mut best: Option<Chosen> = None;
+    for c in candidates {
+        let no_worse = c.train_e.iter().zip(reference).all(|(e, r)| e.0 <= *r);
+        let to_beat = best.as_ref().map_or(shipped_mean, |b| mean_of(&b.train_e));
+        if no_worse && mean_of(&c.train_e) < to_beat {
+            best = Some(c);
+        }
+    }
+    best
 }
 
 /// The bands of search point `x` in wavelength order (the optimiser may swap two), solved.
@@ -661,5 +673,36 @@ mod tests {
     fn cancelling_stops_the_search() {
         let e = small(3).optimise(SpectralGrid::DEFAULT, &|| true).err();
         assert_eq!(e, Some(OptimiseError::Cancelled));
+    }
+
+    #[test]
+    fn the_global_choice_refuses_a_candidate_better_on_average_but_worse_on_one_light() {
+        // Hand-made per-light means against a shipped optimum of (0.40, 0.50, 0.60), mean 0.50:
+        // `a` is better on average (0.45) but worse under the first light, as the full
+        // eleven-light search's best candidates were under D65 and A; `b` is no worse anywhere
+        // and better on average (0.49); `c` is better still (0.47) but worse under the last.
+        let cand = |e: [f64; 3]| Chosen {
+            centres: vec![e[0]],
+            fwhms: Vec::new(),
+            s: Vec::new(),
+            w: Vec::new(),
+            train_e: e.iter().map(|&m| (m, 0.0)).collect(),
+            kept_shipped: false,
+        };
+        let reference = [0.40, 0.50, 0.60];
+        let picked = best_no_worse(
+            [
+                cand([0.41, 0.40, 0.54]),
+                cand([0.40, 0.48, 0.59]),
+                cand([0.30, 0.50, 0.61]),
+            ]
+            .into_iter(),
+            &reference,
+            0.50,
+        );
+        assert_eq!(picked.map(|c| c.train_e[1].0), Some(0.48));
+        // Nothing beats it: the shipped optimum stays.
+        let none = best_no_worse([cand([0.41, 0.40, 0.54])].into_iter(), &reference, 0.50);
+        assert!(none.is_none());
     }
 }
