@@ -5,10 +5,8 @@
 use rayon::prelude::*;
 use specgraph_types::{Cell, Table};
 
-use super::bands_model::Light;
+use super::bands_model::{each_delta_e, Light};
 use super::products::Products;
-use crate::colour::difference::delta_e_ciede2000;
-use crate::colour::lab::xyz_to_lab;
 
 /// Mean and max ΔE00 of one case under one light (NaN when the case has no sample).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -38,29 +36,14 @@ pub(crate) fn errors_by_case(
     lights
         .par_iter()
         .map(|light| {
-            let m: Vec<f64> = (0..3)
-                .flat_map(|c| {
-                    let tw = &light.tw.w[c * l..(c + 1) * l];
-                    (0..n).map(move |j| (0..l).map(|k| tw[k] * w[k * n + j]).sum::<f64>())
-                })
-                .collect();
             // [singles, products]: (sum, max, count).
             let mut acc = [(0.0, 0.0f64, 0usize); 2];
-            for (i, truth) in light.lab.iter().enumerate() {
-                let bi = &b[i * n..(i + 1) * n];
-                let xyz = [0, 1, 2].map(|c| {
-                    m[c * n..(c + 1) * n]
-                        .iter()
-                        .zip(bi)
-                        .map(|(a, x)| a * x)
-                        .sum::<f64>()
-                });
-                let de = delta_e_ciede2000(*truth, xyz_to_lab(xyz, light.tw.white));
+            each_delta_e(light, &b, w, n, l, |i, de| {
                 let a = &mut acc[usize::from(products.terms[i].len() > 1)];
                 a.0 += de;
                 a.1 = a.1.max(de);
                 a.2 += 1;
-            }
+            });
             let case = |(sum, max, count): (f64, f64, usize)| {
                 if count == 0 {
                     CaseError {

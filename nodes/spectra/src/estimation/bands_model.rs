@@ -73,6 +73,40 @@ pub(crate) fn reconstruction(
     )
 }
 
+/// ΔE00 of each sample under `light`, reconstructed from its band values `b` (row-major
+/// samples × N) through `w` (L × N), in sample order: `f(i, ΔE00)`. The one kernel of the
+/// optimiser's objective (`errors`) and of the accuracy table (`accuracy::errors_by_case`).
+pub(crate) fn each_delta_e(
+    light: &Light,
+    b: &[f64],
+    w: &[f64],
+    n: usize,
+    l: usize,
+    mut f: impl FnMut(usize, f64),
+) {
+    // M = TW · W (3 × N): straight from band values to XYZ under this light.
+    let m: Vec<f64> = (0..3)
+        .flat_map(|c| {
+            let tw = &light.tw.w[c * l..(c + 1) * l];
+            (0..n).map(move |j| (0..l).map(|k| tw[k] * w[k * n + j]).sum::<f64>())
+        })
+        .collect();
+    for (i, truth) in light.lab.iter().enumerate() {
+        let bi = &b[i * n..(i + 1) * n];
+        let xyz = [0, 1, 2].map(|c| {
+            m[c * n..(c + 1) * n]
+                .iter()
+                .zip(bi)
+                .map(|(a, x)| a * x)
+                .sum::<f64>()
+        });
+        f(
+            i,
+            delta_e_ciede2000(*truth, xyz_to_lab(xyz, light.tw.white)),
+        );
+    }
+}
+
 /// Mean and max ΔE00 per light of reconstructing `products` with bands `s` and `w`.
 pub(crate) fn errors(
     products: &Products,
@@ -86,27 +120,11 @@ pub(crate) fn errors(
     lights
         .par_iter()
         .map(|light| {
-            // M = TW · W (3 × N): straight from band values to XYZ under this light.
-            let m: Vec<f64> = (0..3)
-                .flat_map(|c| {
-                    let tw = &light.tw.w[c * l..(c + 1) * l];
-                    (0..n).map(move |j| (0..l).map(|k| tw[k] * w[k * n + j]).sum::<f64>())
-                })
-                .collect();
             let (mut sum, mut max) = (0.0, 0.0f64);
-            for (i, truth) in light.lab.iter().enumerate() {
-                let bi = &b[i * n..(i + 1) * n];
-                let xyz = [0, 1, 2].map(|c| {
-                    m[c * n..(c + 1) * n]
-                        .iter()
-                        .zip(bi)
-                        .map(|(a, x)| a * x)
-                        .sum::<f64>()
-                });
-                let de = delta_e_ciede2000(*truth, xyz_to_lab(xyz, light.tw.white));
+            each_delta_e(light, &b, w, n, l, |_, de| {
                 sum += de;
                 max = max.max(de);
-            }
+            });
             (sum / light.lab.len().max(1) as f64, max)
         })
         .collect()
