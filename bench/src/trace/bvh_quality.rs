@@ -7,9 +7,7 @@
 //! `cargo run --release -p specgraph-bench -- trace-bvh-quality [--rounds K] [--max-busy %]`
 //! (trace-peer's flags; default 8 rounds, others under 5 %).
 
-use specgraph_render::accel::SceneGeometry;
 use specgraph_render::bvh_build::BvhQuality;
-use specgraph_render::standard_scene::knot;
 
 use super::common::*;
 use super::idle::{Dropped, Gate};
@@ -18,27 +16,10 @@ use super::stats::Spread;
 /// The standard scene prepared with the knot's tree rebuilt (uncached) at `quality`, and the
 /// build's wall time.
 fn scene_at(tris: u64, quality: BvhQuality) -> (specgraph_render::integrator::PreparedScene, f64) {
-    let n = 6;
-    let env = synthetic_environment(n, 512, 256);
-    let paint = synthetic_paint(n);
-    let desc = standard_scene_with(tris, Reflectance::Sample("paint".into()));
-    let mut scene = prepare(
-        &desc,
-        Path::new("."),
-        &env,
-        Some(&paint),
-        W,
-        H,
-        BvhLayout::Cwbvh,
-    )
-    .unwrap_or_else(|e| panic!("{tris} triangles: {e}"));
-    // The standard scene is the knot alone, untransformed, material 0: its geometry is this.
-    let mesh = knot(tris)
-        .build()
-        .unwrap_or_else(|e| panic!("the knot: {e}"));
-    let t = Instant::now();
-    scene.geometry = SceneGeometry::build_uncached(&[(mesh, 0)], BvhLayout::Cwbvh, quality);
-    (scene, t.elapsed().as_secs_f64())
+    let mut scene = standard_prepared(6, tris, W, H);
+    let (geometry, build_s) = knot_geometry_uncached(tris, quality);
+    scene.geometry = geometry;
+    (scene, build_s)
 }
 
 pub fn run_bvh_quality(args: &[String]) {

@@ -136,3 +136,84 @@ pub(super) fn timed_render_with(
     };
     (r, wall, cpu)
 }
+
+/// Step B's inputs that do not depend on the frame: the virtual camera's Wiener matrix and its
+/// band layout (the bench's `gaussian:6:420-680:60` camera, CES-99 training set), shared by
+/// `trace-peer`'s cost per illuminant and the `denoise` section's relight.
+pub(super) struct StepB {
+    pub(super) wiener: Value,
+    pub(super) bands: ChannelLayout,
+}
+
+impl StepB {
+    pub(super) fn new() -> StepB {
+        let camera = eval(
+            &SensitivityNode {
+                camera: "gaussian:6:420-680:60".into(),
+            },
+            Inputs::new(),
+            "out",
+        );
+        let training = eval(
+            &Spectra {
+                source: "builtin:ces99".into(),
+                ..Default::default()
+            },
+            Inputs::new(),
+            "out",
+        );
+        let wiener = eval(
+            &WienerMatrixNode::default(),
+            Inputs::new()
+                .with("sensitivity", camera.clone())
+                .with("training", training),
+            "out",
+        );
+        let bands = match &camera {
+            Value::Sensitivity(s) => s.output.clone(),
+            _ => panic!("sensitivity: not a Sensitivity"),
+        };
+        StepB { wiener, bands }
+    }
+}
+
+/// The standard scene with ≈ `tris` triangles in `n` bands on the synthetic sky and paint,
+/// prepared at w×h (its tree from the process's BVH cache when an earlier call built it).
+pub(super) fn standard_prepared(
+    n: usize,
+    tris: u64,
+    w: u32,
+    h: u32,
+) -> specgraph_render::integrator::PreparedScene {
+    let env = synthetic_environment(n, 512, 256);
+    let paint = synthetic_paint(n);
+    let desc = standard_scene_with(tris, Reflectance::Sample("paint".into()));
+    prepare(
+        &desc,
+        Path::new("."),
+        &env,
+        Some(&paint),
+        w,
+        h,
+        BvhLayout::Cwbvh,
+    )
+    .unwrap_or_else(|e| panic!("N = {n}, {tris} triangles: {e}"))
+}
+
+/// The standard scene's geometry — the knot alone, untransformed, material 0 — built at
+/// `quality` bypassing the BVH cache, and the build's wall time.
+pub(super) fn knot_geometry_uncached(
+    tris: u64,
+    quality: specgraph_render::bvh_build::BvhQuality,
+) -> (specgraph_render::accel::SceneGeometry, f64) {
+    let mesh = specgraph_render::standard_scene::knot(tris)
+        .build()
+        .unwrap_or_else(|e| panic!("the knot: {e}"));
+    let t = Instant::now();
+    let g = specgraph_render::accel::SceneGeometry::build_uncached(
+        &[(mesh, 0)],
+        BvhLayout::Cwbvh,
+        quality,
+    );
+    (g, t.elapsed().as_secs_f64())
+}

@@ -14,44 +14,7 @@ use super::peer::illuminant_values;
 pub(super) const RELIGHT_ILLUMINANTS: [(&str, &str); 3] =
     [("D65", "D65"), ("A", "A"), ("FL11", "F11")];
 
-/// Step B's inputs that do not depend on the frame: the virtual camera's Wiener matrix and its
-/// band layout (the bench's `gaussian:6:420-680:60` camera, CES-99 training set, as `trace-peer`).
-pub(super) struct StepB {
-    wiener: Value,
-    bands: ChannelLayout,
-}
-
 impl StepB {
-    pub(super) fn new() -> StepB {
-        let camera = eval(
-            &SensitivityNode {
-                camera: "gaussian:6:420-680:60".into(),
-            },
-            Inputs::new(),
-            "out",
-        );
-        let training = eval(
-            &Spectra {
-                source: "builtin:ces99".into(),
-                ..Default::default()
-            },
-            Inputs::new(),
-            "out",
-        );
-        let wiener = eval(
-            &WienerMatrixNode::default(),
-            Inputs::new()
-                .with("sensitivity", camera.clone())
-                .with("training", training),
-            "out",
-        );
-        let bands = match &camera {
-            Value::Sensitivity(s) => s.output.clone(),
-            _ => panic!("sensitivity: not a Sensitivity"),
-        };
-        StepB { wiener, bands }
-    }
-
     /// XYZ (a perfect diffuser under the illuminant at Y = 100) of every pixel of a 6-band
     /// frame relit under `spec`.
     pub(super) fn xyz(&self, frame: &[f32], w: u32, h: u32, spec: &str) -> Vec<f32> {

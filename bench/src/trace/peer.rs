@@ -259,33 +259,11 @@ fn single_render_figures(
     let (agree, _, _) = timed_render(&grey_desc, &grey6, None, AGREE_SPP, 7);
 
     // Step B inputs for the relight, built once (they do not depend on the illuminant).
-    let virtual_cam = eval(
-        &SensitivityNode {
-            camera: "gaussian:6:420-680:60".into(),
-        },
-        Inputs::new(),
-        "out",
-    );
-    let training = eval(
-        &Spectra {
-            source: "builtin:ces99".into(),
-            ..Default::default()
-        },
-        Inputs::new(),
-        "out",
-    );
-    let wiener = eval(
-        &WienerMatrixNode::default(),
-        Inputs::new()
-            .with("sensitivity", virtual_cam.clone())
-            .with("training", training),
-        "out",
-    );
     // The traced bands carry the virtual camera's layout, as `band_project` would give them.
-    let bands_layout = match &virtual_cam {
-        Value::Sensitivity(s) => s.output.clone(),
-        _ => panic!("sensitivity: not a Sensitivity"),
-    };
+    let StepB {
+        wiener,
+        bands: bands_layout,
+    } = StepB::new();
     let traced = Image::new(W as usize, H as usize, bands_layout, ours_img.image.clone());
 
     let d65 = illuminant_values("D65");

@@ -22,32 +22,10 @@ pub(super) fn scaling_render(
     spp: u32,
     kernel: NodeKernel,
 ) -> ScalingRow {
-    let env = synthetic_environment(n, 512, 256);
-    let paint = synthetic_paint(n);
-    let desc = standard_scene_with(tris, Reflectance::Sample("paint".into()));
-    let mut scene = prepare(
-        &desc,
-        Path::new("."),
-        &env,
-        Some(&paint),
-        w,
-        h,
-        BvhLayout::Cwbvh,
-    )
-    .unwrap_or_else(|e| panic!("N = {n}, {tris} triangles: {e}"));
+    let mut scene = standard_prepared(n, tris, w, h);
     // prepare() takes the tree from the process's BVH cache when an earlier row built it: time
     // the knot's build (the whole of the standard scene's geometry) uncached instead.
-    let mesh = specgraph_render::standard_scene::knot(tris)
-        .build()
-        .unwrap_or_else(|e| panic!("the knot: {e}"));
-    let t0 = Instant::now();
-    let fresh = specgraph_render::accel::SceneGeometry::build_uncached(
-        &[(mesh, 0)],
-        BvhLayout::Cwbvh,
-        Default::default(),
-    );
-    let build_s = t0.elapsed().as_secs_f64();
-    drop(fresh);
+    let (_, build_s) = knot_geometry_uncached(tris, Default::default());
     scene.geometry.set_kernel(kernel);
     let settings = RenderSettings::uniform(w, h, spp, DEPTH, 0);
     let (t, c) = (Instant::now(), process_cpu_seconds());
