@@ -25,27 +25,46 @@ fn split_ext(name: &str) -> (&str, Option<&str>) {
     }
 }
 
-/// Does file name `name` match the file-name pattern `pat`: the stem by `glob` rules, the
-/// extension by `glob` rules ignoring case.
-fn name_matches(pat: &str, name: &str) -> Result<bool, PatternError> {
-    let sensitive = glob::MatchOptions {
-        case_sensitive: true,
-        require_literal_separator: true,
-        require_literal_leading_dot: true,
-    };
-    let insensitive = glob::MatchOptions {
-        case_sensitive: false,
-        ..sensitive
-    };
-    let compile = |p: &str| glob::Pattern::new(p).map_err(|e| PatternError::Bad(e.to_string()));
-    match (split_ext(pat), split_ext(name)) {
-        ((ps, Some(pe)), (ns, Some(ne))) => {
-            Ok(compile(ps)?.matches_with(ns, sensitive)
-                && compile(pe)?.matches_with(ne, insensitive))
+const SENSITIVE: glob::MatchOptions = glob::MatchOptions {
+    case_sensitive: true,
+    require_literal_separator: true,
+    require_literal_leading_dot: true,
+};
+
+/// A file-name pattern, compiled once: the stem by `glob` rules, the extension by `glob` rules
+/// ignoring case; a pattern without an extension (`shots/*`) matches whole names.
+struct NamePattern {
+    stem: glob::Pattern,
+    ext: Option<glob::Pattern>,
+}
+
+impl NamePattern {
+    fn new(pat: &str) -> Result<NamePattern, PatternError> {
+        let compile = |p: &str| glob::Pattern::new(p).map_err(|e| PatternError::Bad(e.to_string()));
+        Ok(match split_ext(pat) {
+            (stem, Some(ext)) => NamePattern {
+                stem: compile(stem)?,
+                ext: Some(compile(ext)?),
+            },
+            (_, None) => NamePattern {
+                stem: compile(pat)?,
+                ext: None,
+            },
+        })
+    }
+
+    fn matches(&self, name: &str) -> bool {
+        let insensitive = glob::MatchOptions {
+            case_sensitive: false,
+            ..SENSITIVE
+        };
+        match (&self.ext, split_ext(name)) {
+            (Some(pe), (ns, Some(ne))) => {
+                self.stem.matches_with(ns, SENSITIVE) && pe.matches_with(ne, insensitive)
+            }
+            (None, _) => self.stem.matches_with(name, SENSITIVE),
+            (Some(_), (_, None)) => false,
         }
-        // A pattern without an extension (`shots/*`) matches whole names.
-        ((_, None), _) => Ok(compile(pat)?.matches_with(name, sensitive)),
-        ((_, Some(_)), (_, None)) => Ok(false),
     }
 }
 
@@ -69,6 +88,7 @@ pub fn expand(pattern: &Path) -> Result<Vec<PathBuf>, PatternError> {
     } else {
         vec![parent.to_path_buf()]
     };
+    let file = NamePattern::new(&file)?;
     let mut out = Vec::new();
     for folder in folders {
         let Ok(entries) = std::fs::read_dir(&folder) else {
@@ -76,7 +96,7 @@ pub fn expand(pattern: &Path) -> Result<Vec<PathBuf>, PatternError> {
         };
         for e in entries.flatten() {
             let name = e.file_name().to_string_lossy().to_string();
-            if name_matches(&file, &name)? && e.path().is_file() {
+            if file.matches(&name) && e.path().is_file() {
                 out.push(folder.join(&name));
             }
         }
@@ -124,10 +144,10 @@ fn no_match_hint(pattern: &Path) -> String {
     exts.dedup();
     for ext in exts {
         let candidate = format!("{stem}.{ext}");
-        let count = names
-            .iter()
-            .filter(|n| name_matches(&candidate, n).unwrap_or(false))
-            .count();
+        let Ok(compiled) = NamePattern::new(&candidate) else {
+            continue;
+        };
+        let count = names.iter().filter(|n| compiled.matches(n)).count();
         if count > 0 && best.as_ref().is_none_or(|(c, _)| count > *c) {
             best = Some((count, candidate));
         }
